@@ -1,0 +1,55 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+cmake_minimum_required(VERSION 3.25)
+project(sherd VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(SHERD_WERROR "Treat compiler warnings as errors" OFF)
+option(SHERD_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(SHERD_BUILD_TESTS "Build the test suite" ON)
+option(SHERD_BUILD_BENCH "Build the benchmarks" OFF)
+option(SHERD_BUILD_HOST "Build the host tool (off for a device-only cross build)" ON)
+
+# Every target of the project gets the same warning set; third-party headers are
+# included as SYSTEM so their warnings do not fail the build.
+add_library(sherd_warnings INTERFACE)
+target_compile_options(sherd_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wcast-align
+  -Woverloaded-virtual -Wimplicit-fallthrough)
+if(SHERD_WERROR)
+  target_compile_options(sherd_warnings INTERFACE -Werror)
+endif()
+if(SHERD_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(embree 3 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(nanoflann REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+add_subdirectory(common)
+add_subdirectory(drivers)
+add_subdirectory(device)
+if(SHERD_BUILD_HOST)
+  add_subdirectory(host)
+endif()
+
+if(SHERD_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+  add_subdirectory(fuzz)
+endif()
+if(SHERD_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

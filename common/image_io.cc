@@ -1,0 +1,36 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "common/image_io.h"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "common/error.h"
+#include "common/file_util.h"
+
+namespace sherd {
+
+void WriteImage(const std::filesystem::path& path, const cv::Mat& image) {
+  std::vector<uchar> bytes;
+  bool ok = false;
+  try {
+    ok = cv::imencode(path.extension().string(), image, bytes);
+  } catch (const cv::Exception& e) {
+    throw Error(Cat(path.string(), ": cannot encode image: ", e.msg));
+  }
+  if (!ok) throw Error(Cat(path.string(), ": cannot encode image"));
+  WriteFileAtomically(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+}
+
+cv::Mat ReadImage(const std::filesystem::path& path) {
+  const auto bytes = ReadFileBytes(path);
+  cv::Mat img;
+  try {
+    img = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data())),
+                       cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    throw InputError(Cat(path.string(), ": not a readable image: ", e.msg));
+  }
+  if (img.empty()) throw InputError(Cat(path.string(), ": not a readable image (truncated or unknown format)"));
+  return img;
+}
+
+}  // namespace sherd

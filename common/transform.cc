@@ -1,0 +1,58 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "common/transform.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "common/error.h"
+
+namespace sherd {
+
+Rigid3d RotZ(double angle) {
+  Rigid3d t = Rigid3d::Identity();
+  t.linear() = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return t;
+}
+
+Rigid3d RigidFromRowMajor(const std::array<double, 16>& m, const std::string& what) {
+  for (double v : m) SHERD_CHECK_INPUT(std::isfinite(v), what, ": transform holds a non-finite number");
+  SHERD_CHECK_INPUT(m[12] == 0 && m[13] == 0 && m[14] == 0 && m[15] == 1, what,
+                    ": last row of the 4x4 transform must be 0 0 0 1");
+  Eigen::Matrix3d r;
+  r << m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10];
+  const double ortho = (r * r.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  SHERD_CHECK_INPUT(ortho < 1e-6 && r.determinant() > 0, what,
+                    ": rotation part is not a proper rotation (|R R^T - I| = ", ortho, ")");
+  Rigid3d t = Rigid3d::Identity();
+  t.linear() = r;
+  t.translation() = Eigen::Vector3d(m[3], m[7], m[11]);
+  return t;
+}
+
+std::array<double, 16> RowMajor(const Rigid3d& t) {
+  std::array<double, 16> m{};
+  const Eigen::Matrix4d a = t.matrix();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m[r * 4 + c] = a(r, c);
+  return m;
+}
+
+double RotationAngle(const Rigid3d& t) {
+  const double c = (t.linear().trace() - 1.0) / 2.0;
+  return std::acos(std::clamp(c, -1.0, 1.0));
+}
+
+Rigid3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
+               const Eigen::Vector3d& up) {
+  const Eigen::Vector3d z = (target - eye).normalized();
+  const Eigen::Vector3d x = z.cross(up).normalized();  // right, for y pointing down
+  const Eigen::Vector3d y = z.cross(x);
+  Rigid3d world_from_camera = Rigid3d::Identity();
+  world_from_camera.linear().col(0) = x;
+  world_from_camera.linear().col(1) = y;
+  world_from_camera.linear().col(2) = z;
+  world_from_camera.translation() = eye;
+  return world_from_camera;
+}
+
+}  // namespace sherd

@@ -1,0 +1,31 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// Rigid transforms. A transform is named target_from_source and composes right to left:
+// camera_from_object = camera_from_turntable * turntable_from_object.
+
+#include <Eigen/Geometry>
+#include <array>
+#include <string>
+
+namespace sherd {
+
+using Rigid3d = Eigen::Isometry3d;
+
+// Rotation about +z by `angle` radians (a turntable at platter angle `angle`).
+Rigid3d RotZ(double angle);
+
+// Rotation and translation from a row-major 4x4 (DESIGN.md's 16-number JSON form).
+// Throws InputError naming `what` if the last row is not 0 0 0 1 or the rotation is not
+// orthonormal with determinant +1 (tolerance 1e-6).
+Rigid3d RigidFromRowMajor(const std::array<double, 16>& m, const std::string& what);
+std::array<double, 16> RowMajor(const Rigid3d& t);
+
+// Angle of the rotation part in radians, in [0, pi].
+double RotationAngle(const Rigid3d& t);
+
+// world_from_camera for an OpenCV camera (x right, y down, z forward) at `eye` looking at
+// `target`, with the image's "up" (-y) as close to world `up` as possible.
+Rigid3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
+               const Eigen::Vector3d& up);
+
+}  // namespace sherd

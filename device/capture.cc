@@ -1,0 +1,180 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "device/capture.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "common/calibration.h"
+#include "common/error.h"
+#include "common/file_util.h"
+#include "common/image_io.h"
+#include "common/ply.h"
+#include "drivers/devices.h"
+#include "drivers/sim/sim_rig.h"
+
+namespace sherd {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+void CaptureOptions::Check() const {
+  SHERD_CHECK_INPUT(!out.empty(), "--out is required");
+  SHERD_CHECK_INPUT(std::isfinite(angle_deg), "--angle-deg must be a number");
+  SHERD_CHECK_INPUT(rig == "sim", "rig '", rig, "' is not available: only the virtual rig (--rig sim) is built yet");
+}
+
+std::vector<cv::Mat> TestPatterns(int w, int h) {
+  std::vector<cv::Mat> p;
+  p.emplace_back(h, w, CV_8U, cv::Scalar(255));
+  p.emplace_back(h, w, CV_8U, cv::Scalar(0));
+  for (int k = 0; k < 4; ++k) {
+    cv::Mat m(h, w, CV_8U);
+    for (int x = 0; x < w; ++x) {
+      const double v = 0.5 + 0.5 * std::cos(2 * std::numbers::pi * x / 32.0 - k * std::numbers::pi / 2);
+      m.col(x).setTo(cv::Scalar(std::round(255 * v)));
+    }
+    p.push_back(m);
+  }
+  return p;
+}
+
+std::vector<cv::Mat> ReadPatternFolder(const fs::path& dir, int w, int h, std::vector<std::string>* names) {
+  SHERD_CHECK_INPUT(fs::is_directory(dir), dir.string(), ": not a directory of pattern images");
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_regular_file() && e.path().extension() == ".png") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  SHERD_CHECK_INPUT(!files.empty(), dir.string(), ": holds no .png patterns");
+  std::vector<cv::Mat> out;
+  for (const auto& f : files) {
+    cv::Mat m = ReadImage(f);
+    if (m.channels() == 3) cv::extractChannel(m, m, 1);
+    SHERD_CHECK_INPUT(m.channels() == 1, f.string(), ": pattern must be greyscale");
+    SHERD_CHECK_INPUT(m.cols == w && m.rows == h, f.string(), ": pattern is ", m.cols, "x", m.rows,
+                      " but the projector is ", w, "x", h);
+    out.push_back(m);
+    if (names) names->push_back(f.filename().string());
+  }
+  return out;
+}
+
+namespace {
+
+json TransformJson(const Rigid3d& t) {
+  const auto m = RowMajor(t);
+  return json(std::vector<double>(m.begin(), m.end()));
+}
+
+// The true surface seen by the view: a float point map, the object's points as PLY (for
+// MeshLab), and the label image.
+json WriteTruth(const fs::path& session, const ViewTrace& tr, const Rigid3d& camera_from_object, int view) {
+  const std::string stem = Cat("truth/", std::string(3 - std::min<std::size_t>(3, std::to_string(view).size()), '0'), view);
+  cv::Mat map32;
+  tr.points.convertTo(map32, CV_32FC3);
+  WriteImage(session / (stem + "_pointmap.tiff"), map32);
+  cv::Mat labels = tr.labels.clone();
+  WriteImage(session / (stem + "_labels.png"), labels);
+  WriteImage(session / (stem + "_lit.png"), tr.lit_mask);
+  PointCloud cloud;
+  long lit = 0;
+  for (int y = 0; y < tr.height; ++y)
+    for (int x = 0; x < tr.width; ++x) {
+      if (tr.labels.at<std::uint8_t>(y, x) != 1) continue;
+      const cv::Vec3d p = tr.points.at<cv::Vec3d>(y, x);
+      const cv::Vec3f n = tr.normals.at<cv::Vec3f>(y, x);
+      cloud.positions.emplace_back(float(p[0]), float(p[1]), float(p[2]));
+      cloud.normals.emplace_back(n[0], n[1], n[2]);
+      const bool is_lit = tr.lit_mask.at<std::uint8_t>(y, x) != 0;
+      cloud.quality.push_back(is_lit ? 1.f : 0.f);
+      lit += is_lit;
+    }
+  WritePly(session / (stem + ".ply"), cloud, {.comments = {"true surface of the object seen by this view, camera frame",
+                                                          "quality = 1 where the projector lights it"}});
+  return {{"index", view},
+          {"camera_from_object", TransformJson(camera_from_object)},
+          {"points_file", stem + ".ply"},
+          {"pointmap_file", stem + "_pointmap.tiff"},
+          {"labels_file", stem + "_labels.png"},
+          {"lit_file", stem + "_lit.png"},
+          {"object_pixels", cloud.size()},
+          {"lit_object_pixels", lit}};
+}
+
+}  // namespace
+
+json CaptureView(const CaptureOptions& o) {
+  o.Check();
+  if (fs::exists(o.out) && !fs::is_empty(o.out))
+    throw InputError(Cat(o.out.string(), ": already exists and is not empty; choose a new --out"));
+  json params = o.rig_params.is_null() ? json::object() : o.rig_params;
+  if (!params.contains("object")) params["object"] = o.object;
+
+  BackendContext ctx;
+  auto camera = MakeCamera(o.rig, params, ctx);
+  auto projector = MakeProjector(o.rig, params, ctx);
+  auto turntable = MakeTurntable(o.rig, params, ctx);
+  auto world = sim::WorldOf(ctx, params);
+
+  const ProjectorInfo pinfo = projector->Info();
+  std::vector<std::string> names;
+  std::vector<cv::Mat> patterns = o.patterns_dir.empty() ? TestPatterns(pinfo.width, pinfo.height)
+                                                         : ReadPatternFolder(o.patterns_dir, pinfo.width, pinfo.height, &names);
+  json manifest = {{"format", "sherd-patterns/1"},
+                   {"kind", o.patterns_dir.empty() ? "test" : "png-sequence"},
+                   {"width", pinfo.width}, {"height", pinfo.height}, {"count", patterns.size()}};
+  if (!names.empty()) manifest["source_files"] = names;
+  else manifest["order"] = {"white", "black", "sine-32px-phase-0", "sine-32px-phase-90", "sine-32px-phase-180", "sine-32px-phase-270"};
+
+  fs::create_directories(o.out / "raw" / "000");
+  fs::create_directories(o.out / "truth");
+  fs::create_directories(o.out / "views");
+  const Calibration cal = world->rig().TrueCalibration();
+  WriteCalibration(o.out / "calibration.json", cal);
+
+  turntable->Home(std::chrono::seconds(60));
+  turntable->MoveTo(o.angle_deg * std::numbers::pi / 180);
+  projector->Upload(patterns);
+  CameraConfig cc;
+  camera->Configure(cc);
+  camera->Start();
+  projector->StartSequence({});
+  json frames = json::array();
+  for (std::size_t k = 0; k < patterns.size(); ++k) {
+    CameraFrame f = camera->Capture(std::chrono::milliseconds(1000));
+    if (f.pattern_index != static_cast<int>(k))
+      throw DeviceFault("camera " + camera->Id(), FaultKind::kDroppedFrame,
+                        Cat("frame ", f.sequence, " shows pattern ", f.pattern_index, ", expected ", k));
+    const std::string file = Cat("raw/000/", k < 10 ? "0" : "", k, ".png");
+    WriteImage(o.out / file, f.image);
+    frames.push_back({{"file", file}, {"pattern", k}, {"timestamp_ns", f.timestamp_ns}, {"sequence", f.sequence}});
+    if (o.progress) o.progress(static_cast<int>(k + 1), static_cast<int>(patterns.size()));
+  }
+  camera->Stop();
+  projector->Stop();
+  manifest["frames"] = frames;
+  manifest["bits"] = world->rig().sensor.bits;
+  WriteFileAtomically(o.out / "raw" / "000" / "patterns.json", manifest.dump(2) + "\n");
+
+  const Rigid3d camera_from_object = world->CameraFromObject();
+  json truth_view = WriteTruth(o.out, world->Trace(), camera_from_object, 0);
+  json ground_truth = {{"object", world->scene().spec}, {"views", {truth_view}}};
+  if (world->scene().mesh) {
+    WritePly(o.out / "truth" / "object.ply", *world->scene().mesh);
+    ground_truth["mesh"] = "truth/object.ply";
+  }
+  const double angle_deg = turntable->Status().angle_rad * 180 / std::numbers::pi;
+  json session = {
+      {"format", "sherd-session/1"},
+      {"rig", {{"backend", o.rig}, {"camera", camera->Id()}, {"projector", projector->Id()},
+               {"turntable", turntable->Id()}, {"params", params}}},
+      {"patterns", {{"manifest", "raw/000/patterns.json"}, {"kind", manifest["kind"]}, {"count", patterns.size()}}},
+      // No decoder yet: the view holds raw images only, so no cloud file.
+      {"views", {{{"index", 0}, {"angle_deg", angle_deg}, {"camera", camera->Id()}, {"file", nullptr},
+                  {"raw", "raw/000"}, {"points", 0}, {"status", "raw"}}}},
+      {"status", "complete"},
+      {"ground_truth", ground_truth}};
+  WriteFileAtomically(o.out / "session.json", session.dump(2) + "\n");
+  return session;
+}
+
+}  // namespace sherd

@@ -1,0 +1,106 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "drivers/devices.h"
+
+#include <cmath>
+#include <mutex>
+
+#include "drivers/sim/sim_rig.h"
+
+namespace sherd {
+
+const char* ToString(FaultKind kind) {
+  switch (kind) {
+    case FaultKind::kTimeout: return "timeout";
+    case FaultKind::kDisconnected: return "disconnected";
+    case FaultKind::kCorruptFrame: return "corrupt frame";
+    case FaultKind::kDroppedFrame: return "dropped frame";
+    case FaultKind::kStall: return "stall";
+    case FaultKind::kHomeNotFound: return "home not found";
+    case FaultKind::kNotConfigured: return "not configured";
+    case FaultKind::kIo: return "I/O error";
+  }
+  return "fault";
+}
+
+void CameraConfig::Check() const {
+  SHERD_CHECK_INPUT(width >= 0 && height >= 0, "camera size must not be negative");
+  SHERD_CHECK_INPUT(exposure_us > 0 && std::isfinite(exposure_us), "camera exposure must be positive");
+  SHERD_CHECK_INPUT(gain > 0 && std::isfinite(gain), "camera gain must be positive");
+  SHERD_CHECK_INPUT(fps > 0 && fps <= 1000, "camera frame rate must be in (0, 1000]");
+}
+
+namespace {
+
+template <typename Device>
+struct Registry {
+  std::mutex mutex;
+  std::map<std::string, BackendFactory<Device>> factories;
+};
+
+template <typename Device>
+Registry<Device>& Get() {
+  static Registry<Device> r;
+  return r;
+}
+
+// Built-in backends are registered explicitly, on first use: static registration
+// objects in a static library are dropped by the linker when nothing refers to them.
+void RegisterBuiltins() {
+  static std::once_flag once;
+  std::call_once(once, [] { sim::RegisterBackends(); });
+}
+
+template <typename Device>
+std::unique_ptr<Device> Make(const char* kind, const std::string& backend, const nlohmann::json& params,
+                             BackendContext& ctx) {
+  RegisterBuiltins();
+  BackendFactory<Device> f;
+  std::string known;
+  {
+    auto& r = Get<Device>();
+    std::lock_guard lock(r.mutex);
+    auto it = r.factories.find(backend);
+    if (it != r.factories.end()) f = it->second;
+    for (const auto& [name, unused] : r.factories) known += " " + name;
+  }
+  if (!f) throw InputError(Cat("unknown ", kind, " backend '", backend, "'; known:", known));
+  return f(params, ctx);
+}
+
+template <typename Device>
+std::vector<std::string> Names() {
+  RegisterBuiltins();
+  auto& r = Get<Device>();
+  std::lock_guard lock(r.mutex);
+  std::vector<std::string> out;
+  for (const auto& [name, unused] : r.factories) out.push_back(name);
+  return out;
+}
+
+template <typename Device>
+void Register(const std::string& name, BackendFactory<Device> f) {
+  auto& r = Get<Device>();
+  std::lock_guard lock(r.mutex);
+  r.factories[name] = std::move(f);
+}
+
+}  // namespace
+
+void RegisterCameraBackend(const std::string& n, BackendFactory<Camera> f) { Register<Camera>(n, std::move(f)); }
+void RegisterProjectorBackend(const std::string& n, BackendFactory<Projector> f) { Register<Projector>(n, std::move(f)); }
+void RegisterTurntableBackend(const std::string& n, BackendFactory<Turntable> f) { Register<Turntable>(n, std::move(f)); }
+
+std::unique_ptr<Camera> MakeCamera(const std::string& b, const nlohmann::json& p, BackendContext& c) {
+  return Make<Camera>("camera", b, p, c);
+}
+std::unique_ptr<Projector> MakeProjector(const std::string& b, const nlohmann::json& p, BackendContext& c) {
+  return Make<Projector>("projector", b, p, c);
+}
+std::unique_ptr<Turntable> MakeTurntable(const std::string& b, const nlohmann::json& p, BackendContext& c) {
+  return Make<Turntable>("turntable", b, p, c);
+}
+std::vector<std::string> CameraBackends() { return Names<Camera>(); }
+std::vector<std::string> ProjectorBackends() { return Names<Projector>(); }
+std::vector<std::string> TurntableBackends() { return Names<Turntable>(); }
+
+}  // namespace sherd

@@ -1,0 +1,162 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// The rig's hardware behind three small interfaces, each made by a named factory
+// ("sim", and later "v4l2", "libcamera", "kms", "dlpc350", "gpio"). Blocking calls take
+// a timeout; failures throw DeviceFault, which names the device and the kind of fault so
+// the scan program can decide to retry, stop cleanly, or resume later.
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "common/error.h"
+
+namespace sherd {
+
+enum class FaultKind {
+  kTimeout,       // no frame / no motion completion in time
+  kDisconnected,  // the device went away (ENODEV, unplugged)
+  kCorruptFrame,  // a frame arrived damaged or incomplete
+  kDroppedFrame,  // a gap in the frame sequence numbers
+  kStall,         // the turntable did not reach its target
+  kHomeNotFound,  // homing ended without seeing the home switch
+  kNotConfigured, // called out of order (e.g. Capture before Start)
+  kIo,            // any other I/O error
+};
+const char* ToString(FaultKind kind);
+
+class DeviceFault : public DeviceError {
+ public:
+  DeviceFault(std::string device, FaultKind kind, const std::string& what)
+      : DeviceError(std::move(device), Cat(ToString(kind), ": ", what)), kind_(kind) {}
+  FaultKind kind() const { return kind_; }
+
+ private:
+  FaultKind kind_;
+};
+
+// ---- cameras --------------------------------------------------------------------------
+
+struct CameraMode {
+  int width = 0, height = 0;
+  std::string pixel_format;  // V4L2 fourcc spelling: "GREY", "Y16 ", "YUYV", "MJPG"
+  double max_fps = 0;
+};
+
+struct CameraConfig {
+  int width = 0, height = 0;  // 0: the sensor's native size
+  double exposure_us = 16000;
+  double gain = 1.0;
+  double fps = 60;
+  void Check() const;
+};
+
+struct CameraFrame {
+  cv::Mat image;                 // CV_8U, or CV_16U for deeper sensors
+  std::int64_t timestamp_ns = 0; // start of exposure, on the device's clock
+  double exposure_us = 0;
+  std::uint64_t sequence = 0;    // the driver's frame counter: gaps are dropped frames
+  int pattern_index = -1;        // the pattern on screen during exposure, when known
+};
+
+class Camera {
+ public:
+  virtual ~Camera() = default;
+  virtual std::string Id() const = 0;
+  virtual std::vector<CameraMode> Modes() const = 0;
+  virtual void Configure(const CameraConfig& config) = 0;
+  virtual void Start() = 0;
+  virtual void Stop() = 0;
+  // The next frame. Throws DeviceFault (kTimeout, kDisconnected, kCorruptFrame, ...).
+  virtual CameraFrame Capture(std::chrono::milliseconds timeout) = 0;
+};
+
+// ---- projectors -----------------------------------------------------------------------
+
+struct ProjectorInfo {
+  int width = 0, height = 0;
+  double max_rate_hz = 0;        // fastest pattern rate
+  bool hardware_trigger = false; // can trigger the camera per pattern
+};
+
+struct SequenceTiming {
+  double exposure_us = 16000;  // how long each pattern is shown
+  double period_us = 16667;    // pattern to pattern
+  bool trigger_camera = true;
+};
+
+class Projector {
+ public:
+  virtual ~Projector() = default;
+  virtual std::string Id() const = 0;
+  virtual ProjectorInfo Info() const = 0;
+  // Stores the pattern sequence on the device (one upload per scan, not per view).
+  virtual void Upload(const std::vector<cv::Mat>& patterns) = 0;
+  virtual int PatternCount() const = 0;
+  // Shows pattern k until told otherwise; returns once it is on screen. -1 shows black.
+  virtual void Show(int k) = 0;
+  // Runs the uploaded sequence once, pattern k during camera frame k when triggering.
+  virtual void StartSequence(const SequenceTiming& timing) = 0;
+  virtual void Stop() = 0;
+};
+
+// ---- turntables -----------------------------------------------------------------------
+
+struct TurntableStatus {
+  double angle_rad = 0;  // platter angle, [0, 2 pi)
+  bool homed = false;
+  bool moving = false;
+  std::int64_t steps = 0;  // motor position since homing
+};
+
+class Turntable {
+ public:
+  virtual ~Turntable() = default;
+  virtual std::string Id() const = 0;
+  // Finds the home switch; throws DeviceFault(kHomeNotFound) after `timeout`.
+  virtual void Home(std::chrono::milliseconds timeout) = 0;
+  // Moves to the absolute platter angle by the shorter way, waits until settled.
+  // Throws DeviceFault(kStall) if the platter did not get there.
+  virtual void MoveTo(double angle_rad) = 0;
+  virtual TurntableStatus Status() const = 0;
+  virtual void Release() = 0;  // motor off (platter free to turn by hand)
+};
+
+// ---- the named factory ----------------------------------------------------------------
+
+// State shared by the backends of one rig (the virtual rig's single world; a USB context).
+class BackendContext {
+ public:
+  template <typename T>
+  std::shared_ptr<T> Shared(const std::string& key, const std::function<std::shared_ptr<T>()>& make) {
+    auto& slot = shared_[key];
+    if (!slot) slot = make();
+    return std::static_pointer_cast<T>(slot);
+  }
+
+ private:
+  std::map<std::string, std::shared_ptr<void>> shared_;
+};
+
+template <typename Device>
+using BackendFactory = std::function<std::unique_ptr<Device>(const nlohmann::json& params, BackendContext& ctx)>;
+
+void RegisterCameraBackend(const std::string& name, BackendFactory<Camera> factory);
+void RegisterProjectorBackend(const std::string& name, BackendFactory<Projector> factory);
+void RegisterTurntableBackend(const std::string& name, BackendFactory<Turntable> factory);
+
+// Throws InputError naming the known backends if `backend` is unknown.
+std::unique_ptr<Camera> MakeCamera(const std::string& backend, const nlohmann::json& params, BackendContext& ctx);
+std::unique_ptr<Projector> MakeProjector(const std::string& backend, const nlohmann::json& params, BackendContext& ctx);
+std::unique_ptr<Turntable> MakeTurntable(const std::string& backend, const nlohmann::json& params, BackendContext& ctx);
+std::vector<std::string> CameraBackends();
+std::vector<std::string> ProjectorBackends();
+std::vector<std::string> TurntableBackends();
+
+}  // namespace sherd

@@ -1,0 +1,105 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// The virtual rig: camera, projector and turntable backends ("sim") that share one world
+// (the scene on the platter, the platter's angle, the pattern on screen) and render with
+// common/render.h. Faults can be injected to exercise the scan program's recovery.
+
+#include <cstdint>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/object_scene.h"
+#include "common/render.h"
+#include "drivers/devices.h"
+
+namespace sherd::sim {
+
+// Injected faults; counts are 0-based indices of the camera frame or turntable move at
+// which the fault fires (-1: never).
+struct FaultPlan {
+  long camera_timeout_at_frame = -1;
+  long camera_disconnect_at_frame = -1;  // and every frame after it
+  long corrupt_frame_at = -1;            // one frame arrives truncated
+  long turntable_stall_at_move = -1;
+  bool home_not_found = false;
+};
+
+struct WorldConfig {
+  std::string object = "builtin:amphora";
+  ObjectSceneOptions scene;
+  RigLayout layout;
+  VirtualRigModel rig = VirtualRigModel::Default();
+  long steps_per_turn = 200 * 16 * 9;  // 1.8 degree motor, 1/16 microstepping, 9:1 belt
+  double speed_deg_s = 60;
+  double accel_deg_s2 = 120;
+  double settle_ms = 150;
+  FaultPlan faults;
+
+  void Check() const;
+  // Keys as in the rig configuration (see docs/virtual-rig.md); unknown keys are errors.
+  static WorldConfig FromJson(const nlohmann::json& j);
+};
+
+// The shared state of one virtual rig.
+class World {
+ public:
+  explicit World(WorldConfig config);
+
+  const WorldConfig& config() const { return config_; }
+  const VirtualRigModel& rig() const { return config_.rig; }
+  const ObjectScene& scene() const { return scene_; }
+
+  // Turntable side.
+  void SetAngle(double angle_rad);
+  double angle() const;
+  Rigid3d CameraFromObject() const;
+
+  // Projector side. Patterns are prepared (response, blur) once at upload.
+  void SetPatterns(const std::vector<cv::Mat>& patterns);
+  int PatternCount() const;
+  void ShowPattern(int k);
+  void StartSequence();
+  void StopSequence();
+
+  // Camera side: renders what the camera sees now and advances the simulated clock.
+  CameraFrame RenderNext(double fps);
+  // The geometry of the current view (traced once per angle) with its truth.
+  const ViewTrace& Trace();
+
+  long frames_rendered() const { return frames_; }
+  long moves() const { return moves_; }
+  void CountMove() { ++moves_; }
+  std::int64_t now_ns() const { return clock_ns_; }
+  void Advance(std::int64_t ns) { clock_ns_ += ns; }
+
+ private:
+  const ViewTrace& TraceLocked();
+
+  WorldConfig config_;
+  ObjectScene scene_;
+  mutable std::mutex mutex_;
+  double angle_ = 0;
+  std::optional<ViewTrace> trace_;
+  double trace_angle_ = 0;
+  std::vector<cv::Mat> emitted_;
+  cv::Mat black_;
+  int shown_ = -1;
+  bool sequence_ = false;
+  int sequence_next_ = 0;
+  std::vector<int> repeats_;  // captures of each pattern at this angle, for noise keys
+  long frames_ = 0;
+  long moves_ = 0;
+  std::int64_t clock_ns_ = 0;
+};
+
+// Registers the "sim" camera, projector and turntable backends. Their params are the
+// WorldConfig JSON; the first one made in a BackendContext creates the world.
+void RegisterBackends();
+
+// The world behind a context (creating it from `params` if none exists yet).
+std::shared_ptr<World> WorldOf(BackendContext& ctx, const nlohmann::json& params);
+
+}  // namespace sherd::sim

@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
+# The whole test suite, from a fresh Debian 12 machine: install, build the release and
+# the asan (AddressSanitizer + UBSan, Clang) configurations with warnings as errors, and
+# run every test in both.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+bash scripts/install-deps.sh
+export SHERD_WERROR=ON
+for preset in release asan; do
+  echo "=== $preset ==="
+  cmake --preset "$preset" -DSHERD_BUILD_TESTS=ON >/dev/null
+  cmake --build --preset "$preset"
+  ctest --preset "$preset" --parallel 2
+done

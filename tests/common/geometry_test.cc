@@ -1,0 +1,51 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "common/geometry.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "common/error.h"
+
+namespace sherd {
+namespace {
+
+TriangleMesh UnitSquare() {
+  TriangleMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  m.triangles = {{0, 1, 2}, {0, 2, 3}};
+  return m;
+}
+
+TEST(Geometry, CheckRejectsBadClouds) {
+  PointCloud c;
+  c.positions = {{0, 0, 0}, {1, 1, 1}};
+  EXPECT_NO_THROW(c.Check());
+  c.normals = {{0, 0, 1}};
+  EXPECT_THROW(c.Check(), InputError);
+  c.normals.clear();
+  c.positions[1].x() = std::nanf("");
+  EXPECT_THROW(c.Check(), InputError);
+}
+
+TEST(Geometry, MeshAreaNormalsAndIndices) {
+  TriangleMesh m = UnitSquare();
+  EXPECT_DOUBLE_EQ(m.SurfaceArea(), 1.0);
+  m.ComputeVertexNormals();
+  for (const auto& n : m.normals) EXPECT_NEAR((n - Eigen::Vector3f::UnitZ()).norm(), 0, 1e-6);
+  m.triangles.push_back({0, 1, 4});
+  EXPECT_THROW(m.Check(), InputError);
+}
+
+TEST(Geometry, AppendOffsetsIndices) {
+  TriangleMesh a = UnitSquare(), b = UnitSquare();
+  a.Append(b);
+  EXPECT_EQ(a.vertices.size(), 8u);
+  EXPECT_EQ(a.triangles.back(), Eigen::Vector3i(4, 6, 7));
+  EXPECT_NO_THROW(a.Check());
+  const BoundingBox box = a.Bounds();
+  EXPECT_EQ(box.Size(), Eigen::Vector3d(1, 1, 0));
+}
+
+}  // namespace
+}  // namespace sherd

@@ -1,0 +1,54 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "common/transform.h"
+
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+#include "common/error.h"
+
+namespace sherd {
+namespace {
+
+TEST(Transform, RowMajorRoundTrip) {
+  Rigid3d t = RotZ(0.3);
+  t.translation() = Eigen::Vector3d(1, -2, 3);
+  const auto m = RowMajor(t);
+  EXPECT_DOUBLE_EQ(m[3], 1);
+  EXPECT_DOUBLE_EQ(m[7], -2);
+  EXPECT_DOUBLE_EQ(m[11], 3);
+  EXPECT_DOUBLE_EQ(m[15], 1);
+  const Rigid3d back = RigidFromRowMajor(m, "t");
+  EXPECT_LT((back.matrix() - t.matrix()).norm(), 1e-15);
+}
+
+TEST(Transform, RejectsNonRigid) {
+  std::array<double, 16> m = RowMajor(Rigid3d::Identity());
+  m[0] = 2;  // a scale
+  EXPECT_THROW(RigidFromRowMajor(m, "t"), InputError);
+  m = RowMajor(Rigid3d::Identity());
+  m[0] = -1;  // a reflection
+  EXPECT_THROW(RigidFromRowMajor(m, "t"), InputError);
+  m = RowMajor(Rigid3d::Identity());
+  m[14] = 0.5;
+  EXPECT_THROW(RigidFromRowMajor(m, "t"), InputError);
+}
+
+TEST(Transform, RotZTurnsCounterClockwise) {
+  const Eigen::Vector3d p = RotZ(std::numbers::pi / 2) * Eigen::Vector3d(1, 0, 0);
+  EXPECT_NEAR(p.x(), 0, 1e-15);
+  EXPECT_NEAR(p.y(), 1, 1e-15);
+  EXPECT_NEAR(RotationAngle(RotZ(0.25)), 0.25, 1e-12);
+}
+
+TEST(Transform, LookAtIsOpenCvCamera) {
+  const Rigid3d world_from_camera = LookAt({0, -400, 0}, {0, 0, 0}, {0, 0, 1});
+  // z forward toward the target, y down (against world up), x right.
+  EXPECT_LT((world_from_camera.linear().col(2) - Eigen::Vector3d(0, 1, 0)).norm(), 1e-12);
+  EXPECT_LT((world_from_camera.linear().col(1) - Eigen::Vector3d(0, 0, -1)).norm(), 1e-12);
+  EXPECT_LT((world_from_camera.linear().col(0) - Eigen::Vector3d(1, 0, 0)).norm(), 1e-12);
+  EXPECT_NEAR(world_from_camera.linear().determinant(), 1, 1e-12);
+}
+
+}  // namespace
+}  // namespace sherd
