@@ -157,7 +157,10 @@ json CaptureView(const CaptureOptions& o) {
 
   const Rigid3d camera_from_object = world->CameraFromObject();
   json truth_view = WriteTruth(o.out, world->Trace(), camera_from_object, 0);
-  json ground_truth = {{"object", world->scene().spec}, {"views", {truth_view}}};
+  json ground_truth = {{"object", world->scene().spec},
+                       {"camera_from_turntable", TransformJson(world->rig().camera_from_turntable)},
+                       {"camera_from_projector", TransformJson(world->rig().camera_from_projector)},
+                       {"views", {truth_view}}};
   if (world->scene().mesh) {
     WritePly(o.out / "truth" / "object.ply", *world->scene().mesh);
     ground_truth["mesh"] = "truth/object.ply";
