@@ -23,11 +23,24 @@ int main(int argc, char** argv) {
   }
   WritePly(path, c);
   const double mb = std::filesystem::file_size(path) / 1e6;
-  const double bytes = bench::BestSeconds(5, [&] { ReadFileBytes(path); });
+  // The floor: the faster of read(2) into memory and mapping the file and touching it.
+  const double read_bytes = bench::BestSeconds(5, [&] { ReadFileBytes(path); });
+  volatile char sink = 0;
+  const double map_bytes = bench::BestSeconds(5, [&] {
+    const MappedFile f(path);
+    char x = 0;
+    for (std::size_t i = 0; i < f.size(); i += 4096) x ^= f.data()[i];
+    sink = x;
+  });
+  (void)sink;
   const double ours = bench::BestSeconds(5, [&] { ReadPly(path); });
   std::printf("file: %zu points, %.0f MB (binary little-endian float xyz + normals)\n", n, mb);
-  std::printf("read bytes once : %7.1f ms  (%.2f GB/s)\n", 1000 * bytes, mb / 1000 / bytes);
-  std::printf("sherd ReadPly   : %7.1f ms  (%.2f GB/s)  = %.2fx the byte read\n", 1000 * ours, mb / 1000 / ours, ours / bytes);
+  std::printf("read(2) the file: %7.1f ms  (%.2f GB/s)\n", 1000 * read_bytes, mb / 1000 / read_bytes);
+  std::printf("map + touch it  : %7.1f ms  (%.2f GB/s)\n", 1000 * map_bytes, mb / 1000 / map_bytes);
+  // Mapping costs no copy; the parse's floor is writing the points into fresh memory,
+  // which is what read(2) does with the bytes.
+  std::printf("sherd ReadPly   : %7.1f ms  (%.2f GB/s)  = %.2fx the read(2) time\n", 1000 * ours, mb / 1000 / ours,
+              ours / read_bytes);
   const std::string o3d = bench::Capture(
       "/usr/bin/python3 -c \"import open3d as o3d,time,sys\nb=1e9\nfor i in range(5):\n t=time.perf_counter(); "
       "o3d.io.read_point_cloud(sys.argv[1]); b=min(b,time.perf_counter()-t)\nprint(b)\" " + path.string() + " 2>/dev/null");

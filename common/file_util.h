@@ -13,6 +13,24 @@
 
 namespace sherd {
 
+// A whole file mapped read-only: loading costs no copy. Files of the project appear
+// only complete (renamed into place), so a mapping never sees one shrink under it.
+class MappedFile {
+ public:
+  // Throws InputError naming the file if it can't be opened or mapped.
+  explicit MappedFile(const std::filesystem::path& path);
+  ~MappedFile();
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+  const char* data() const { return data_ ? data_ : ""; }  // never null, even when empty
+  std::size_t size() const { return size_; }
+
+ private:
+  const char* data_ = nullptr;
+  std::size_t size_ = 0;
+  bool mapped_ = false;
+};
+
 // Reads a whole file. Throws InputError naming the file if it can't be opened or read.
 std::vector<char> ReadFileBytes(const std::filesystem::path& path);
 

@@ -142,7 +142,7 @@ TriangleMesh ParseObj(const char* data, std::size_t size, const std::string& nam
 }
 
 TriangleMesh ReadObj(const std::filesystem::path& path) {
-  const auto bytes = ReadFileBytes(path);
+  const MappedFile bytes(path);
   return ParseObj(bytes.data(), bytes.size(), path.string());
 }
 
@@ -176,11 +176,11 @@ void WriteObj(const std::filesystem::path& path, const TriangleMesh& mesh) {
 }
 
 namespace {
-bool LooksLikePly(const std::vector<char>& b) { return b.size() >= 3 && std::memcmp(b.data(), "ply", 3) == 0; }
+bool LooksLikePly(const MappedFile& b) { return b.size() >= 3 && std::memcmp(b.data(), "ply", 3) == 0; }
 }  // namespace
 
 TriangleMesh ReadMesh(const std::filesystem::path& path) {
-  const auto bytes = ReadFileBytes(path);
+  const MappedFile bytes(path);
   if (!LooksLikePly(bytes)) return ParseObj(bytes.data(), bytes.size(), path.string());
   PlyData d = ParsePly(bytes.data(), bytes.size(), path.string());
   TriangleMesh m;
@@ -192,7 +192,7 @@ TriangleMesh ReadMesh(const std::filesystem::path& path) {
 }
 
 PointCloud ReadPointCloud(const std::filesystem::path& path, bool drop_nonfinite) {
-  const auto bytes = ReadFileBytes(path);
+  const MappedFile bytes(path);
   if (!LooksLikePly(bytes)) return ParseObj(bytes.data(), bytes.size(), path.string()).ToPointCloud();
   PlyReadOptions o;
   o.drop_nonfinite = drop_nonfinite;

@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "common/ply.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <bit>
 #include <charconv>
@@ -348,14 +351,26 @@ void ReadVertices(const PlyElement& e, BodyReader& r, PlyData& out, const std::s
   if (sink.quality) out.cloud.quality.resize(n);
   double v[kFieldCount] = {};
   if (!r.ascii() && l.fixed) {
-    // Fixed-size binary records: CheckCount proved n * record bytes are present.
-    const char* base = r.here();
+    // Fixed-size binary records: CheckCount proved n * record bytes are present, and
+    // records are independent, so chunks are decoded in parallel.
+    struct Copy {
+      std::size_t offset;
+      PlyType type;
+      int field;
+    };
+    std::vector<Copy> copies;
+    for (int f = 0; f < kFieldCount; ++f)
+      if (l.index[f] >= 0) copies.push_back({l.offset[f], l.type[f], f});
+    const char* body = r.here();
     const bool swap = r.swap();
-    for (std::size_t i = 0; i < n; ++i, base += l.record) {
-      for (int f = 0; f < kFieldCount; ++f)
-        if (l.index[f] >= 0) v[f] = LoadAs(base + l.offset[f], l.type[f], swap);
-      sink.Store(i, v);
-    }
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 15), [&](const tbb::blocked_range<std::size_t>& range) {
+      double values[kFieldCount] = {};
+      for (std::size_t i = range.begin(); i < range.end(); ++i) {
+        const char* base = body + i * l.record;
+        for (const Copy& c : copies) values[c.field] = LoadAs(base + c.offset, c.type, swap);
+        sink.Store(i, values);
+      }
+    });
     r.Skip(n * l.record);
     return;
   }
@@ -512,7 +527,7 @@ const PlyElement* PlyHeader::Find(const std::string& n) const {
 }
 
 PlyHeader ReadPlyHeader(const std::filesystem::path& path) {
-  const auto bytes = ReadFileBytes(path);
+  const MappedFile bytes(path);
   return ParseHeader(bytes.data(), bytes.size(), path.string());
 }
 
@@ -542,7 +557,7 @@ PlyData ParsePly(const char* data, std::size_t size, const std::string& name,
 }
 
 PlyData ReadPly(const std::filesystem::path& path, const PlyReadOptions& options) {
-  const auto bytes = ReadFileBytes(path);
+  const MappedFile bytes(path);
   return ParsePly(bytes.data(), bytes.size(), path.string(), options);
 }
 

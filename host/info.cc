@@ -24,7 +24,7 @@ json BoxJson(const BoundingBox& b) {
 }  // namespace
 
 json FileInfo(const std::filesystem::path& path, const InfoOptions& o) {
-  const auto bytes = ReadFileBytes(path);
+  const MappedFile bytes(path);
   json info = {{"file", path.string()}, {"bytes", bytes.size()}};
   PointCloud cloud;
   std::size_t triangles = 0;
