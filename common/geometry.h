@@ -60,4 +60,8 @@ struct TriangleMesh {
   void Append(const TriangleMesh& other);
 };
 
+// The point of triangle (a, b, c) nearest to p (Ericson, Real-Time Collision Detection, 5.1.5).
+Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                       const Eigen::Vector3d& c);
+
 }  // namespace sherd

@@ -31,7 +31,9 @@ struct ProjectorOptics {
 };
 
 struct CameraSensor {
-  double exposure = 1.0;       // scales irradiance; 1 maps irradiance 1 to full scale
+  // Scales irradiance (1 maps irradiance 1 to full scale). 1.5 puts the brightest clay
+  // of the built-in relics at ~75% of full scale, as an operator exposes for a scan.
+  double exposure = 1.5;
   double gamma = 1.0;          // output = linear^(1/gamma)
   double read_noise_dn = 2.0;  // Gaussian sigma, in output grey levels
   double full_well_e = 0.0;    // electrons at full scale, for shot noise; 0 = no shot noise

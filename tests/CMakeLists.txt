@@ -26,3 +26,4 @@ sherd_test(capture_test device/capture_test.cc LIBS sherd_device LABELS "integra
 sherd_test(info_test host/info_test.cc LIBS sherd_host LABELS "integration;cli")
 add_dependencies(info_test sherd)
 add_dependencies(capture_test sherd-scan)
+sherd_test(structured_light_test common/structured_light_test.cc LIBS sherd_common LABELS "integration;virtual-rig")

@@ -47,5 +47,17 @@ TEST(Geometry, AppendOffsetsIndices) {
   EXPECT_EQ(box.Size(), Eigen::Vector3d(1, 1, 0));
 }
 
+TEST(Geometry, ClosestPointOnTriangleAllRegions) {
+  const Eigen::Vector3d a(0, 0, 0), b(2, 0, 0), c(0, 2, 0);
+  auto q = [&](double x, double y, double z) { return ClosestPointOnTriangle({x, y, z}, a, b, c); };
+  EXPECT_EQ(q(0.5, 0.5, 3), Eigen::Vector3d(0.5, 0.5, 0));  // face
+  EXPECT_EQ(q(-1, -1, 1), a);                                // vertex regions
+  EXPECT_EQ(q(3, -1, 0), b);
+  EXPECT_EQ(q(-1, 3, 0), c);
+  EXPECT_EQ(q(1, -2, 0), Eigen::Vector3d(1, 0, 0));  // edge ab
+  EXPECT_EQ(q(-2, 1, 0), Eigen::Vector3d(0, 1, 0));  // edge ac
+  EXPECT_LT((q(2, 2, 0) - Eigen::Vector3d(1, 1, 0)).norm(), 1e-12);  // edge bc
+}
+
 }  // namespace
 }  // namespace sherd

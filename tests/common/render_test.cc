@@ -84,6 +84,7 @@ TEST(Render, ShadowedPixelsGetOnlyAmbient) {
   b.rig.ambient = 0.2;
   b.rig.sensor.read_noise_dn = 0;
   b.rig.sensor.bits = 16;
+  b.rig.sensor.exposure = 1.2;
   const ViewTrace tr = TraceView(b.scene, b.rig, Rigid3d::Identity());
   const auto& proj = b.rig.projector.intrinsics;
   const cv::Mat white = PreparePattern(cv::Mat(proj.height, proj.width, CV_8U, cv::Scalar(255)), b.rig.projector);
@@ -105,10 +106,10 @@ TEST(Render, ShadowedPixelsGetOnlyAmbient) {
       const bool in_shadow = t > 0 && miss < 15;
       EXPECT_EQ(tr.lit_mask.at<std::uint8_t>(y, x) == 0, in_shadow) << x << "," << y;
       if (in_shadow) {
-        EXPECT_NEAR(frame.at<std::uint16_t>(y, x), b.albedo * b.rig.ambient * 65535, 1.0);
+        EXPECT_NEAR(frame.at<std::uint16_t>(y, x), b.rig.sensor.exposure * b.albedo * b.rig.ambient * 65535, 1.0);
         ++shadowed;
       } else {
-        EXPECT_GT(frame.at<std::uint16_t>(y, x), b.albedo * (b.rig.ambient + 0.5) * 65535);
+        EXPECT_GT(frame.at<std::uint16_t>(y, x), b.rig.sensor.exposure * b.albedo * (b.rig.ambient + 0.5) * 65535);
         ++lit;
       }
     }
@@ -187,6 +188,7 @@ TEST(Render, SupersamplingMixesPixelsAtEdges) {
   VirtualRigModel rig = VirtualRigModel::Default();
   rig.camera_from_turntable = Rigid3d::Identity();
   rig.sensor.read_noise_dn = 0;
+  rig.sensor.exposure = 1;
   rig.sensor.supersampling = 4;
   Scene scene;
   Material m;

@@ -1,0 +1,163 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "common/triangulate.h"
+
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <limits>
+
+#include "common/error.h"
+
+namespace sherd {
+
+void TriangulateOptions::Check() const {
+  SHERD_CHECK_INPUT(jump_floor_mm > 0 && jump_slope > 0, "jump thresholds must be positive");
+  SHERD_CHECK_INPUT(epipolar_tolerance_px > 0, "epipolar tolerance must be positive");
+}
+
+Triangulator::Triangulator(const Calibration& cal, int camera) : cal_(cal), camera_(camera) {
+  cal.Check();
+  SHERD_CHECK_INPUT(camera >= 0 && camera < int(cal.cameras.size()), "no camera ", camera, " in the calibration");
+  const PinholeCamera& c = cal.cameras[camera].intrinsics;
+  rays_ = cv::Mat(c.height, c.width, CV_32FC3, cv::Scalar::all(std::numeric_limits<float>::quiet_NaN()));
+  tbb::parallel_for(0, c.height, [&](int y) {
+    for (int x = 0; x < c.width; ++x) {
+      Eigen::Vector3d d;
+      if (c.Unproject(Eigen::Vector2d(x, y), &d)) rays_.at<cv::Vec3f>(y, x) = cv::Vec3f(float(d.x()), float(d.y()), float(d.z()));
+    }
+  });
+  projector_from_camera_ = cal.cameras[camera].camera_from_projector.inverse();
+}
+
+bool Triangulator::DepthForColumn(int x, int y, double u, double* t_out) const {
+  const cv::Vec3f r = rays_.at<cv::Vec3f>(y, x);
+  if (std::isnan(r[0])) return false;
+  const Eigen::Vector3d d(r[0], r[1], r[2]);
+  const PinholeCamera& p = cal_.projector;
+  const Rigid3d& camera_from_projector = cal_.cameras[camera_].camera_from_projector;
+  // Closed form for the undistorted projector: the plane x_p = a z_p through its centre.
+  const double a = (u - p.cx) / p.fx;
+  const Eigen::Vector3d n = camera_from_projector.linear() * Eigen::Vector3d(1, 0, -a);
+  const Eigen::Vector3d o = camera_from_projector.translation();
+  const double den = n.dot(d);
+  if (std::abs(den) < 1e-12) return false;
+  double t = n.dot(o) / den;
+  if (!(t > 0)) return false;
+  if (p.HasDistortion()) {
+    // Newton on t for u(t) = decoded u, with a central-difference derivative.
+    auto column = [&](double depth, double* col) {
+      Eigen::Vector2d px;
+      if (!p.Project(projector_from_camera_ * (depth * d), &px)) return false;
+      *col = px.x();
+      return true;
+    };
+    for (int it = 0; it < 8; ++it) {
+      double f0, fp, fm;
+      const double h = 1e-3 * t;
+      if (!column(t, &f0) || !column(t + h, &fp) || !column(t - h, &fm)) return false;
+      const double slope = (fp - fm) / (2 * h);
+      if (!(std::abs(slope) > 1e-12)) return false;
+      const double step = (f0 - u) / slope;
+      t -= step;
+      if (!(t > 0)) return false;
+      if (std::abs(step) < 1e-9) break;
+    }
+  }
+  *t_out = t;
+  return true;
+}
+
+PointMap Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions& o) const {
+  o.Check();
+  const PinholeCamera& c = cal_.cameras[camera_].intrinsics;
+  SHERD_CHECK_INPUT(dec.width == c.width && dec.height == c.height, "decoded view is ", dec.width, "x", dec.height,
+                    " but camera ", cal_.cameras[camera_].name, " is ", c.width, "x", c.height);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  PointMap pm;
+  cv::Mat depth(c.height, c.width, CV_32F, cv::Scalar(nan));
+  const bool rows = cv::countNonZero(dec.v == dec.v) > 0;  // NaN != NaN
+  tbb::parallel_for(0, c.height, [&](int y) {
+    const float* u = dec.u.ptr<float>(y);
+    const float* v = dec.v.ptr<float>(y);
+    float* z = depth.ptr<float>(y);
+    for (int x = 0; x < c.width; ++x) {
+      if (std::isnan(u[x])) continue;
+      double t;
+      if (!DepthForColumn(x, y, u[x], &t)) continue;
+      if (rows) {
+        if (std::isnan(v[x])) continue;
+        const cv::Vec3f r = rays_.at<cv::Vec3f>(y, x);
+        Eigen::Vector2d px;
+        if (!cal_.projector.Project(projector_from_camera_ * (t * Eigen::Vector3d(r[0], r[1], r[2])), &px) ||
+            std::abs(px.y() - v[x]) > o.epipolar_tolerance_px)
+          continue;
+      }
+      z[x] = float(t);
+    }
+  });
+  // Cut depth discontinuities. A pixel with a jump to a neighbour stays only if the
+  // neighbour on its other side continues its surface: the last pixels of a front and a
+  // back surface stay, a mixed pixel between them (a jump on both sides) goes, and so
+  // does a pixel with no smooth neighbour at all.
+  cv::Mat keep(c.height, c.width, CV_8U, cv::Scalar(0));
+  const double footprint = 1.0 / c.fx;  // mm per mm of depth per pixel
+  tbb::parallel_for(0, c.height, [&](int y) {
+    auto depth_at = [&](int x, int yy) {
+      return x < 0 || yy < 0 || x >= c.width || yy >= c.height ? nan : depth.at<float>(yy, x);
+    };
+    for (int x = 0; x < c.width; ++x) {
+      const float t = depth.at<float>(y, x);
+      if (std::isnan(t)) continue;
+      const double tau = std::max(o.jump_floor_mm, o.jump_slope * t * footprint);
+      auto smooth = [&](float tn) { return !std::isnan(tn) && std::abs(tn - t) <= tau; };
+      auto jump = [&](float tn) { return !std::isnan(tn) && std::abs(tn - t) > tau; };
+      const float l = depth_at(x - 1, y), r = depth_at(x + 1, y), u = depth_at(x, y - 1), d = depth_at(x, y + 1);
+      const bool ok = (smooth(l) || smooth(r) || smooth(u) || smooth(d)) && !(jump(l) && !smooth(r)) &&
+                      !(jump(r) && !smooth(l)) && !(jump(u) && !smooth(d)) && !(jump(d) && !smooth(u));
+      keep.at<std::uint8_t>(y, x) = ok;
+    }
+  });
+  pm.points = cv::Mat(c.height, c.width, CV_32FC3, cv::Scalar::all(nan));
+  pm.index = cv::Mat(c.height, c.width, CV_32S, cv::Scalar(-1));
+  for (int y = 0; y < c.height; ++y)
+    for (int x = 0; x < c.width; ++x) {
+      if (!keep.at<std::uint8_t>(y, x)) continue;
+      const float t = depth.at<float>(y, x);
+      const cv::Vec3f r = rays_.at<cv::Vec3f>(y, x);
+      const cv::Vec3f p = r * t;
+      pm.points.at<cv::Vec3f>(y, x) = p;
+      pm.index.at<int>(y, x) = int(pm.cloud.size());
+      pm.cloud.positions.emplace_back(p[0], p[1], p[2]);
+      pm.cloud.quality.push_back(dec.modulation.at<float>(y, x));
+    }
+  if (o.normals) {
+    pm.cloud.normals.assign(pm.cloud.size(), Eigen::Vector3f::Zero());
+    auto at = [&](int x, int y, Eigen::Vector3f* p) {
+      if (x < 0 || y < 0 || x >= c.width || y >= c.height || pm.index.at<int>(y, x) < 0) return false;
+      const cv::Vec3f q = pm.points.at<cv::Vec3f>(y, x);
+      *p = Eigen::Vector3f(q[0], q[1], q[2]);
+      return true;
+    };
+    tbb::parallel_for(0, c.height, [&](int y) {
+      for (int x = 0; x < c.width; ++x) {
+        const int i = pm.index.at<int>(y, x);
+        if (i < 0) continue;
+        const Eigen::Vector3f p = pm.cloud.positions[i];
+        Eigen::Vector3f l, r, u, d;
+        const bool hl = at(x - 1, y, &l), hr = at(x + 1, y, &r), hu = at(x, y - 1, &u), hd = at(x, y + 1, &d);
+        if (!(hl || hr) || !(hu || hd)) {
+          pm.cloud.normals[i] = -p.normalized();  // no neighbours: face the camera
+          continue;
+        }
+        const Eigen::Vector3f dx = (hr ? r : p) - (hl ? l : p), dy = (hd ? d : p) - (hu ? u : p);
+        Eigen::Vector3f n = dy.cross(dx);
+        if (n.dot(p) > 0) n = -n;
+        const float len = n.norm();
+        pm.cloud.normals[i] = len > 0 ? Eigen::Vector3f(n / len) : Eigen::Vector3f(-p.normalized());
+      }
+    });
+  }
+  return pm;
+}
+
+}  // namespace sherd
