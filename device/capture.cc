@@ -23,21 +23,6 @@ void CaptureOptions::Check() const {
   SHERD_CHECK_INPUT(rig == "sim", "rig '", rig, "' is not available: only the virtual rig (--rig sim) is built yet");
 }
 
-std::vector<cv::Mat> TestPatterns(int w, int h) {
-  std::vector<cv::Mat> p;
-  p.emplace_back(h, w, CV_8U, cv::Scalar(255));
-  p.emplace_back(h, w, CV_8U, cv::Scalar(0));
-  for (int k = 0; k < 4; ++k) {
-    cv::Mat m(h, w, CV_8U);
-    for (int x = 0; x < w; ++x) {
-      const double v = 0.5 + 0.5 * std::cos(2 * std::numbers::pi * x / 32.0 - k * std::numbers::pi / 2);
-      m.col(x).setTo(cv::Scalar(std::round(255 * v)));
-    }
-    p.push_back(m);
-  }
-  return p;
-}
-
 std::vector<cv::Mat> ReadPatternFolder(const fs::path& dir, int w, int h, std::vector<std::string>* names) {
   SHERD_CHECK_INPUT(fs::is_directory(dir), dir.string(), ": not a directory of pattern images");
   std::vector<fs::path> files;
@@ -68,6 +53,7 @@ json TransformJson(const Rigid3d& t) {
 // The true surface seen by the view: a float point map, the object's points as PLY (for
 // MeshLab), and the label image.
 json WriteTruth(const fs::path& session, const ViewTrace& tr, const Rigid3d& camera_from_object, int view) {
+  fs::create_directories(session / "truth");
   const std::string stem = Cat("truth/", std::string(3 - std::min<std::size_t>(3, std::to_string(view).size()), '0'), view);
   cv::Mat map32;
   tr.points.convertTo(map32, CV_32FC3);
@@ -116,44 +102,70 @@ json CaptureView(const CaptureOptions& o) {
   auto world = sim::WorldOf(ctx, params);
 
   const ProjectorInfo pinfo = projector->Info();
+  const bool ours = o.patterns_dir.empty();
+  const bool save_raw = o.save_raw || !ours;
   std::vector<std::string> names;
-  std::vector<cv::Mat> patterns = o.patterns_dir.empty() ? TestPatterns(pinfo.width, pinfo.height)
-                                                         : ReadPatternFolder(o.patterns_dir, pinfo.width, pinfo.height, &names);
-  json manifest = {{"format", "sherd-patterns/1"},
-                   {"kind", o.patterns_dir.empty() ? "test" : "png-sequence"},
-                   {"width", pinfo.width}, {"height", pinfo.height}, {"count", patterns.size()}};
-  if (!names.empty()) manifest["source_files"] = names;
-  else manifest["order"] = {"white", "black", "sine-32px-phase-0", "sine-32px-phase-90", "sine-32px-phase-180", "sine-32px-phase-270"};
+  PatternSet set;
+  std::vector<cv::Mat> patterns;
+  if (ours) {
+    PatternOptions po = o.patterns;
+    po.width = pinfo.width;
+    po.height = pinfo.height;
+    set = MakePatternSet(po);
+    patterns = RenderPatterns(set);
+  } else {
+    patterns = ReadPatternFolder(o.patterns_dir, pinfo.width, pinfo.height, &names);
+  }
+  const int bits = world->rig().sensor.bits;
 
-  fs::create_directories(o.out / "raw" / "000");
-  fs::create_directories(o.out / "truth");
   fs::create_directories(o.out / "views");
+  if (save_raw) fs::create_directories(o.out / "raw" / "000");
   const Calibration cal = world->rig().TrueCalibration();
   WriteCalibration(o.out / "calibration.json", cal);
 
   turntable->Home(std::chrono::seconds(60));
   turntable->MoveTo(o.angle_deg * std::numbers::pi / 180);
   projector->Upload(patterns);
-  CameraConfig cc;
-  camera->Configure(cc);
+  camera->Configure(CameraConfig{});
   camera->Start();
   projector->StartSequence({});
-  json frames = json::array();
+  std::vector<cv::Mat> frames;
+  std::vector<std::string> files;
+  json frame_log = json::array();
   for (std::size_t k = 0; k < patterns.size(); ++k) {
     CameraFrame f = camera->Capture(std::chrono::milliseconds(1000));
     if (f.pattern_index != static_cast<int>(k))
       throw DeviceFault("camera " + camera->Id(), FaultKind::kDroppedFrame,
-                        Cat("frame ", f.sequence, " shows pattern ", f.pattern_index, ", expected ", k));
-    const std::string file = Cat("raw/000/", k < 10 ? "0" : "", k, ".png");
-    WriteImage(o.out / file, f.image);
-    frames.push_back({{"file", file}, {"pattern", k}, {"timestamp_ns", f.timestamp_ns}, {"sequence", f.sequence}});
+                        Cat("view 0: frame ", f.sequence, " shows pattern ", f.pattern_index, ", expected ", k));
+    const std::string file = Cat(k < 10 ? "0" : "", k, ".png");
+    if (save_raw) WriteImage(o.out / "raw" / "000" / file, f.image);
+    files.push_back(file);
+    frame_log.push_back({{"file", file}, {"pattern", k}, {"timestamp_ns", f.timestamp_ns}, {"sequence", f.sequence}});
+    frames.push_back(std::move(f.image));
     if (o.progress) o.progress(static_cast<int>(k + 1), static_cast<int>(patterns.size()));
   }
   camera->Stop();
   projector->Stop();
-  manifest["frames"] = frames;
-  manifest["bits"] = world->rig().sensor.bits;
-  WriteFileAtomically(o.out / "raw" / "000" / "patterns.json", manifest.dump(2) + "\n");
+  if (save_raw) {
+    json manifest = ours ? RawManifest(set, bits, files)
+                         : json{{"format", "sherd-patterns/1"}, {"kind", "png-sequence"}, {"width", pinfo.width},
+                                {"height", pinfo.height}, {"bits", bits}, {"source_files", names}, {"frames", files}};
+    manifest["capture"] = frame_log;
+    WriteFileAtomically(o.out / "raw" / "000" / "patterns.json", manifest.dump(2) + "\n");
+  }
+
+  const double angle_deg = turntable->Status().angle_rad * 180 / std::numbers::pi;
+  json view = {{"index", 0}, {"angle_deg", angle_deg}, {"camera", camera->Id()}, {"file", nullptr}, {"points", 0},
+               {"status", "raw"}};
+  if (save_raw) view["raw"] = "raw/000";
+  if (ours) {
+    const ViewResult r = ProcessView(set, frames, bits, Triangulator(cal), o.processing);
+    WriteViewCloud(o.out / "views" / "000.ply", r.map.cloud);
+    view["file"] = "views/000.ply";
+    view["points"] = r.map.cloud.size();
+    view["status"] = "decoded";
+    view["decode"] = {{"noise_dn", r.decoded.noise}, {"decoded_pixels", r.decoded.Valid()}};
+  }
 
   const Rigid3d camera_from_object = world->CameraFromObject();
   json truth_view = WriteTruth(o.out, world->Trace(), camera_from_object, 0);
@@ -165,15 +177,12 @@ json CaptureView(const CaptureOptions& o) {
     WritePly(o.out / "truth" / "object.ply", *world->scene().mesh);
     ground_truth["mesh"] = "truth/object.ply";
   }
-  const double angle_deg = turntable->Status().angle_rad * 180 / std::numbers::pi;
   json session = {
       {"format", "sherd-session/1"},
       {"rig", {{"backend", o.rig}, {"camera", camera->Id()}, {"projector", projector->Id()},
                {"turntable", turntable->Id()}, {"params", params}}},
-      {"patterns", {{"manifest", "raw/000/patterns.json"}, {"kind", manifest["kind"]}, {"count", patterns.size()}}},
-      // No decoder yet: the view holds raw images only, so no cloud file.
-      {"views", {{{"index", 0}, {"angle_deg", angle_deg}, {"camera", camera->Id()}, {"file", nullptr},
-                  {"raw", "raw/000"}, {"points", 0}, {"status", "raw"}}}},
+      {"patterns", ours ? set.Manifest() : json{{"kind", "png-sequence"}, {"count", patterns.size()}}},
+      {"views", {view}},
       {"status", "complete"},
       {"ground_truth", ground_truth}};
   WriteFileAtomically(o.out / "session.json", session.dump(2) + "\n");

@@ -11,6 +11,9 @@
 
 #include <opencv2/core.hpp>
 
+#include "common/patterns.h"
+#include "common/view_pipeline.h"
+
 namespace sherd {
 
 struct CaptureOptions {
@@ -18,15 +21,16 @@ struct CaptureOptions {
   std::string object = "builtin:amphora";
   std::filesystem::path out;
   double angle_deg = 0;
-  std::filesystem::path patterns_dir;  // PNG sequence shown in name order; empty = test patterns
+  // PNG sequence shown in name order instead of Sherd's patterns: captured raw, not decoded.
+  std::filesystem::path patterns_dir;
+  bool save_raw = false;               // keep the raw frames (always with patterns_dir)
+  PatternOptions patterns;             // size is taken from the projector
   nlohmann::json rig_params;           // backend parameters (the sim world's config)
+  ViewOptions processing;
   std::function<void(int done, int total)> progress;
   void Check() const;
 };
 
-// The test sequence used until structured-light patterns exist: white, black, and four
-// phase-shifted vertical sinusoids (period 32 projector pixels).
-std::vector<cv::Mat> TestPatterns(int width, int height);
 // Reads a folder of PNG patterns in name order; throws InputError naming the file at fault.
 std::vector<cv::Mat> ReadPatternFolder(const std::filesystem::path& dir, int width, int height,
                                        std::vector<std::string>* names);

@@ -45,6 +45,11 @@ int Run(int argc, char** argv) {
   capture->add_option("--angle-deg", co.angle_deg, "platter angle of the view")->capture_default_str();
   capture->add_option("--patterns", patterns, "folder of PNG patterns to project, in name order");
   capture->add_option("--rig-config", params_file, "JSON file of virtual-rig parameters");
+  capture->add_flag("--save-raw", co.save_raw, "keep the raw pattern images (raw/000/*.png)");
+  capture->add_option("--phase-steps", co.patterns.phase_steps, "phase-shift steps (>= 4)")->capture_default_str();
+  capture->add_option("--phase-period", co.patterns.phase_period_px, "phase-shift period, projector pixels")
+      ->capture_default_str();
+  capture->add_flag("--rows", co.patterns.rows, "also code projector rows (epipolar check)");
 
   try {
     app.parse(argc, argv);
@@ -86,7 +91,8 @@ int Run(int argc, char** argv) {
     const auto session = sherd::CaptureView(co);
     bar.Finish();
     if (!quiet)
-      std::cerr << "wrote " << out << ": " << session["patterns"]["count"] << " frames, ground truth with "
+      std::cerr << "wrote " << out << ": view 0 " << session["views"][0]["status"].get<std::string>() << ", "
+                << session["views"][0]["points"] << " points; ground truth of "
                 << session["ground_truth"]["views"][0]["object_pixels"] << " object pixels\n";
     return 0;
   }

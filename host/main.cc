@@ -6,6 +6,7 @@
 
 #include "common/error.h"
 #include "common/main_guard.h"
+#include "host/decode.h"
 #include "host/info.h"
 
 namespace {
@@ -25,6 +26,14 @@ int Run(int argc, char** argv) {
   info->add_flag("--json", as_json, "print JSON instead of text");
   info->add_flag("--drop-nonfinite", io.drop_nonfinite, "drop points with NaN or infinite values instead of failing");
 
+  auto* decode = app.add_subcommand("decode", "decode a raw capture folder (raw/NNN of a session) into a partial cloud");
+  std::string raw_dir, calibration, out;
+  int camera = 0;
+  decode->add_option("RAW_DIR", raw_dir, "folder with patterns.json and the frames")->required()->check(CLI::ExistingDirectory);
+  decode->add_option("--calibration", calibration, "calibration.json of the rig")->required()->check(CLI::ExistingFile);
+  decode->add_option("--out", out, "PLY file to write")->required();
+  decode->add_option("--camera", camera, "camera index in the calibration")->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -36,6 +45,13 @@ int Run(int argc, char** argv) {
       const auto j = sherd::FileInfo(f, io);
       std::cout << (as_json ? j.dump(2) + "\n" : sherd::FormatInfo(j));
     }
+    return 0;
+  }
+  if (*decode) {
+    const auto r = sherd::DecodeRawFolder(raw_dir, calibration, out, camera);
+    if (!quiet)
+      std::cerr << "wrote " << out << ": " << r["points"] << " points (camera noise " << r["noise_dn"].get<double>()
+                << " grey levels)\n";
     return 0;
   }
   return 2;

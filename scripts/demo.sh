@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
 # The main job on the virtual rig, from a fresh Debian 12 machine: install, build, and
-# capture a view of the built-in amphora (raw pattern images, calibration and the true
-# point map) into demo/session.
+# capture a view of the built-in amphora into demo/session: the raw pattern images, the
+# decoded partial cloud, the calibration and the true point map.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -13,6 +13,7 @@ cmake --build --preset release --target sherd-scan sherd
 out=demo/session
 rm -rf "$out"
 mkdir -p demo
-./build/release/device/sherd-scan capture --rig sim --object builtin:amphora --out "$out"
-./build/release/host/sherd info "$out/truth/000.ply"
-echo "session written to $out: raw/000/*.png (pattern images), truth/ (true point map), calibration.json"
+./build/release/device/sherd-scan capture --rig sim --object builtin:amphora --save-raw --out "$out"
+./build/release/host/sherd info "$out/views/000.ply"
+echo "session written to $out: views/000.ply (the decoded cloud), raw/000/*.png (pattern images),"
+echo "truth/ (true point map and mesh), calibration.json"

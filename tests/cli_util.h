@@ -1,11 +1,13 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
-// Runs a command line and captures its exit status and output, for CLI tests.
+// Helpers for tests: running a command line, scratch folders.
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 
 namespace sherd::testing {
@@ -25,6 +27,12 @@ inline CommandResult RunCommand(const std::string& command) {
   const int raw = ::pclose(pipe);
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
   return r;
+}
+
+// A scratch folder of this process: CTest runs the tests of one program as separate
+// processes, in parallel, so fixed names would collide.
+inline std::filesystem::path ScratchDir(const std::string& name) {
+  return std::filesystem::temp_directory_path() / (name + "." + std::to_string(::getpid()));
 }
 
 }  // namespace sherd::testing

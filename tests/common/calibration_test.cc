@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../cli_util.h"
+
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -67,7 +69,7 @@ TEST(Calibration, ErrorsNameTheKey) {
 }
 
 TEST(Calibration, ImportsOpenCvYaml) {
-  const auto dir = std::filesystem::temp_directory_path() / "sherd_cal_test";
+  const auto dir = sherd::testing::ScratchDir("sherd_cal_test");
   std::filesystem::create_directories(dir);
   const auto file = dir / "cam.yml";
   {

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../cli_util.h"
+
 #include <filesystem>
 
 #include "common/error.h"
@@ -52,7 +54,7 @@ TEST(Obj, ErrorsNameTheLine) {
 TEST(Obj, WriteReadRoundTripAndDispatch) {
   TriangleMesh m = Parse("v 0 0 0\nv 10 0 0\nv 0 10 0\nv 0 0 10\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n");
   m.ComputeVertexNormals();
-  const auto dir = std::filesystem::temp_directory_path() / "sherd_obj_test";
+  const auto dir = sherd::testing::ScratchDir("sherd_obj_test");
   std::filesystem::create_directories(dir);
   WriteObj(dir / "t.obj", m);
   const TriangleMesh back = ReadMesh(dir / "t.obj");  // chosen by content: OBJ

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../cli_util.h"
+
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -90,7 +92,7 @@ std::vector<RoundTripCase> AllCases() {
 INSTANTIATE_TEST_SUITE_P(AllLayouts, PlyRoundTrip, ::testing::ValuesIn(AllCases()));
 
 TEST(Ply, WritesAtomicallyToDisk) {
-  const fs::path dir = fs::temp_directory_path() / "sherd_ply_test";
+  const fs::path dir = sherd::testing::ScratchDir("sherd_ply_test");
   fs::create_directories(dir);
   const fs::path f = dir / "cloud.ply";
   WritePly(f, SampleCloud(true, true, true));

@@ -23,7 +23,7 @@ using sherd::testing::RunCommand;
 class Capture : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("sherd_capture_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    dir_ = sherd::testing::ScratchDir("sherd_capture_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -40,6 +40,7 @@ TEST_F(Capture, WritesASessionWithGroundTruth) {
   o.object = "builtin:sphere";
   o.out = dir_ / "s";
   o.angle_deg = 30;
+  o.save_raw = true;
   const json s = CaptureView(o);
   const json disk = ReadJson(o.out / "session.json");
   EXPECT_EQ(disk, s);
@@ -51,11 +52,12 @@ TEST_F(Capture, WritesASessionWithGroundTruth) {
   // The calibration is the rig's true one and reads back.
   const Calibration cal = ReadCalibration(o.out / "calibration.json");
   EXPECT_EQ(cal.cameras[0].intrinsics.width, 1280);
-  // Raw frames: one per test pattern, camera-sized, listed in the manifest.
+  // Raw frames: one per pattern, camera-sized, listed in the manifest.
   const json manifest = ReadJson(o.out / "raw/000/patterns.json");
-  ASSERT_EQ(manifest["frames"].size(), 6u);
+  ASSERT_EQ(manifest["frames"].size(), 38u);
+  EXPECT_EQ(manifest["bits"], 8);
   for (const auto& f : manifest["frames"]) {
-    const cv::Mat img = ReadImage(o.out / f["file"].get<std::string>());
+    const cv::Mat img = ReadImage(o.out / "raw/000" / f.get<std::string>());
     EXPECT_EQ(img.cols, 1280);
     EXPECT_EQ(img.rows, 1024);
   }
@@ -73,6 +75,25 @@ TEST_F(Capture, WritesASessionWithGroundTruth) {
   EXPECT_LT(worst, 1e-3);  // float storage at 400 mm
   const cv::Mat map = ReadImage(o.out / gt["pointmap_file"].get<std::string>());
   EXPECT_EQ(map.type(), CV_32FC3);
+  // The decoded view: its points on the sphere lie on it, the rest on the platter.
+  EXPECT_EQ(v["status"], "decoded");
+  const PlyData view = ReadPly(o.out / v["file"].get<std::string>());
+  EXPECT_EQ(view.cloud.size(), v["points"].get<std::size_t>());
+  ASSERT_TRUE(view.cloud.HasNormals());
+  long on_sphere = 0;
+  double sum2 = 0;
+  for (const auto& p : view.cloud.positions) {
+    const Eigen::Vector3d q = object_from_camera * p.cast<double>();
+    if (q.z() < 1) {
+      EXPECT_LT(std::abs(q.z()), 0.6);  // the platter
+      continue;
+    }
+    const double e = (q - Eigen::Vector3d(0, 0, 40)).norm() - 40;
+    sum2 += e * e;
+    ++on_sphere;
+  }
+  EXPECT_GT(on_sphere, 0.9 * truth.cloud.size());
+  EXPECT_LT(std::sqrt(sum2 / on_sphere), 0.05);
   // No temporary files are left behind.
   for (const auto& e : fs::recursive_directory_iterator(o.out))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
@@ -96,6 +117,7 @@ TEST_F(Capture, ProjectsAFolderOfPngPatterns) {
   o.patterns_dir = dir_ / "pat";
   const json s = CaptureView(o);
   EXPECT_EQ(s["patterns"]["count"], 3);
+  EXPECT_EQ(s["views"][0]["status"], "raw");  // a foreign sequence is kept raw, not decoded
   const cv::Mat dark = ReadImage(o.out / "raw/000/00.png"), bright = ReadImage(o.out / "raw/000/02.png");
   EXPECT_GT(cv::mean(bright)[0], cv::mean(dark)[0] + 20);
   // A pattern of the wrong size is named.

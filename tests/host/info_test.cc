@@ -23,7 +23,7 @@ const fs::path kFixtures = SHERD_FIXTURES;
 class Info : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / "sherd_info_test";
+    dir_ = sherd::testing::ScratchDir("sherd_info_test");
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
