@@ -8,7 +8,6 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
-#include <optional>
 
 #include "common/error.h"
 
@@ -67,23 +66,26 @@ void LoadFrameRow(const cv::Mat& m, int y, float* out) {
   }
 }
 
-// What pass 1 keeps per pixel of one axis.
-struct AxisStats {
-  cv::Mat code;      // CV_32S Gray code bits
-  cv::Mat d;         // CV_32FC3 the three smallest |frame - inverse|, ascending
-  cv::Mat dbits;     // CV_8UC3 their bits
-  cv::Mat c, s;      // CV_32F first Fourier coefficient
-  cv::Mat resvar;    // CV_32F residual variance per sample after the fitted harmonics
-  cv::Mat saturated; // CV_8U a phase frame at full scale
-  explicit AxisStats(cv::Size sz)
-      : code(sz, CV_32S), d(sz, CV_32FC3), dbits(sz, CV_8UC3), c(sz, CV_32F), s(sz, CV_32F), resvar(sz, CV_32F),
-        saturated(sz, CV_8U) {}
-};
+// atan2 to ~2e-6 rad (1e-6 of a period at the default 8 px: far below the noise) at a
+// fraction of libm's cost: octant reduction and an odd minimax polynomial on [0, 1].
+inline double FastAtan2(double y, double x) {
+  const double ax = std::abs(x), ay = std::abs(y);
+  const double mx = std::max(ax, ay), mn = std::min(ax, ay);
+  if (mx == 0) return 0;
+  const double a = mn / mx, s = a * a;
+  double r = ((((-0.0117212 * s + 0.05265332) * s - 0.11643287) * s + 0.19354346) * s - 0.33262347) * s + 0.99997726;
+  r *= a;
+  if (ay > ax) r = std::numbers::pi / 2 - r;
+  if (x < 0) r = std::numbers::pi - r;
+  return y < 0 ? -r : r;
+}
 
 struct Scratch {
-  std::vector<float> a, b, sum, sum2;
+  std::vector<float> a, b, c, s, maxv, sum, sum2, d1, d2, d3;
+  std::vector<std::uint32_t> code;
   std::vector<float> ck[kHarmonics], sk[kHarmonics];
-  explicit Scratch(int w) : a(w), b(w), sum(w), sum2(w) {
+  explicit Scratch(int w)
+      : a(w), b(w), c(w), s(w), maxv(w), sum(w), sum2(w), d1(w), d2(w), d3(w), code(w) {
     for (int k = 0; k < kHarmonics; ++k) {
       ck[k].resize(w);
       sk[k].resize(w);
@@ -91,169 +93,190 @@ struct Scratch {
   }
 };
 
-// Pass 1 for one row: read each frame of the axis once.
-void AccumulateRow(const AxisFrames& af, int N, const std::vector<cv::Mat>& frames, int y, float max_level, Scratch& r,
-                   AxisStats& st) {
-  const int W = frames[0].cols;
-  std::int32_t* code = st.code.ptr<std::int32_t>(y);
-  cv::Vec3f* dm = st.d.ptr<cv::Vec3f>(y);
-  cv::Vec3b* db = st.dbits.ptr<cv::Vec3b>(y);
-  std::uint8_t* sat = st.saturated.ptr<std::uint8_t>(y);
-  const float inf = std::numeric_limits<float>::infinity();
+// One Gray bit into a row: the three smallest |frame - inverse| by a min/max network
+// on keys |d| * 16 + bit. Frames hold integers, so the keys are exact floats that carry
+// their bit along, and the loop has no branches and vectorises.
+void GrayStep(int W, const float* __restrict pa, const float* __restrict pb, float* __restrict d1,
+              float* __restrict d2, float* __restrict d3, std::uint32_t* __restrict code, std::size_t bit) {
+  const float fb = float(bit);
+  const std::uint32_t mask = 1u << bit;
   for (int x = 0; x < W; ++x) {
-    code[x] = 0;
-    dm[x] = cv::Vec3f(inf, inf, inf);
-    db[x] = cv::Vec3b(0, 0, 0);
-    sat[x] = 0;
-  }
-  for (std::size_t bit = 0; bit < af.gray.size(); ++bit) {
-    LoadFrameRow(frames[af.gray[bit].first], y, r.a.data());
-    LoadFrameRow(frames[af.gray[bit].second], y, r.b.data());
-    for (int x = 0; x < W; ++x) {
-      const float d = r.a[x] - r.b[x], ad = std::abs(d);
-      code[x] |= std::int32_t(d > 0) << bit;
-      if (ad < dm[x][2]) {  // insert into the three smallest
-        int k = 2;
-        while (k > 0 && ad < dm[x][k - 1]) {
-          dm[x][k] = dm[x][k - 1];
-          db[x][k] = db[x][k - 1];
-          --k;
-        }
-        dm[x][k] = ad;
-        db[x][k] = std::uint8_t(bit);
-      }
-    }
-  }
-  std::fill(r.sum.begin(), r.sum.end(), 0.f);
-  std::fill(r.sum2.begin(), r.sum2.end(), 0.f);
-  for (int k = 0; k < af.harmonics; ++k) {
-    std::fill(r.ck[k].begin(), r.ck[k].end(), 0.f);
-    std::fill(r.sk[k].begin(), r.sk[k].end(), 0.f);
-  }
-  for (int n = 0; n < N; ++n) {
-    LoadFrameRow(frames[af.phase[n]], y, r.a.data());
-    for (int x = 0; x < W; ++x) {
-      r.sum[x] += r.a[x];
-      r.sum2[x] += r.a[x] * r.a[x];
-      sat[x] |= r.a[x] >= max_level;
-    }
-    for (int k = 0; k < af.harmonics; ++k) {
-      const float cn = af.cos_kn[k * N + n], sn = af.sin_kn[k * N + n];
-      float* ck = r.ck[k].data();
-      float* sk = r.sk[k].data();
-      for (int x = 0; x < W; ++x) {
-        ck[x] += r.a[x] * cn;
-        sk[x] += r.a[x] * sn;
-      }
-    }
-  }
-  float* c = st.c.ptr<float>(y);
-  float* s = st.s.ptr<float>(y);
-  float* rv = st.resvar.ptr<float>(y);
-  const int dof = N - 2 * af.harmonics - 1;
-  for (int x = 0; x < W; ++x) {
-    c[x] = r.ck[0][x];
-    s[x] = r.sk[0][x];
-    // The fit is orthogonal: sum I^2 = N A^2 + (2/N) sum_k |F_k|^2 + residual.
-    double fitted = double(r.sum[x]) * r.sum[x] / N;
-    for (int k = 0; k < af.harmonics; ++k) fitted += 2.0 / N * (double(r.ck[k][x]) * r.ck[k][x] + double(r.sk[k][x]) * r.sk[k][x]);
-    rv[x] = float(std::max(0.0, (r.sum2[x] - fitted) / dof));
+    const float d = pa[x] - pb[x], key = std::abs(d) * 16 + fb;
+    code[x] += d > 0 ? mask : 0u;
+    const float v1 = d1[x], v2 = d2[x], v3 = d3[x];
+    d3[x] = std::min(v3, std::max(v2, key));
+    d2[x] = std::min(v2, std::max(v1, key));
+    d1[x] = std::min(v1, key);
   }
 }
 
-// Pooled noise of the view: the median residual variance of well-lit pixels, corrected
-// for the median of a chi-square with `dof` degrees of freedom.
-double EstimateNoise(const AxisStats& st, const cv::Mat& contrast, float floor, int dof) {
+// Gray bits of one row: the code and the keys of the three least certain bits.
+void GrayRow(const AxisFrames& af, const std::vector<cv::Mat>& frames, int y, Scratch& r) {
+  const int W = frames[0].cols;
+  const float inf = std::numeric_limits<float>::infinity();
+  std::fill(r.code.begin(), r.code.end(), 0u);
+  std::fill(r.d1.begin(), r.d1.end(), inf);
+  std::fill(r.d2.begin(), r.d2.end(), inf);
+  std::fill(r.d3.begin(), r.d3.end(), inf);
+  float* __restrict d1 = r.d1.data();
+  float* __restrict d2 = r.d2.data();
+  float* __restrict d3 = r.d3.data();
+  std::uint32_t* __restrict code = r.code.data();
+  for (std::size_t bit = 0; bit < af.gray.size(); ++bit) {
+    LoadFrameRow(frames[af.gray[bit].first], y, r.a.data());
+    LoadFrameRow(frames[af.gray[bit].second], y, r.b.data());
+    GrayStep(W, r.a.data(), r.b.data(), d1, d2, d3, code, bit);
+  }
+}
+
+// The fundamental of the phase samples of one row, and the largest sample.
+void PhaseRow(const AxisFrames& af, int N, const std::vector<cv::Mat>& frames, int y, Scratch& r) {
+  const int W = frames[0].cols;
+  std::fill(r.c.begin(), r.c.end(), 0.f);
+  std::fill(r.s.begin(), r.s.end(), 0.f);
+  std::fill(r.maxv.begin(), r.maxv.end(), 0.f);
+  for (int n = 0; n < N; ++n) {
+    LoadFrameRow(frames[af.phase[n]], y, r.a.data());
+    const float cn = af.cos_kn[n], sn = af.sin_kn[n];
+    float* c = r.c.data();
+    float* s = r.s.data();
+    float* m = r.maxv.data();
+    const float* a = r.a.data();
+    for (int x = 0; x < W; ++x) {
+      c[x] += a[x] * cn;
+      s[x] += a[x] * sn;
+      m[x] = std::max(m[x], a[x]);
+    }
+  }
+}
+
+// The camera's noise, from a sample of rows: the residual of each pixel's phase samples
+// after fitting `harmonics` harmonics (the projector's response bends the sinusoid), pooled
+// as the median over well-lit pixels and corrected for the median of a chi-square.
+double EstimateNoise(const AxisFrames& af, int N, const std::vector<cv::Mat>& frames, const cv::Mat& white,
+                     const cv::Mat& black, float floor, float max_level) {
+  const int W = frames[0].cols, step = 8;
+  const int dof = N - 2 * af.harmonics - 1;
   std::vector<float> v;
-  for (int y = 0; y < contrast.rows; y += 2)
-    for (int x = 0; x < contrast.cols; x += 2)
-      if (contrast.at<float>(y, x) >= floor && !st.saturated.at<std::uint8_t>(y, x)) v.push_back(st.resvar.at<float>(y, x));
+  Scratch r(W);
+  std::vector<float> wv(W), kv(W);
+  for (int y = step / 2; y < frames[0].rows; y += step) {
+    std::fill(r.sum.begin(), r.sum.end(), 0.f);
+    std::fill(r.sum2.begin(), r.sum2.end(), 0.f);
+    std::fill(r.maxv.begin(), r.maxv.end(), 0.f);
+    for (int k = 0; k < af.harmonics; ++k) {
+      std::fill(r.ck[k].begin(), r.ck[k].end(), 0.f);
+      std::fill(r.sk[k].begin(), r.sk[k].end(), 0.f);
+    }
+    for (int n = 0; n < N; ++n) {
+      LoadFrameRow(frames[af.phase[n]], y, r.a.data());
+      for (int x = 0; x < W; ++x) {
+        r.sum[x] += r.a[x];
+        r.sum2[x] += r.a[x] * r.a[x];
+        r.maxv[x] = std::max(r.maxv[x], r.a[x]);
+      }
+      for (int k = 0; k < af.harmonics; ++k) {
+        const float cn = af.cos_kn[k * N + n], sn = af.sin_kn[k * N + n];
+        for (int x = 0; x < W; ++x) {
+          r.ck[k][x] += r.a[x] * cn;
+          r.sk[k][x] += r.a[x] * sn;
+        }
+      }
+    }
+    LoadFrameRow(white, y, wv.data());
+    LoadFrameRow(black, y, kv.data());
+    for (int x = 0; x < W; ++x) {
+      if (wv[x] - kv[x] < floor || r.maxv[x] >= max_level) continue;
+      // The fit is orthogonal: sum I^2 = N A^2 + (2/N) sum_k |F_k|^2 + residual.
+      double fitted = double(r.sum[x]) * r.sum[x] / N;
+      for (int k = 0; k < af.harmonics; ++k)
+        fitted += 2.0 / N * (double(r.ck[k][x]) * r.ck[k][x] + double(r.sk[k][x]) * r.sk[k][x]);
+      v.push_back(float(std::max(0.0, (r.sum2[x] - fitted) / dof)));
+    }
+  }
   if (v.size() < 100) return 0;
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
   const double nu = dof, median_ratio = std::pow(1 - 2 / (9 * nu), 3);
   return std::sqrt(v[v.size() / 2] / median_ratio);
 }
 
-// Pass 2 for one axis: thresholds, Gray to binary, unwrapping.
-void Resolve(const PatternSet& set, const AxisFrames& af, const AxisStats& st, double noise,
-             double scale, const DecodeOptions& o, int extent, cv::Mat& out, cv::Mat* modulation, cv::Mat* sigma_px,
-             cv::Mat& flags) {
+// One row of one axis: thresholds, the Gray reading the phase agrees with, unwrapping.
+void ResolveRow(const PatternSet& set, const Scratch& r, const float* contrast, double noise, double scale,
+                float max_level, const DecodeOptions& o, int extent, float* out, float* modulation, float* sigma_px,
+                std::uint8_t* flags, int W) {
   const int N = set.options.phase_steps;
   const double P = set.options.phase_period_px;
   const int cell = 1 << set.options.gray_cell_log2;
-  const int dof = N - 2 * af.harmonics - 1;
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  tbb::parallel_for(0, out.rows, [&](int y) {
-    for (int x = 0; x < out.cols; ++x) {
-      std::uint8_t& f = flags.at<std::uint8_t>(y, x);
-      float& result = out.at<float>(y, x);
-      result = nan;
-      if (f & kDecodeShadow) continue;
-      const double c = st.c.at<float>(y, x), s = st.s.at<float>(y, x);
-      const double B = 2.0 / N * std::hypot(c, s);
-      // This pixel's noise: its own residual, shrunk toward the view's (a few dof each).
-      const double sigma = std::sqrt((dof * st.resvar.at<float>(y, x) + 2 * dof * noise * noise) / (3 * dof));
-      const double sig_u = B > 0 ? P / (2 * std::numbers::pi) * std::sqrt(2.0 / N) * sigma / B : 1e9;
-      if (modulation) modulation->at<float>(y, x) = float(B / scale);
-      if (sigma_px) sigma_px->at<float>(y, x) = float(sig_u);
-      std::uint8_t bad = 0;
-      if (st.saturated.at<std::uint8_t>(y, x)) bad |= kDecodeSaturated;
-      if (B < o.min_modulation * scale || sig_u > o.max_sigma_px) bad |= kDecodeLowModulation;
-      const double sigma_d = std::sqrt(2.0) * sigma, certain = o.bit_sigmas * sigma_d;
-      const cv::Vec3f dm = st.d.at<cv::Vec3f>(y, x);
-      const cv::Vec3b db = st.dbits.at<cv::Vec3b>(y, x);
-      if (dm[2] < certain) bad |= kDecodeAmbiguous;  // three or more uncertain bits
-      if (bad) {
-        f |= bad;
-        continue;
-      }
-      // The Gray code read as is, or with one or both of its two least certain bits
-      // flipped; the phase picks the reading it agrees with. A flip costs
-      // (|d| / sigma_d)^2, the log-likelihood of the sign being wrong.
-      double u_wrapped = std::atan2(s, c) / (2 * std::numbers::pi) * P;
-      if (u_wrapped < 0) u_wrapped += P;
-      const std::uint32_t code = std::uint32_t(st.code.at<std::int32_t>(y, x));
-      double best_u = 0, best_cost = 1e300, rival_cost = 1e300;
-      const int n_uncertain = (dm[0] < certain) + (dm[1] < certain);
-      for (int flips = 0; flips < (1 << n_uncertain); ++flips) {
-        std::uint32_t q = code;
-        double cost = 0;
-        for (int k = 0; k < n_uncertain; ++k)
-          if (flips & (1 << k)) {
-            q ^= 1u << db[k];
-            cost += (dm[k] / sigma_d) * (dm[k] / sigma_d);
-          }
-        for (std::uint32_t shift = 1; shift < 32; shift <<= 1) q ^= q >> shift;  // Gray to binary
-        const double u_gray = double(q) * cell + (cell - 1) * 0.5;
-        const double u = u_wrapped + P * std::round((u_gray - u_wrapped) / P);
-        // Within the cell, or one cell beyond it where a stripe edge blurred a bit.
-        if (std::abs(u - u_gray) > 1.5 * cell + 0.5) continue;
-        if (cost < best_cost) {
-          if (std::abs(u - best_u) > 1) rival_cost = best_cost;
-          best_cost = cost;
-          best_u = u;
-        } else if (std::abs(u - best_u) > 1) {
-          rival_cost = std::min(rival_cost, cost);
-        }
-      }
-      // No reading agrees with the phase, or two different ones nearly equally well.
-      if (best_cost > 1e299 || rival_cost - best_cost < 2 * o.bit_sigmas) {
-        f |= kDecodeAmbiguous;
-        continue;
-      }
-      const double u = best_u;
-      if (!(u >= -0.5 && u <= extent - 0.5)) {
-        f |= kDecodeOutside;
-        continue;
-      }
-      result = float(u);
+  const double sigma_d = std::sqrt(2.0) * noise, certain = o.bit_sigmas * sigma_d;
+  const double sig_u_scale = P / (2 * std::numbers::pi) * std::sqrt(2.0 / N) * noise;
+  const double min_mod = o.min_modulation * scale, min_contrast = o.min_contrast * scale;
+  for (int x = 0; x < W; ++x) {
+    out[x] = nan;
+    if (contrast[x] < min_contrast) {
+      flags[x] |= kDecodeShadow;
+      continue;
     }
-  });
+    const double c = r.c[x], s = r.s[x];
+    const double B = 2.0 / N * std::sqrt(c * c + s * s);
+    const double sig_u = B > 0 ? sig_u_scale / B : 1e9;
+    if (modulation) modulation[x] = float(B / scale);
+    if (sigma_px) sigma_px[x] = float(sig_u);
+    std::uint8_t bad = 0;
+    if (r.maxv[x] >= max_level) bad |= kDecodeSaturated;
+    if (B < min_mod || sig_u > o.max_sigma_px) bad |= kDecodeLowModulation;
+    if (std::floor(r.d3[x] / 16) < certain) bad |= kDecodeAmbiguous;  // three or more uncertain bits
+    if (bad) {
+      flags[x] |= bad;
+      continue;
+    }
+    // The Gray code read as is, or with one or both of its two least certain bits
+    // flipped; the phase picks the reading it agrees with. A flip costs (|d| / sigma_d)^2,
+    // the log-likelihood of that bit's sign being wrong.
+    double u_wrapped = FastAtan2(s, c) / (2 * std::numbers::pi) * P;
+    if (u_wrapped < 0) u_wrapped += P;
+    const float dm[2] = {std::floor(r.d1[x] / 16), std::floor(r.d2[x] / 16)};
+    const int db[2] = {int(r.d1[x]) & 15, int(r.d2[x]) & 15};
+    const int n_uncertain = (dm[0] < certain) + (dm[1] < certain);
+    double best_u = 0, best_cost = 1e300, rival_cost = 1e300;
+    for (int flips = 0; flips < (1 << n_uncertain); ++flips) {
+      std::uint32_t q = r.code[x];
+      double cost = 0;
+      for (int k = 0; k < n_uncertain; ++k)
+        if (flips & (1 << k)) {
+          q ^= 1u << db[k];
+          cost += (dm[k] / sigma_d) * (dm[k] / sigma_d);
+        }
+      for (std::uint32_t shift = 1; shift < 32; shift <<= 1) q ^= q >> shift;  // Gray to binary
+      const double u_gray = double(q) * cell + (cell - 1) * 0.5;
+      const double u = u_wrapped + P * std::round((u_gray - u_wrapped) / P);
+      // Within the cell, or one cell beyond it where a stripe edge blurred a bit.
+      if (std::abs(u - u_gray) > 1.5 * cell + 0.5) continue;
+      if (cost < best_cost) {
+        if (std::abs(u - best_u) > 1) rival_cost = best_cost;
+        best_cost = cost;
+        best_u = u;
+      } else if (std::abs(u - best_u) > 1) {
+        rival_cost = std::min(rival_cost, cost);
+      }
+    }
+    // No reading agrees with the phase, or two different ones nearly equally well.
+    if (best_cost > 1e299 || rival_cost - best_cost < 2 * o.bit_sigmas) {
+      flags[x] |= kDecodeAmbiguous;
+      continue;
+    }
+    if (!(best_u >= -0.5 && best_u <= extent - 0.5)) {
+      flags[x] |= kDecodeOutside;
+      continue;
+    }
+    out[x] = float(best_u);
+  }
 }
 
 }  // namespace
 
-DecodedView Decode(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits, const DecodeOptions& o) {
+void Decode(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits, const DecodeOptions& o,
+            DecodedView* out) {
   o.Check();
   SHERD_CHECK_INPUT(frames.size() == set.frames.size(), "decode: ", frames.size(), " frames for a sequence of ",
                     set.frames.size());
@@ -277,48 +300,60 @@ DecodedView Decode(const PatternSet& set, const std::vector<cv::Mat>& frames, in
   const double scale = double((1u << bits) - 1) / 255.0;  // floors are in 8-bit levels
   const float max_level = float((1u << bits) - 1) - 0.5f;
   const int N = set.options.phase_steps;
+  const AxisFrames& main_axis = cols.present ? cols : rows;
+  // The noise first, from a sample of rows; then one fused pass over every frame.
+  const double noise = std::max(
+      EstimateNoise(main_axis, N, frames, frames[white], frames[black], float(8 * o.min_contrast * scale), max_level),
+      0.05 * scale);
 
-  // Pass 1: every frame read once, row by row.
-  cv::Mat contrast(size, CV_32F);
-  std::optional<AxisStats> cs, rs;
-  if (cols.present) cs.emplace(size);
-  if (rows.present) rs.emplace(size);
-  tbb::parallel_for(tbb::blocked_range<int>(0, size.height, 8), [&](const tbb::blocked_range<int>& range) {
+  DecodedView& d = *out;
+  d.width = size.width;
+  d.height = size.height;
+  d.noise = noise / scale;
+  // create() keeps the buffers of a previous view of the same size: no page faults per view.
+  d.u.create(size, CV_32F);
+  d.v.create(size, CV_32F);
+  d.modulation.create(size, CV_32F);
+  d.sigma_px.create(size, CV_32F);
+  d.flags.create(size, CV_8U);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  tbb::parallel_for(tbb::blocked_range<int>(0, size.height, 4), [&](const tbb::blocked_range<int>& range) {
     Scratch r(size.width);
-    std::vector<float> wv(size.width), kv(size.width);
+    std::vector<float> wv(size.width), kv(size.width), contrast(size.width);
     for (int y = range.begin(); y < range.end(); ++y) {
       LoadFrameRow(frames[white], y, wv.data());
       LoadFrameRow(frames[black], y, kv.data());
-      float* c = contrast.ptr<float>(y);
-      for (int x = 0; x < size.width; ++x) c[x] = wv[x] - kv[x];
-      if (cs) AccumulateRow(cols, N, frames, y, max_level, r, *cs);
-      if (rs) AccumulateRow(rows, N, frames, y, max_level, r, *rs);
+      for (int x = 0; x < size.width; ++x) contrast[x] = wv[x] - kv[x];
+      std::uint8_t* flags = d.flags.ptr<std::uint8_t>(y);
+      float* u = d.u.ptr<float>(y);
+      float* v = d.v.ptr<float>(y);
+      float* mod = d.modulation.ptr<float>(y);
+      float* sig = d.sigma_px.ptr<float>(y);
+      std::fill(flags, flags + size.width, 0);
+      std::fill(mod, mod + size.width, 0.f);
+      std::fill(sig, sig + size.width, nan);
+      std::fill(u, u + size.width, nan);
+      std::fill(v, v + size.width, nan);
+      if (cols.present) {
+        GrayRow(cols, frames, y, r);
+        PhaseRow(cols, N, frames, y, r);
+        ResolveRow(set, r, contrast.data(), noise, scale, max_level, o, set.options.width, u, mod, sig, flags, size.width);
+      }
+      if (rows.present) {
+        GrayRow(rows, frames, y, r);
+        PhaseRow(rows, N, frames, y, r);
+        ResolveRow(set, r, contrast.data(), noise, scale, max_level, o, set.options.height, v,
+                   cols.present ? nullptr : mod, cols.present ? nullptr : sig, flags, size.width);
+        for (int x = 0; x < size.width; ++x)  // decoded only if every captured axis decoded
+          if (flags[x]) u[x] = v[x] = nan;
+      }
     }
   });
+}
 
+DecodedView Decode(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits, const DecodeOptions& o) {
   DecodedView d;
-  d.width = size.width;
-  d.height = size.height;
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  d.u = cv::Mat(size, CV_32F, cv::Scalar(nan));
-  d.v = cv::Mat(size, CV_32F, cv::Scalar(nan));
-  d.modulation = cv::Mat(size, CV_32F, cv::Scalar(0));
-  d.sigma_px = cv::Mat(size, CV_32F, cv::Scalar(nan));
-  d.flags = cv::Mat(size, CV_8U, cv::Scalar(0));
-  const float min_contrast = float(o.min_contrast * scale);
-  d.flags.setTo(kDecodeShadow, contrast < min_contrast);
-  const AxisStats& main = cs ? *cs : *rs;
-  const AxisFrames& main_frames = cs ? cols : rows;
-  const double noise = std::max(EstimateNoise(main, contrast, 8 * min_contrast, N - 2 * main_frames.harmonics - 1), 0.05 * scale);
-  d.noise = noise / scale;
-  if (cs) Resolve(set, cols, *cs, noise, scale, o, set.options.width, d.u, &d.modulation, &d.sigma_px, d.flags);
-  if (rs) {
-    Resolve(set, rows, *rs, noise, scale, o, set.options.height, d.v, cs ? nullptr : &d.modulation,
-            cs ? nullptr : &d.sigma_px, d.flags);
-    // A pixel is decoded only if every captured axis decoded.
-    d.u.setTo(nan, d.flags != 0);
-    d.v.setTo(nan, d.flags != 0);
-  }
+  Decode(set, frames, bits, o, &d);
   return d;
 }
 

@@ -58,5 +58,8 @@ struct DecodedView {
 // the camera's depth (8..16). Throws InputError naming the frame at fault.
 DecodedView Decode(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits,
                    const DecodeOptions& options = {});
+// The same into `out`, reusing its buffers when the size matches (view after view).
+void Decode(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits, const DecodeOptions& options,
+            DecodedView* out);
 
 }  // namespace sherd

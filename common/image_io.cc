@@ -12,7 +12,12 @@ void WriteImage(const std::filesystem::path& path, const cv::Mat& image) {
   std::vector<uchar> bytes;
   bool ok = false;
   try {
-    ok = cv::imencode(path.extension().string(), image, bytes);
+    // OpenCV stores 3-channel float TIFF as lossy SGILOG (LogLuv HDR colour) unless told
+    // otherwise; point maps need every bit, so ask for lossless deflate.
+    std::vector<int> params;
+    const std::string ext = path.extension().string();
+    if (ext == ".tiff" || ext == ".tif") params = {cv::IMWRITE_TIFF_COMPRESSION, 8 /* COMPRESSION_ADOBE_DEFLATE */};
+    ok = cv::imencode(ext, image, bytes, params);
   } catch (const cv::Exception& e) {
     throw Error(Cat(path.string(), ": cannot encode image: ", e.msg));
   }

@@ -14,6 +14,7 @@ void PatternOptions::Check() const {
   SHERD_CHECK_INPUT(columns || rows, "a pattern set needs columns, rows or both");
   SHERD_CHECK_INPUT(phase_steps >= 4 && phase_steps <= 64, "phase steps must be 4..64, not ", phase_steps);
   SHERD_CHECK_INPUT(gray_cell_log2 >= 0 && gray_cell_log2 <= 6, "gray cell must be 2^0..2^6 pixels");
+  // The decoder keys each Gray bit in 4 bits: at most 16 bits (65536 cells).
   // The Gray code must place a pixel within half a period even when its finest bit
   // flips at a stripe edge: one and a half cells of error.
   SHERD_CHECK_INPUT(phase_period_px >= 3 * (1 << gray_cell_log2) && phase_period_px <= 4096,

@@ -68,19 +68,27 @@ bool Triangulator::DepthForColumn(int x, int y, double u, double* t_out) const {
 }
 
 PointMap Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions& o) const {
+  PointMap pm;
+  Triangulate(dec, o, &pm);
+  return pm;
+}
+
+void Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions& o, PointMap* out) const {
   o.Check();
   const PinholeCamera& c = cal_.cameras[camera_].intrinsics;
   SHERD_CHECK_INPUT(dec.width == c.width && dec.height == c.height, "decoded view is ", dec.width, "x", dec.height,
                     " but camera ", cal_.cameras[camera_].name, " is ", c.width, "x", c.height);
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  PointMap pm;
-  cv::Mat depth(c.height, c.width, CV_32F, cv::Scalar(nan));
+  PointMap& pm = *out;
+  pm.depth.create(c.height, c.width, CV_32F);
+  cv::Mat& depth = pm.depth;
   const bool rows = cv::countNonZero(dec.v == dec.v) > 0;  // NaN != NaN
   tbb::parallel_for(0, c.height, [&](int y) {
     const float* u = dec.u.ptr<float>(y);
     const float* v = dec.v.ptr<float>(y);
     float* z = depth.ptr<float>(y);
     for (int x = 0; x < c.width; ++x) {
+      z[x] = nan;
       if (std::isnan(u[x])) continue;
       double t;
       if (!DepthForColumn(x, y, u[x], &t)) continue;
@@ -99,7 +107,8 @@ PointMap Triangulator::Triangulate(const DecodedView& dec, const TriangulateOpti
   // neighbour on its other side continues its surface: the last pixels of a front and a
   // back surface stay, a mixed pixel between them (a jump on both sides) goes, and so
   // does a pixel with no smooth neighbour at all.
-  cv::Mat keep(c.height, c.width, CV_8U, cv::Scalar(0));
+  pm.keep.create(c.height, c.width, CV_8U);
+  cv::Mat& keep = pm.keep;
   const double footprint = 1.0 / c.fx;  // mm per mm of depth per pixel
   tbb::parallel_for(0, c.height, [&](int y) {
     auto depth_at = [&](int x, int yy) {
@@ -107,6 +116,7 @@ PointMap Triangulator::Triangulate(const DecodedView& dec, const TriangulateOpti
     };
     for (int x = 0; x < c.width; ++x) {
       const float t = depth.at<float>(y, x);
+      keep.at<std::uint8_t>(y, x) = 0;
       if (std::isnan(t)) continue;
       const double tau = std::max(o.jump_floor_mm, o.jump_slope * t * footprint);
       auto smooth = [&](float tn) { return !std::isnan(tn) && std::abs(tn - t) <= tau; };
@@ -117,19 +127,38 @@ PointMap Triangulator::Triangulate(const DecodedView& dec, const TriangulateOpti
       keep.at<std::uint8_t>(y, x) = ok;
     }
   });
-  pm.points = cv::Mat(c.height, c.width, CV_32FC3, cv::Scalar::all(nan));
-  pm.index = cv::Mat(c.height, c.width, CV_32S, cv::Scalar(-1));
-  for (int y = 0; y < c.height; ++y)
+  // The cloud in row-major order, built in parallel from per-row counts.
+  pm.points.create(c.height, c.width, CV_32FC3);
+  pm.index.create(c.height, c.width, CV_32S);
+  std::vector<int> row_start(c.height + 1, 0);
+  for (int y = 0; y < c.height; ++y) row_start[y + 1] = row_start[y] + cv::countNonZero(keep.row(y));
+  const std::size_t count = std::size_t(row_start[c.height]);
+  pm.cloud.positions.resize(count);
+  pm.cloud.quality.resize(count);
+  pm.cloud.normals.clear();
+  pm.cloud.colors.clear();
+  tbb::parallel_for(0, c.height, [&](int y) {
+    int i = row_start[y];
+    const std::uint8_t* k = keep.ptr<std::uint8_t>(y);
+    const float* t = depth.ptr<float>(y);
+    const cv::Vec3f* r = rays_.ptr<cv::Vec3f>(y);
+    const float* mod = dec.modulation.ptr<float>(y);
+    cv::Vec3f* pts = pm.points.ptr<cv::Vec3f>(y);
+    int* idx = pm.index.ptr<int>(y);
     for (int x = 0; x < c.width; ++x) {
-      if (!keep.at<std::uint8_t>(y, x)) continue;
-      const float t = depth.at<float>(y, x);
-      const cv::Vec3f r = rays_.at<cv::Vec3f>(y, x);
-      const cv::Vec3f p = r * t;
-      pm.points.at<cv::Vec3f>(y, x) = p;
-      pm.index.at<int>(y, x) = int(pm.cloud.size());
-      pm.cloud.positions.emplace_back(p[0], p[1], p[2]);
-      pm.cloud.quality.push_back(dec.modulation.at<float>(y, x));
+      if (!k[x]) {
+        pts[x] = cv::Vec3f(nan, nan, nan);
+        idx[x] = -1;
+        continue;
+      }
+      const cv::Vec3f p = r[x] * t[x];
+      pts[x] = p;
+      idx[x] = i;
+      pm.cloud.positions[i] = Eigen::Vector3f(p[0], p[1], p[2]);
+      pm.cloud.quality[i] = mod[x];
+      ++i;
     }
+  });
   if (o.normals) {
     pm.cloud.normals.assign(pm.cloud.size(), Eigen::Vector3f::Zero());
     auto at = [&](int x, int y, Eigen::Vector3f* p) {
@@ -157,7 +186,6 @@ PointMap Triangulator::Triangulate(const DecodedView& dec, const TriangulateOpti
       }
     });
   }
-  return pm;
 }
 
 }  // namespace sherd

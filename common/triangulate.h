@@ -31,6 +31,7 @@ struct PointMap {
   cv::Mat points;  // CV_32FC3, camera frame, NaN where no point
   PointCloud cloud;  // the valid points, row-major order, with normals and quality
   cv::Mat index;     // CV_32S, index into cloud or -1
+  cv::Mat depth, keep;  // scratch, kept so the next view reuses the memory
 };
 
 class Triangulator {
@@ -38,6 +39,8 @@ class Triangulator {
   // Precomputes every pixel's ray for camera `camera` of the calibration.
   Triangulator(const Calibration& calibration, int camera = 0);
   PointMap Triangulate(const DecodedView& decoded, const TriangulateOptions& options = {}) const;
+  // The same into `out`, reusing its buffers (view after view on the device).
+  void Triangulate(const DecodedView& decoded, const TriangulateOptions& options, PointMap* out) const;
   // Depth along the pixel's unit ray for projector column u; false if the ray misses.
   bool DepthForColumn(int x, int y, double u, double* t) const;
 

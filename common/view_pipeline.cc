@@ -12,9 +12,14 @@ namespace fs = std::filesystem;
 ViewResult ProcessView(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits, const Triangulator& tri,
                        const ViewOptions& o) {
   ViewResult r;
-  r.decoded = Decode(set, frames, bits, o.decode);
-  r.map = tri.Triangulate(r.decoded, o.triangulate);
+  ProcessView(set, frames, bits, tri, o, &r);
   return r;
+}
+
+void ProcessView(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits, const Triangulator& tri,
+                 const ViewOptions& o, ViewResult* out) {
+  Decode(set, frames, bits, o.decode, &out->decoded);
+  tri.Triangulate(out->decoded, o.triangulate, &out->map);
 }
 
 nlohmann::json RawManifest(const PatternSet& set, int bits, const std::vector<std::string>& files) {

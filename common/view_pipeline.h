@@ -27,6 +27,9 @@ struct ViewResult {
 
 ViewResult ProcessView(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits, const Triangulator& tri,
                        const ViewOptions& options = {});
+// The same into `out`, reusing its buffers from the previous view.
+void ProcessView(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits, const Triangulator& tri,
+                 const ViewOptions& options, ViewResult* out);
 
 // A raw capture folder: patterns.json (the sequence's manifest, the camera's bit depth
 // and the frame files, relative to the folder) and the frames.

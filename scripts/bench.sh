@@ -8,6 +8,7 @@ if ! dpkg-query -W -f='${Status}' python3-open3d 2>/dev/null | grep -q "install 
   apt-get install -y -q --no-install-recommends python3-open3d
 fi
 cmake --preset release -DSHERD_BUILD_BENCH=ON >/dev/null
-cmake --build --preset release --target render_bench ply_bench
+cmake --build --preset release --target render_bench ply_bench decode_bench
 ./build/release/bench/render_bench
 ./build/release/bench/ply_bench
+./build/release/bench/decode_bench
