@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // sherd-scan: the rig's device program.
 #include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 
@@ -9,9 +11,13 @@
 #include "common/file_util.h"
 #include "common/progress.h"
 #include "device/capture.h"
+#include "device/scan.h"
 #include "drivers/devices.h"
 
 namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnSignal(int) { g_stop = true; }
 
 nlohmann::json ReadRigParams(const std::string& path) {
   if (path.empty()) return nlohmann::json::object();
@@ -50,6 +56,18 @@ int Run(int argc, char** argv) {
   capture->add_option("--phase-period", co.patterns.phase_period_px, "phase-shift period, projector pixels")
       ->capture_default_str();
   capture->add_flag("--rows", co.patterns.rows, "also code projector rows (epipolar check)");
+
+  auto* scan = app.add_subcommand("scan", "a turntable scan of N views into a session; --resume continues one");
+  sherd::ScanOptions so;
+  std::string scan_out, resume, scan_params;
+  scan->add_option("--rig", so.rig, "rig backend: sim (the virtual rig)")->capture_default_str();
+  scan->add_option("--object", so.object, "virtual rig scene: builtin:NAME or a mesh file")->capture_default_str();
+  scan->add_option("--out", scan_out, "session directory to create");
+  scan->add_option("--views", so.views, "views over one turn")->capture_default_str();
+  scan->add_option("--start-deg", so.start_deg, "platter angle of the first view")->capture_default_str();
+  scan->add_option("--retries", so.retries, "retries per view for transient faults")->capture_default_str();
+  scan->add_option("--rig-config", scan_params, "JSON file of virtual-rig parameters");
+  scan->add_option("--resume", resume, "continue this stopped or interrupted session")->check(CLI::ExistingDirectory);
 
   try {
     app.parse(argc, argv);
@@ -94,6 +112,21 @@ int Run(int argc, char** argv) {
       std::cerr << "wrote " << out << ": view 0 " << session["views"][0]["status"].get<std::string>() << ", "
                 << session["views"][0]["points"] << " points; ground truth of "
                 << session["ground_truth"]["views"][0]["object_pixels"] << " object pixels\n";
+    return 0;
+  }
+  if (*scan) {
+    if (resume.empty() && scan_out.empty()) throw sherd::InputError("scan needs --out DIR (or --resume SESSION)");
+    std::signal(SIGINT, OnSignal);
+    std::signal(SIGTERM, OnSignal);
+    so.stop = &g_stop;
+    so.out = scan_out;
+    so.rig_params = ReadRigParams(scan_params);
+    sherd::ProgressBar bar("scan", quiet);
+    so.progress = [&](const sherd::ScanProgress& p) { bar.Update(p.view, p.views); };
+    const auto session = resume.empty() ? sherd::Scan(so) : sherd::ResumeScan(resume, so);
+    bar.Finish();
+    if (!quiet)
+      std::cerr << "wrote " << (resume.empty() ? scan_out : resume) << ": " << session["views"].size() << " views\n";
     return 0;
   }
   return 2;

@@ -311,7 +311,10 @@ class SimTurntable : public Turntable {
                         Cat("platter did not reach ", target / std::numbers::pi * 180, " deg (move ", move, ")"));
     }
     steps_ += delta;
-    world_->SetAngle(double(steps_) / c.steps_per_turn * turn);
+    // The angle from the step count modulo a turn, so a position reached by either way
+    // round is the same number to the last bit.
+    const long within = ((steps_ % c.steps_per_turn) + c.steps_per_turn) % c.steps_per_turn;
+    world_->SetAngle(double(within) / c.steps_per_turn * turn);
   }
   TurntableStatus Status() const override {
     TurntableStatus s;

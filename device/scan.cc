@@ -1,0 +1,290 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "device/scan.h"
+
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <map>
+#include <unistd.h>
+#include <fstream>
+#include <mutex>
+#include <numbers>
+#include <optional>
+#include <set>
+#include <thread>
+
+#include "common/calibration.h"
+#include "common/error.h"
+#include "common/file_util.h"
+#include "common/ply.h"
+#include "drivers/devices.h"
+#include "drivers/sim/sim_rig.h"
+
+namespace sherd {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+void ScanOptions::Check() const {
+  SHERD_CHECK_INPUT(!out.empty(), "--out is required");
+  SHERD_CHECK_INPUT(views >= 1 && views <= 3600, "--views must be 1..3600, not ", views);
+  SHERD_CHECK_INPUT(std::isfinite(start_deg), "--start-deg must be a number");
+  SHERD_CHECK_INPUT(retries >= 0 && retries <= 10, "--retries must be 0..10");
+  SHERD_CHECK_INPUT(rig == "sim", "rig '", rig, "' is not available: only the virtual rig (--rig sim) is built yet");
+  patterns.Check();
+}
+
+namespace {
+
+std::string ViewName(int k) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%03d", k);
+  return buf;
+}
+
+json TransformJson(const Rigid3d& t) {
+  const auto m = RowMajor(t);
+  return json(std::vector<double>(m.begin(), m.end()));
+}
+
+struct CapturedView {
+  int index = 0;
+  double angle_deg = 0;
+  std::vector<cv::Mat> frames;
+  Rigid3d camera_from_object = Rigid3d::Identity();  // virtual rig truth
+};
+
+// A bounded queue: capture waits when processing falls behind by `capacity` views.
+class ViewQueue {
+ public:
+  explicit ViewQueue(std::size_t capacity) : capacity_(capacity) {}
+  void Push(CapturedView v) {
+    std::unique_lock lock(m_);
+    not_full_.wait(lock, [&] { return q_.size() < capacity_; });
+    q_.push_back(std::move(v));
+    not_empty_.notify_one();
+  }
+  void Close() {
+    std::lock_guard lock(m_);
+    closed_ = true;
+    not_empty_.notify_all();
+  }
+  std::optional<CapturedView> Pop() {
+    std::unique_lock lock(m_);
+    not_empty_.wait(lock, [&] { return !q_.empty() || closed_; });
+    if (q_.empty()) return std::nullopt;
+    CapturedView v = std::move(q_.front());
+    q_.pop_front();
+    not_full_.notify_one();
+    return v;
+  }
+
+ private:
+  std::mutex m_;
+  std::condition_variable not_full_, not_empty_;
+  std::deque<CapturedView> q_;
+  std::size_t capacity_;
+  bool closed_ = false;
+};
+
+// The journal: one JSON line per finished view, flushed and synced. A torn last line
+// (power cut mid-write) is ignored on reading.
+std::map<int, json> ReadJournal(const fs::path& session) {
+  std::map<int, json> done;
+  std::ifstream in(session / "journal.jsonl");
+  std::string line;
+  while (std::getline(in, line)) {
+    try {
+      json j = json::parse(line);
+      if (j.contains("view") && fs::exists(session / j.value("file", std::string())))
+        done[j["view"].get<int>()] = j;
+    } catch (const json::exception&) {
+    }
+  }
+  return done;
+}
+
+void AppendJournal(const fs::path& session, const json& entry) {
+  const std::string line = entry.dump() + "\n";
+  std::FILE* f = std::fopen((session / "journal.jsonl").c_str(), "a");
+  if (!f) throw Error(Cat((session / "journal.jsonl").string(), ": cannot append"));
+  const bool ok = std::fwrite(line.data(), 1, line.size(), f) == line.size() && std::fflush(f) == 0;
+  ::fsync(::fileno(f));
+  std::fclose(f);
+  if (!ok) throw Error(Cat((session / "journal.jsonl").string(), ": write failed"));
+}
+
+bool Transient(FaultKind k) {
+  return k == FaultKind::kTimeout || k == FaultKind::kCorruptFrame || k == FaultKind::kDroppedFrame;
+}
+
+json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
+  const fs::path& out = o.out;
+  json params = session["rig"]["params"];
+  BackendContext ctx;
+  auto camera = MakeCamera(o.rig, params, ctx);
+  auto projector = MakeProjector(o.rig, params, ctx);
+  auto turntable = MakeTurntable(o.rig, params, ctx);
+  auto world = sim::WorldOf(ctx, params);
+  const PatternSet set = PatternSet::FromManifest(session["patterns"], "session patterns");
+  const int bits = world->rig().sensor.bits;
+  const Calibration cal = ReadCalibration(out / "calibration.json");
+  const Triangulator tri(cal);
+  const int n = session["plan"]["views"].get<int>();
+  const double start = session["plan"]["start_deg"].get<double>(), step = 360.0 / n;
+
+  auto write_session = [&](const std::string& status, const std::string& message) {
+    json views = json::array(), truth = json::array();
+    for (const auto& [k, entry] : done) {
+      views.push_back({{"index", k}, {"angle_deg", entry["angle_deg"]}, {"camera", camera->Id()},
+                       {"file", entry["file"]}, {"points", entry["points"]}, {"status", "decoded"}});
+      truth.push_back({{"index", k}, {"camera_from_object", entry["camera_from_object"]}});
+    }
+    session["views"] = views;
+    session["ground_truth"]["views"] = truth;
+    session["status"] = status;
+    if (message.empty()) session.erase("message");
+    else session["message"] = message;
+    WriteFileAtomically(out / "session.json", session.dump(2) + "\n");
+  };
+
+  std::set<int> initially_done;  // the capture loop's own copy: `done` belongs to the processing thread
+  for (const auto& [k, unused] : done) initially_done.insert(k);
+  ViewQueue queue(1);
+  std::mutex fault_mutex;
+  std::string fault_message;
+  std::optional<DeviceFault> fault;
+  const auto t0 = std::chrono::steady_clock::now();
+  int processed_now = 0;
+
+  std::thread processing([&] {
+    while (auto v = queue.Pop()) {
+      ViewResult r;
+      ProcessView(set, v->frames, bits, tri, o.processing, &r);
+      const std::string file = "views/" + ViewName(v->index) + ".ply";
+      WriteViewCloud(out / file, r.map.cloud);
+      const json entry = {{"view", v->index}, {"file", file}, {"points", r.map.cloud.size()},
+                          {"angle_deg", v->angle_deg}, {"camera_from_object", TransformJson(v->camera_from_object)}};
+      AppendJournal(out, entry);
+      done[v->index] = entry;
+      write_session("scanning", "");
+      ++processed_now;
+      if (o.progress) {
+        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const int remaining = n - int(done.size());
+        o.progress({int(done.size()), n, long(r.map.cloud.size()), elapsed / processed_now * remaining});
+      }
+    }
+  });
+
+  try {
+    turntable->Home(std::chrono::seconds(120));
+    projector->Upload(RenderPatterns(set));
+    camera->Configure(CameraConfig{});
+    camera->Start();
+    for (int k = 0; k < n; ++k) {
+      if (initially_done.count(k)) continue;
+      if (o.stop && o.stop->load()) throw DeviceFault("scan", FaultKind::kIo, Cat("interrupted before view ", k));
+      const double angle = start + k * step;
+      CapturedView v;
+      v.index = k;
+      for (int attempt = 0;; ++attempt) {
+        try {
+          turntable->MoveTo(angle * std::numbers::pi / 180);
+          projector->StartSequence({});
+          v.frames.clear();
+          for (std::size_t p = 0; p < set.frames.size(); ++p) {
+            CameraFrame f = camera->Capture(std::chrono::milliseconds(1000));
+            if (f.pattern_index != int(p))
+              throw DeviceFault("camera " + camera->Id(), FaultKind::kDroppedFrame,
+                                Cat("frame ", f.sequence, " shows pattern ", f.pattern_index, ", expected ", p));
+            v.frames.push_back(std::move(f.image));
+          }
+          break;
+        } catch (const DeviceFault& e) {
+          projector->Stop();
+          const bool stall = e.kind() == FaultKind::kStall;
+          if (attempt >= o.retries || !(Transient(e.kind()) || stall)) throw;
+          std::fprintf(stderr, "sherd-scan: view %d: %s; retrying (%d of %d)\n", k, e.what(), attempt + 1, o.retries);
+          if (stall) turntable->Home(std::chrono::seconds(120));  // position is lost after a stall
+        }
+      }
+      v.angle_deg = turntable->Status().angle_rad * 180 / std::numbers::pi;
+      v.camera_from_object = world->CameraFromObject();
+      queue.Push(std::move(v));
+    }
+  } catch (const DeviceFault& e) {
+    std::lock_guard lock(fault_mutex);
+    fault.emplace(e);
+  }
+  queue.Close();
+  processing.join();
+  if (fault) {
+    const std::string msg = Cat(fault->what(), ". Views finished: ", done.size(), " of ", n,
+                                ", all kept. Resume with: sherd-scan scan --resume ", out.string());
+    write_session("stopped", msg);
+    throw DeviceFault(fault->device(), fault->kind(), Cat("scan stopped at view ", [&] {
+      for (int k = 0; k < n; ++k)
+        if (!done.count(k)) return k;
+      return n;
+    }(), ": ", msg));
+  }
+  write_session("complete", "");
+  return session;
+}
+
+}  // namespace
+
+json Scan(const ScanOptions& o) {
+  o.Check();
+  if (fs::exists(o.out) && !fs::is_empty(o.out))
+    throw InputError(Cat(o.out.string(), ": already exists and is not empty; choose a new --out or use --resume"));
+  json params = o.rig_params.is_null() ? json::object() : o.rig_params;
+  if (!params.contains("object")) params["object"] = o.object;
+  fs::create_directories(o.out / "views");
+  // The world is made once here for the calibration and the truth mesh.
+  BackendContext ctx;
+  auto projector = MakeProjector(o.rig, params, ctx);
+  auto world = sim::WorldOf(ctx, params);
+  const ProjectorInfo info = projector->Info();
+  PatternOptions po = o.patterns;
+  po.width = info.width;
+  po.height = info.height;
+  WriteCalibration(o.out / "calibration.json", world->rig().TrueCalibration());
+  json ground_truth = {{"object", world->scene().spec},
+                       {"camera_from_turntable", TransformJson(world->rig().camera_from_turntable)},
+                       {"camera_from_projector", TransformJson(world->rig().camera_from_projector)}};
+  if (world->scene().mesh) {
+    fs::create_directories(o.out / "truth");
+    WritePly(o.out / "truth" / "object.ply", *world->scene().mesh);
+    ground_truth["mesh"] = "truth/object.ply";
+  }
+  json session = {{"format", "sherd-session/1"},
+                  {"rig", {{"backend", o.rig}, {"params", params}}},
+                  {"plan", {{"views", o.views}, {"start_deg", o.start_deg}, {"step_deg", 360.0 / o.views}}},
+                  {"patterns", MakePatternSet(po).Manifest()},
+                  {"views", json::array()},
+                  {"status", "scanning"},
+                  {"ground_truth", ground_truth}};
+  WriteFileAtomically(o.out / "session.json", session.dump(2) + "\n");
+  return RunScan(o, session, {});
+}
+
+json ResumeScan(const fs::path& dir, const ScanOptions& overrides) {
+  const auto bytes = ReadFileBytes(dir / "session.json");
+  json session;
+  try {
+    session = json::parse(bytes.begin(), bytes.end());
+  } catch (const json::parse_error& e) {
+    throw InputError(Cat((dir / "session.json").string(), ": not valid JSON: ", e.what()));
+  }
+  SHERD_CHECK_INPUT(session.value("format", "") == "sherd-session/1" && session.contains("plan"),
+                    (dir / "session.json").string(), ": not a scan session");
+  ScanOptions o = overrides;
+  o.out = dir;
+  o.rig = session["rig"].value("backend", "sim");
+  return RunScan(o, session, ReadJournal(dir));
+}
+
+}  // namespace sherd

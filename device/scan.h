@@ -1,0 +1,49 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// `sherd-scan scan`: a turntable scan of N views into a session that survives faults.
+// A capture thread turns the platter and captures each view's sequence while a processing
+// thread decodes and writes the previous one (a bounded queue between them). Every file is
+// written under a temporary name and renamed; journal.jsonl records each finished view, so
+// `--resume SESSION` continues after a crash, a power cut or Ctrl-C and ends with the
+// session an uninterrupted scan would have written.
+
+#include <atomic>
+#include <filesystem>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "common/patterns.h"
+#include "common/view_pipeline.h"
+
+namespace sherd {
+
+struct ScanProgress {
+  int view = 0, views = 0;  // views finished so far, of all
+  long points = 0;          // of the last view
+  double eta_s = 0;
+};
+
+struct ScanOptions {
+  std::string rig = "sim";
+  std::string object = "builtin:amphora";
+  std::filesystem::path out;
+  int views = 24;
+  double start_deg = 0;
+  nlohmann::json rig_params;
+  PatternOptions patterns;
+  ViewOptions processing;
+  int retries = 2;  // per view, for transient faults (timeouts, corrupt or dropped frames)
+  std::function<void(const ScanProgress&)> progress;
+  const std::atomic<bool>* stop = nullptr;  // set (e.g. on SIGINT) to stop after the current view
+  void Check() const;
+};
+
+// Starts a new session. Returns the final session.json. On a fault that retries cannot
+// cure, writes the session as "stopped" (the finished views kept) and throws DeviceFault
+// whose message names the view and says how to resume.
+nlohmann::json Scan(const ScanOptions& options);
+// Continues a stopped or interrupted session with the plan and parameters it recorded.
+nlohmann::json ResumeScan(const std::filesystem::path& session, const ScanOptions& overrides);
+
+}  // namespace sherd

@@ -1,0 +1,163 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Turntable scans on the virtual rig: accuracy, faults, resume after a kill.
+#include "device/scan.h"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <fstream>
+#include <thread>
+
+#include "../cli_util.h"
+#include "common/error.h"
+#include "common/file_util.h"
+#include "common/ply.h"
+#include "drivers/devices.h"
+
+extern char** environ;
+
+namespace sherd {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr int kViews = 3;
+constexpr int kFrames = 38;  // the default sequence
+
+class ScanTest : public ::testing::Test {
+ protected:
+  void SetUp() override { fs::create_directories(dir_); }
+  void TearDown() override { fs::remove_all(dir_); }
+  ScanOptions Options(const std::string& name, json faults = json::object()) {
+    ScanOptions o;
+    o.object = "builtin:sphere";
+    o.views = kViews;
+    o.out = dir_ / name;
+    o.rig_params = {{"object", "builtin:sphere"}};
+    if (!faults.empty()) o.rig_params["faults"] = faults;
+    return o;
+  }
+  static json Read(const fs::path& p) {
+    const auto b = ReadFileBytes(p);
+    return json::parse(b.begin(), b.end());
+  }
+  static std::string Bytes(const fs::path& p) {
+    const auto b = ReadFileBytes(p);
+    return std::string(b.begin(), b.end());
+  }
+  void ExpectSameViews(const fs::path& a, const fs::path& b) {
+    for (int k = 0; k < kViews; ++k) {
+      const std::string f = "views/00" + std::to_string(k) + ".ply";
+      EXPECT_EQ(Bytes(a / f), Bytes(b / f)) << f;
+    }
+    EXPECT_EQ(Read(a / "session.json")["views"], Read(b / "session.json")["views"]);
+  }
+  fs::path dir_ = sherd::testing::ScratchDir("sherd_scan_test");
+};
+
+TEST_F(ScanTest, ViewsLieOnTheTrueSurface) {
+  const json s = Scan(Options("a"));
+  EXPECT_EQ(s["status"], "complete");
+  ASSERT_EQ(s["views"].size(), std::size_t(kViews));
+  for (int k = 0; k < kViews; ++k) {
+    const json& v = s["views"][k];
+    EXPECT_NEAR(v["angle_deg"].get<double>(), 360.0 / kViews * k, 0.02);
+    std::array<double, 16> m;
+    for (int i = 0; i < 16; ++i) m[i] = s["ground_truth"]["views"][k]["camera_from_object"][i];
+    const Rigid3d object_from_camera = RigidFromRowMajor(m, "truth").inverse();
+    const PlyData d = ReadPly(dir_ / "a" / v["file"].get<std::string>());
+    double s2 = 0;
+    long n = 0;
+    for (const auto& p : d.cloud.positions) {
+      const Eigen::Vector3d q = object_from_camera * p.cast<double>();
+      if (q.z() < 1) continue;  // the platter
+      const double e = (q - Eigen::Vector3d(0, 0, 40)).norm() - 40;
+      s2 += e * e;
+      ++n;
+    }
+    EXPECT_GT(n, 50000) << k;
+    EXPECT_LT(std::sqrt(s2 / n), 0.05) << k;
+  }
+  std::ifstream journal(dir_ / "a" / "journal.jsonl");
+  int lines = 0;
+  for (std::string l; std::getline(journal, l);) ++lines;
+  EXPECT_EQ(lines, kViews);
+}
+
+TEST_F(ScanTest, DisconnectStopsCleanlyAndResumeMatchesAnUninterruptedScan) {
+  Scan(Options("reference"));
+  ScanOptions o = Options("b", {{"camera_disconnect_at_frame", 2 * kFrames + 5}});
+  try {
+    Scan(o);
+    FAIL() << "the scan should have stopped";
+  } catch (const DeviceFault& f) {
+    const std::string what = f.what();
+    EXPECT_EQ(f.kind(), FaultKind::kDisconnected);
+    EXPECT_NE(what.find("view 2"), std::string::npos) << what;
+    EXPECT_NE(what.find("--resume " + o.out.string()), std::string::npos) << what;
+  }
+  const json stopped = Read(o.out / "session.json");
+  EXPECT_EQ(stopped["status"], "stopped");
+  EXPECT_EQ(stopped["views"].size(), 2u);  // the views before the fault are kept
+  // The camera is back (the virtual one's fault counts frames from its start).
+  const json resumed = ResumeScan(o.out, {});
+  EXPECT_EQ(resumed["status"], "complete");
+  ExpectSameViews(dir_ / "reference", o.out);
+}
+
+TEST_F(ScanTest, TransientFaultsAreRetried) {
+  const json s = Scan(Options("t", {{"camera_timeout_at_frame", kFrames + 3}, {"corrupt_frame_at", 2 * kFrames + 10},
+                                    {"turntable_stall_at_move", 2}}));
+  EXPECT_EQ(s["status"], "complete");
+  EXPECT_EQ(s["views"].size(), std::size_t(kViews));
+}
+
+TEST_F(ScanTest, HomeNeverFoundStopsBeforeAnyView) {
+  try {
+    Scan(Options("h", {{"home_not_found", true}}));
+    FAIL();
+  } catch (const DeviceFault& f) {
+    EXPECT_EQ(f.kind(), FaultKind::kHomeNotFound);
+    EXPECT_NE(std::string(f.what()).find("view 0"), std::string::npos) << f.what();
+  }
+  EXPECT_EQ(Read(dir_ / "h" / "session.json")["views"].size(), 0u);
+}
+
+TEST_F(ScanTest, SigkillMidScanThenResumeGivesTheSameViews) {
+  Scan(Options("reference"));
+  const fs::path s = dir_ / "killed";
+  const std::string exe = SHERD_SCAN_EXE;
+  std::vector<std::string> args = {exe, "scan", "--rig", "sim", "--object", "builtin:sphere", "--views",
+                                   std::to_string(kViews), "--quiet", "--out", s.string()};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid;
+  ASSERT_EQ(posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ), 0);
+  // Kill it once the first view is in the journal, i.e. somewhere in the middle.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::ifstream j(s / "journal.jsonl");
+    std::string line;
+    if (std::getline(j, line) && !line.empty()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  const auto r = sherd::testing::RunCommand(exe + " scan --quiet --resume " + s.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  ExpectSameViews(dir_ / "reference", s);
+  for (const auto& e : fs::recursive_directory_iterator(s))  // a temporary from the kill may remain, never a torn file
+    if (e.path().extension() == ".ply") {
+      EXPECT_NO_THROW(ReadPly(e.path())) << e.path();
+    }
+}
+
+}  // namespace
+}  // namespace sherd
