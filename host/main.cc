@@ -6,6 +6,9 @@
 
 #include "common/error.h"
 #include "common/main_guard.h"
+#include "common/denoise.h"
+#include "common/obj.h"
+#include "common/ply.h"
 #include "host/decode.h"
 #include "host/info.h"
 
@@ -34,6 +37,22 @@ int Run(int argc, char** argv) {
   decode->add_option("--out", out, "PLY file to write")->required();
   decode->add_option("--camera", camera, "camera index in the calibration")->capture_default_str();
 
+  auto* denoise = app.add_subcommand("denoise", "remove outliers from a point cloud");
+  std::string dn_in, dn_out, method = "statistical";
+  sherd::StatisticalOptions sor;
+  sherd::RadiusOptions ror;
+  sherd::ComponentOptions com;
+  denoise->add_option("IN", dn_in, "PLY or OBJ point cloud")->required()->check(CLI::ExistingFile);
+  denoise->add_option("--out", dn_out, "PLY file to write")->required();
+  denoise->add_option("--method", method, "statistical | radius | components")
+      ->check(CLI::IsMember({"statistical", "radius", "components"}))
+      ->capture_default_str();
+  denoise->add_option("--k", sor.k, "statistical: neighbours")->capture_default_str();
+  denoise->add_option("--std-ratio", sor.std_ratio, "statistical: standard deviations")->capture_default_str();
+  denoise->add_option("--radius", ror.radius_mm, "radius / components: radius in mm")->capture_default_str();
+  denoise->add_option("--min-neighbors", ror.min_neighbors, "radius: neighbours needed")->capture_default_str();
+  denoise->add_option("--min-size", com.min_size, "components: smallest group kept")->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -45,6 +64,17 @@ int Run(int argc, char** argv) {
       const auto j = sherd::FileInfo(f, io);
       std::cout << (as_json ? j.dump(2) + "\n" : sherd::FormatInfo(j));
     }
+    return 0;
+  }
+  if (*denoise) {
+    const sherd::PointCloud cloud = sherd::ReadPointCloud(dn_in);
+    com.radius_mm = ror.radius_mm;
+    const auto keep = method == "statistical" ? sherd::StatisticalKeep(cloud, sor)
+                      : method == "radius"    ? sherd::RadiusKeep(cloud, ror)
+                                              : sherd::ComponentKeep(cloud, com);
+    const sherd::PointCloud kept = sherd::Select(cloud, keep);
+    sherd::WritePly(dn_out, kept);
+    if (!quiet) std::cerr << "wrote " << dn_out << ": kept " << kept.size() << " of " << cloud.size() << " points\n";
     return 0;
   }
   if (*decode) {

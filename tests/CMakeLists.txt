@@ -32,3 +32,5 @@ sherd_test(decode_test host/decode_test.cc LIBS sherd_host LABELS "integration;c
 add_dependencies(decode_test sherd sherd-scan)
 sherd_test(scan_test device/scan_test.cc LIBS sherd_device LABELS "integration;virtual-rig")
 add_dependencies(scan_test sherd-scan)
+sherd_test(denoise_test common/denoise_test.cc LIBS sherd_common LABELS unit)
+add_dependencies(denoise_test sherd)
