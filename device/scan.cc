@@ -53,6 +53,7 @@ struct CapturedView {
   double angle_deg = 0;
   std::vector<cv::Mat> frames;
   Rigid3d camera_from_object = Rigid3d::Identity();  // virtual rig truth
+  double capture_s = 0;
 };
 
 // A bounded queue: capture waits when processing falls behind by `capacity` views.
@@ -105,15 +106,17 @@ std::map<int, json> ReadJournal(const fs::path& session) {
   return done;
 }
 
-void AppendJournal(const fs::path& session, const json& entry) {
+void AppendLine(const fs::path& path, const json& entry) {
   const std::string line = entry.dump() + "\n";
-  std::FILE* f = std::fopen((session / "journal.jsonl").c_str(), "a");
-  if (!f) throw Error(Cat((session / "journal.jsonl").string(), ": cannot append"));
+  std::FILE* f = std::fopen(path.c_str(), "a");
+  if (!f) throw Error(Cat(path.string(), ": cannot append"));
   const bool ok = std::fwrite(line.data(), 1, line.size(), f) == line.size() && std::fflush(f) == 0;
   ::fsync(::fileno(f));
   std::fclose(f);
-  if (!ok) throw Error(Cat((session / "journal.jsonl").string(), ": write failed"));
+  if (!ok) throw Error(Cat(path.string(), ": write failed"));
 }
+
+void AppendJournal(const fs::path& session, const json& entry) { AppendLine(session / "journal.jsonl", entry); }
 
 bool Transient(FaultKind k) {
   return k == FaultKind::kTimeout || k == FaultKind::kCorruptFrame || k == FaultKind::kDroppedFrame;
@@ -131,6 +134,7 @@ json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
   const int bits = world->rig().sensor.bits;
   const Calibration cal = ReadCalibration(out / "calibration.json");
   const Triangulator tri(cal);
+  const Rigid3d turntable_from_camera = cal.cameras[0].camera_from_turntable.inverse();
   const int n = session["plan"]["views"].get<int>();
   const double start = session["plan"]["start_deg"].get<double>(), step = 360.0 / n;
 
@@ -160,21 +164,33 @@ json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
 
   std::thread processing([&] {
     while (auto v = queue.Pop()) {
+      const auto t_start = std::chrono::steady_clock::now();
       ViewResult r;
       ProcessView(set, v->frames, bits, tri, o.processing, &r);
+      PointCloud cloud = std::move(r.map.cloud);
+      if (o.crop_above_platter_mm >= 0) {
+        std::vector<std::uint8_t> keep(cloud.size());
+        for (std::size_t i = 0; i < cloud.size(); ++i)
+          keep[i] = (turntable_from_camera * cloud.positions[i].cast<double>()).z() > o.crop_above_platter_mm;
+        cloud = Select(cloud, keep);
+      }
+      if (o.denoise) cloud = Select(cloud, StatisticalKeep(cloud, o.statistical));
       const std::string file = "views/" + ViewName(v->index) + ".ply";
-      WriteViewCloud(out / file, r.map.cloud);
-      const json entry = {{"view", v->index}, {"file", file}, {"points", r.map.cloud.size()},
+      WriteViewCloud(out / file, cloud);
+      const double process_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+      const json entry = {{"view", v->index}, {"file", file}, {"points", cloud.size()},
                           {"angle_deg", v->angle_deg}, {"camera_from_object", TransformJson(v->camera_from_object)}};
       AppendJournal(out, entry);
       done[v->index] = entry;
       write_session("scanning", "");
       ++processed_now;
-      if (o.progress) {
-        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        const int remaining = n - int(done.size());
-        o.progress({int(done.size()), n, long(r.map.cloud.size()), elapsed / processed_now * remaining});
-      }
+      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double eta = elapsed / processed_now * (n - int(done.size()));
+      // The machine-readable progress log; times are wall-clock, so it is not part of the session proper.
+      AppendLine(out / "progress.jsonl", json{{"view", v->index}, {"views_done", done.size()}, {"views", n},
+                                              {"points", cloud.size()}, {"capture_s", v->capture_s},
+                                              {"process_s", process_s}, {"elapsed_s", elapsed}, {"eta_s", eta}});
+      if (o.progress) o.progress({int(done.size()), n, long(cloud.size()), eta});
     }
   });
 
@@ -189,6 +205,7 @@ json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
       const double angle = start + k * step;
       CapturedView v;
       v.index = k;
+      const auto t_capture = std::chrono::steady_clock::now();
       for (int attempt = 0;; ++attempt) {
         try {
           turntable->MoveTo(angle * std::numbers::pi / 180);
@@ -210,6 +227,7 @@ json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
           if (stall) turntable->Home(std::chrono::seconds(120));  // position is lost after a stall
         }
       }
+      v.capture_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_capture).count();
       v.angle_deg = turntable->Status().angle_rad * 180 / std::numbers::pi;
       v.camera_from_object = world->CameraFromObject();
       queue.Push(std::move(v));

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "common/denoise.h"
 #include "common/patterns.h"
 #include "common/view_pipeline.h"
 
@@ -34,6 +35,12 @@ struct ScanOptions {
   PatternOptions patterns;
   ViewOptions processing;
   int retries = 2;  // per view, for transient faults (timeouts, corrupt or dropped frames)
+  // On-device clean-up of each view: points at or below this height above the platter (in
+  // the turntable frame, from the calibration) are the platter, not the object; then
+  // statistical outlier removal.
+  double crop_above_platter_mm = 1.0;  // negative: keep the platter
+  bool denoise = true;
+  StatisticalOptions statistical;
   std::function<void(const ScanProgress&)> progress;
   const std::atomic<bool>* stop = nullptr;  // set (e.g. on SIGINT) to stop after the current view
   void Check() const;

@@ -74,7 +74,7 @@ TEST_F(ScanTest, ViewsLieOnTheTrueSurface) {
     long n = 0;
     for (const auto& p : d.cloud.positions) {
       const Eigen::Vector3d q = object_from_camera * p.cast<double>();
-      if (q.z() < 1) continue;  // the platter
+      EXPECT_GT(q.z(), 1.0);  // the platter is cropped on the device
       const double e = (q - Eigen::Vector3d(0, 0, 40)).norm() - 40;
       s2 += e * e;
       ++n;
@@ -82,10 +82,15 @@ TEST_F(ScanTest, ViewsLieOnTheTrueSurface) {
     EXPECT_GT(n, 50000) << k;
     EXPECT_LT(std::sqrt(s2 / n), 0.05) << k;
   }
-  std::ifstream journal(dir_ / "a" / "journal.jsonl");
-  int lines = 0;
-  for (std::string l; std::getline(journal, l);) ++lines;
-  EXPECT_EQ(lines, kViews);
+  for (const char* log : {"journal.jsonl", "progress.jsonl"}) {
+    std::ifstream in(dir_ / "a" / log);
+    int lines = 0;
+    for (std::string l; std::getline(in, l);) {
+      EXPECT_NO_THROW(json::parse(l)) << l;
+      ++lines;
+    }
+    EXPECT_EQ(lines, kViews) << log;
+  }
 }
 
 TEST_F(ScanTest, DisconnectStopsCleanlyAndResumeMatchesAnUninterruptedScan) {
