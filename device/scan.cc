@@ -1,14 +1,16 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "device/scan.h"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
-#include <map>
-#include <unistd.h>
+#include <exception>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <numbers>
 #include <optional>
@@ -98,8 +100,7 @@ std::map<int, json> ReadJournal(const fs::path& session) {
   while (std::getline(in, line)) {
     try {
       json j = json::parse(line);
-      if (j.contains("view") && fs::exists(session / j.value("file", std::string())))
-        done[j["view"].get<int>()] = j;
+      if (j.contains("view") && fs::exists(session / j.value("file", std::string()))) done[j["view"].get<int>()] = j;
     } catch (const json::exception&) {
     }
   }
@@ -141,15 +142,21 @@ json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
   auto write_session = [&](const std::string& status, const std::string& message) {
     json views = json::array(), truth = json::array();
     for (const auto& [k, entry] : done) {
-      views.push_back({{"index", k}, {"angle_deg", entry["angle_deg"]}, {"camera", camera->Id()},
-                       {"file", entry["file"]}, {"points", entry["points"]}, {"status", "decoded"}});
+      views.push_back({{"index", k},
+                       {"angle_deg", entry["angle_deg"]},
+                       {"camera", camera->Id()},
+                       {"file", entry["file"]},
+                       {"points", entry["points"]},
+                       {"status", "decoded"}});
       truth.push_back({{"index", k}, {"camera_from_object", entry["camera_from_object"]}});
     }
     session["views"] = views;
     session["ground_truth"]["views"] = truth;
     session["status"] = status;
-    if (message.empty()) session.erase("message");
-    else session["message"] = message;
+    if (message.empty())
+      session.erase("message");
+    else
+      session["message"] = message;
     WriteFileAtomically(out / "session.json", session.dump(2) + "\n");
   };
 
@@ -162,35 +169,53 @@ json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
   const auto t0 = std::chrono::steady_clock::now();
   int processed_now = 0;
 
+  // A failure while processing (a full disk, say) must not escape the thread: it is kept,
+  // the queue is drained so capture never blocks on it, and capture stops at the next view.
+  std::atomic<bool> processing_failed{false};
+  std::exception_ptr processing_error;
   std::thread processing([&] {
     while (auto v = queue.Pop()) {
-      const auto t_start = std::chrono::steady_clock::now();
-      ViewResult r;
-      ProcessView(set, v->frames, bits, tri, o.processing, &r);
-      PointCloud cloud = std::move(r.map.cloud);
-      if (o.crop_above_platter_mm >= 0) {
-        std::vector<std::uint8_t> keep(cloud.size());
-        for (std::size_t i = 0; i < cloud.size(); ++i)
-          keep[i] = (turntable_from_camera * cloud.positions[i].cast<double>()).z() > o.crop_above_platter_mm;
-        cloud = Select(cloud, keep);
+      if (processing_failed) continue;
+      try {
+        const auto t_start = std::chrono::steady_clock::now();
+        ViewResult r;
+        ProcessView(set, v->frames, bits, tri, o.processing, &r);
+        PointCloud cloud = std::move(r.map.cloud);
+        if (o.crop_above_platter_mm >= 0) {
+          std::vector<std::uint8_t> keep(cloud.size());
+          for (std::size_t i = 0; i < cloud.size(); ++i)
+            keep[i] = (turntable_from_camera * cloud.positions[i].cast<double>()).z() > o.crop_above_platter_mm;
+          cloud = Select(cloud, keep);
+        }
+        if (o.denoise) cloud = Select(cloud, StatisticalKeep(cloud, o.statistical));
+        const std::string file = "views/" + ViewName(v->index) + ".ply";
+        WriteViewCloud(out / file, cloud);
+        const double process_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+        const json entry = {{"view", v->index},
+                            {"file", file},
+                            {"points", cloud.size()},
+                            {"angle_deg", v->angle_deg},
+                            {"camera_from_object", TransformJson(v->camera_from_object)}};
+        AppendJournal(out, entry);
+        done[v->index] = entry;
+        write_session("scanning", "");
+        ++processed_now;
+        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const double eta = elapsed / processed_now * (n - int(done.size()));
+        // The machine-readable progress log; times are wall-clock, so it is not part of the session proper.
+        AppendLine(out / "progress.jsonl", json{{"view", v->index},
+                                                {"views_done", done.size()},
+                                                {"views", n},
+                                                {"points", cloud.size()},
+                                                {"capture_s", v->capture_s},
+                                                {"process_s", process_s},
+                                                {"elapsed_s", elapsed},
+                                                {"eta_s", eta}});
+        if (o.progress) o.progress({int(done.size()), n, long(cloud.size()), eta});
+      } catch (...) {
+        processing_error = std::current_exception();
+        processing_failed = true;
       }
-      if (o.denoise) cloud = Select(cloud, StatisticalKeep(cloud, o.statistical));
-      const std::string file = "views/" + ViewName(v->index) + ".ply";
-      WriteViewCloud(out / file, cloud);
-      const double process_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-      const json entry = {{"view", v->index}, {"file", file}, {"points", cloud.size()},
-                          {"angle_deg", v->angle_deg}, {"camera_from_object", TransformJson(v->camera_from_object)}};
-      AppendJournal(out, entry);
-      done[v->index] = entry;
-      write_session("scanning", "");
-      ++processed_now;
-      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const double eta = elapsed / processed_now * (n - int(done.size()));
-      // The machine-readable progress log; times are wall-clock, so it is not part of the session proper.
-      AppendLine(out / "progress.jsonl", json{{"view", v->index}, {"views_done", done.size()}, {"views", n},
-                                              {"points", cloud.size()}, {"capture_s", v->capture_s},
-                                              {"process_s", process_s}, {"elapsed_s", elapsed}, {"eta_s", eta}});
-      if (o.progress) o.progress({int(done.size()), n, long(cloud.size()), eta});
     }
   });
 
@@ -202,6 +227,7 @@ json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
     for (int k = 0; k < n; ++k) {
       if (initially_done.count(k)) continue;
       if (o.stop && o.stop->load()) throw DeviceFault("scan", FaultKind::kIo, Cat("interrupted before view ", k));
+      if (processing_failed) break;
       const double angle = start + k * step;
       CapturedView v;
       v.index = k;
@@ -238,15 +264,31 @@ json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
   }
   queue.Close();
   processing.join();
+  if (processing_error) {
+    std::string what = "unknown error";
+    try {
+      std::rethrow_exception(processing_error);
+    } catch (const std::exception& e) {
+      what = e.what();
+    }
+    const std::string msg = Cat("processing failed: ", what, ". Views finished: ", done.size(), " of ", n,
+                                ", all kept. Resume with: sherd-scan scan --resume ", out.string());
+    write_session("stopped", msg);
+    throw Error(msg);
+  }
   if (fault) {
     const std::string msg = Cat(fault->what(), ". Views finished: ", done.size(), " of ", n,
                                 ", all kept. Resume with: sherd-scan scan --resume ", out.string());
     write_session("stopped", msg);
-    throw DeviceFault(fault->device(), fault->kind(), Cat("scan stopped at view ", [&] {
-      for (int k = 0; k < n; ++k)
-        if (!done.count(k)) return k;
-      return n;
-    }(), ": ", msg));
+    throw DeviceFault(fault->device(), fault->kind(),
+                      Cat(
+                          "scan stopped at view ",
+                          [&] {
+                            for (int k = 0; k < n; ++k)
+                              if (!done.count(k)) return k;
+                            return n;
+                          }(),
+                          ": ", msg));
   }
   write_session("complete", "");
   return session;
@@ -281,6 +323,11 @@ json Scan(const ScanOptions& o) {
   json session = {{"format", "sherd-session/1"},
                   {"rig", {{"backend", o.rig}, {"params", params}}},
                   {"plan", {{"views", o.views}, {"start_deg", o.start_deg}, {"step_deg", 360.0 / o.views}}},
+                  {"processing",
+                   {{"crop_above_platter_mm", o.crop_above_platter_mm},
+                    {"denoise", o.denoise},
+                    {"statistical_k", o.statistical.k},
+                    {"statistical_std_ratio", o.statistical.std_ratio}}},
                   {"patterns", MakePatternSet(po).Manifest()},
                   {"views", json::array()},
                   {"status", "scanning"},
@@ -302,6 +349,14 @@ json ResumeScan(const fs::path& dir, const ScanOptions& overrides) {
   ScanOptions o = overrides;
   o.out = dir;
   o.rig = session["rig"].value("backend", "sim");
+  // The views still to come are processed as the first ones were.
+  if (session.contains("processing")) {
+    const json& p = session["processing"];
+    o.crop_above_platter_mm = p.value("crop_above_platter_mm", o.crop_above_platter_mm);
+    o.denoise = p.value("denoise", o.denoise);
+    o.statistical.k = p.value("statistical_k", o.statistical.k);
+    o.statistical.std_ratio = p.value("statistical_std_ratio", o.statistical.std_ratio);
+  }
   return RunScan(o, session, ReadJournal(dir));
 }
 

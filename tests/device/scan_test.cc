@@ -121,6 +121,29 @@ TEST_F(ScanTest, TransientFaultsAreRetried) {
   EXPECT_EQ(s["views"].size(), std::size_t(kViews));
 }
 
+TEST_F(ScanTest, AWriteFailureStopsTheScanWithoutACrash) {
+  ScanOptions o = Options("w");
+  Scan(o);
+  // View 1 must be written again, and a directory in its place makes the rename fail.
+  fs::remove(o.out / "views" / "001.ply");
+  fs::create_directories(o.out / "views" / "001.ply");
+  {
+    std::ifstream in(o.out / "journal.jsonl");
+    std::string first;
+    std::getline(in, first);
+    in.close();
+    std::ofstream(o.out / "journal.jsonl", std::ios::trunc) << first << "\n";  // forget views 1 and 2
+  }
+  try {
+    ResumeScan(o.out, {});
+    FAIL() << "the scan should have stopped";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("processing failed"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--resume"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(Read(o.out / "session.json")["status"], "stopped");
+}
+
 TEST_F(ScanTest, HomeNeverFoundStopsBeforeAnyView) {
   try {
     Scan(Options("h", {{"home_not_found", true}}));
