@@ -86,7 +86,7 @@ TEST_F(ScanTest, ViewsLieOnTheTrueSurface) {
     std::ifstream in(dir_ / "a" / log);
     int lines = 0;
     for (std::string l; std::getline(in, l);) {
-      EXPECT_NO_THROW((void)json::parse(l)) << l;
+      EXPECT_TRUE(json::parse(l).is_object()) << l;
       ++lines;
     }
     EXPECT_EQ(lines, kViews) << log;
