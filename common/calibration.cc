@@ -63,12 +63,12 @@ json PutIntrinsics(const PinholeCamera& c) {
           {"distortion", c.distortion}};
 }
 
-json PutTransform(const Rigid3d& t) {
+}  // namespace
+
+json TransformToJson(const Rigid3d& t) {
   const auto m = RowMajor(t);
   return json(std::vector<double>(m.begin(), m.end()));
 }
-
-}  // namespace
 
 void Calibration::Check() const {
   SHERD_CHECK_INPUT(!cameras.empty(), "calibration has no cameras");
@@ -135,8 +135,8 @@ std::string SerializeCalibration(const Calibration& cal) {
     jc["name"] = c.name;
     jc["reprojection_rms_px"] = c.reprojection_rms_px;
     cams.push_back(jc);
-    cfp.push_back(PutTransform(c.camera_from_projector));
-    cft.push_back(PutTransform(c.camera_from_turntable));
+    cfp.push_back(TransformToJson(c.camera_from_projector));
+    cft.push_back(TransformToJson(c.camera_from_turntable));
   }
   json proj = PutIntrinsics(cal.projector);
   proj["camera_from_projector"] = cfp;

@@ -12,6 +12,7 @@
 // "direction" is the sign of the platter angle for positive motor steps.
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,9 @@ struct Calibration {
 
   void Check() const;  // throws InputError
 };
+
+// A rigid transform as DESIGN.md's JSON: 16 numbers, row-major.
+nlohmann::json TransformToJson(const Rigid3d& t);
 
 Calibration ParseCalibration(const std::string& json_text, const std::string& name);
 Calibration ReadCalibration(const std::filesystem::path& path);

@@ -45,11 +45,6 @@ std::vector<cv::Mat> ReadPatternFolder(const fs::path& dir, int w, int h, std::v
 
 namespace {
 
-json TransformJson(const Rigid3d& t) {
-  const auto m = RowMajor(t);
-  return json(std::vector<double>(m.begin(), m.end()));
-}
-
 // The true surface seen by the view: a float point map, the object's points as PLY (for
 // MeshLab), and the label image.
 json WriteTruth(const fs::path& session, const ViewTrace& tr, const Rigid3d& camera_from_object, int view) {
@@ -77,7 +72,7 @@ json WriteTruth(const fs::path& session, const ViewTrace& tr, const Rigid3d& cam
   WritePly(session / (stem + ".ply"), cloud, {.comments = {"true surface of the object seen by this view, camera frame",
                                                           "quality = 1 where the projector lights it"}});
   return {{"index", view},
-          {"camera_from_object", TransformJson(camera_from_object)},
+          {"camera_from_object", TransformToJson(camera_from_object)},
           {"points_file", stem + ".ply"},
           {"pointmap_file", stem + "_pointmap.tiff"},
           {"labels_file", stem + "_labels.png"},
@@ -170,8 +165,8 @@ json CaptureView(const CaptureOptions& o) {
   const Rigid3d camera_from_object = world->CameraFromObject();
   json truth_view = WriteTruth(o.out, world->Trace(), camera_from_object, 0);
   json ground_truth = {{"object", world->scene().spec},
-                       {"camera_from_turntable", TransformJson(world->rig().camera_from_turntable)},
-                       {"camera_from_projector", TransformJson(world->rig().camera_from_projector)},
+                       {"camera_from_turntable", TransformToJson(world->rig().camera_from_turntable)},
+                       {"camera_from_projector", TransformToJson(world->rig().camera_from_projector)},
                        {"views", {truth_view}}};
   if (world->scene().mesh) {
     WritePly(o.out / "truth" / "object.ply", *world->scene().mesh);

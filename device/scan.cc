@@ -45,11 +45,6 @@ std::string ViewName(int k) {
   return buf;
 }
 
-json TransformJson(const Rigid3d& t) {
-  const auto m = RowMajor(t);
-  return json(std::vector<double>(m.begin(), m.end()));
-}
-
 struct CapturedView {
   int index = 0;
   double angle_deg = 0;
@@ -195,7 +190,7 @@ json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
                             {"file", file},
                             {"points", cloud.size()},
                             {"angle_deg", v->angle_deg},
-                            {"camera_from_object", TransformJson(v->camera_from_object)}};
+                            {"camera_from_object", TransformToJson(v->camera_from_object)}};
         AppendJournal(out, entry);
         done[v->index] = entry;
         write_session("scanning", "");
@@ -313,8 +308,8 @@ json Scan(const ScanOptions& o) {
   po.height = info.height;
   WriteCalibration(o.out / "calibration.json", world->rig().TrueCalibration());
   json ground_truth = {{"object", world->scene().spec},
-                       {"camera_from_turntable", TransformJson(world->rig().camera_from_turntable)},
-                       {"camera_from_projector", TransformJson(world->rig().camera_from_projector)}};
+                       {"camera_from_turntable", TransformToJson(world->rig().camera_from_turntable)},
+                       {"camera_from_projector", TransformToJson(world->rig().camera_from_projector)}};
   if (world->scene().mesh) {
     fs::create_directories(o.out / "truth");
     WritePly(o.out / "truth" / "object.ply", *world->scene().mesh);
