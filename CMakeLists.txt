@@ -35,6 +35,7 @@ find_package(TBB REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(toml11 3 REQUIRED)  # rig configuration files: human-edited, commented, with line numbers in errors
 
 add_subdirectory(common)
 add_subdirectory(drivers)

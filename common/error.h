@@ -22,6 +22,17 @@ class InputError : public Error {
   explicit InputError(const std::string& what) : Error(what) {}
 };
 
+// A configuration value at fault, named by its dotted key path ("layout.standoff_mm"), so
+// whoever read it from a file can point at the file's line.
+class ConfigKeyError : public InputError {
+ public:
+  ConfigKeyError(std::string key, const std::string& what) : InputError(what), key_(std::move(key)) {}
+  const std::string& key() const { return key_; }
+
+ private:
+  std::string key_;
+};
+
 // A device that failed: names the device (e.g. "camera sim0") and what it did.
 class DeviceError : public Error {
  public:

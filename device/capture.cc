@@ -10,8 +10,7 @@
 #include "common/file_util.h"
 #include "common/image_io.h"
 #include "common/ply.h"
-#include "drivers/devices.h"
-#include "drivers/sim/sim_rig.h"
+#include "device/rig.h"
 
 namespace sherd {
 namespace fs = std::filesystem;
@@ -20,7 +19,7 @@ using nlohmann::json;
 void CaptureOptions::Check() const {
   SHERD_CHECK_INPUT(!out.empty(), "--out is required");
   SHERD_CHECK_INPUT(std::isfinite(angle_deg), "--angle-deg must be a number");
-  SHERD_CHECK_INPUT(rig == "sim", "rig '", rig, "' is not available: only the virtual rig (--rig sim) is built yet");
+  rig.Check();
 }
 
 std::vector<cv::Mat> ReadPatternFolder(const fs::path& dir, int w, int h, std::vector<std::string>* names) {
@@ -85,16 +84,11 @@ json WriteTruth(const fs::path& session, const ViewTrace& tr, const Rigid3d& cam
 
 json CaptureView(const CaptureOptions& o) {
   o.Check();
-  if (fs::exists(o.out) && !fs::is_empty(o.out))
-    throw InputError(Cat(o.out.string(), ": already exists and is not empty; choose a new --out"));
-  json params = o.rig_params.is_null() ? json::object() : o.rig_params;
-  if (!params.contains("object")) params["object"] = o.object;
-
-  BackendContext ctx;
-  auto camera = MakeCamera(o.rig, params, ctx);
-  auto projector = MakeProjector(o.rig, params, ctx);
-  auto turntable = MakeTurntable(o.rig, params, ctx);
-  auto world = sim::WorldOf(ctx, params);
+  CreateSessionDir(o.out, "choose a new --out");
+  auto rig = OpenRig(o.rig, o.object);
+  Camera* camera = rig->camera.get();
+  Projector* projector = rig->projector.get();
+  Turntable* turntable = rig->turntable.get();
 
   const ProjectorInfo pinfo = projector->Info();
   const bool ours = o.patterns_dir.empty();
@@ -103,7 +97,7 @@ json CaptureView(const CaptureOptions& o) {
   PatternSet set;
   std::vector<cv::Mat> patterns;
   if (ours) {
-    PatternOptions po = o.patterns;
+    PatternOptions po = o.rig.patterns;
     po.width = pinfo.width;
     po.height = pinfo.height;
     set = MakePatternSet(po);
@@ -111,19 +105,18 @@ json CaptureView(const CaptureOptions& o) {
   } else {
     patterns = ReadPatternFolder(o.patterns_dir, pinfo.width, pinfo.height, &names);
   }
-  const int bits = world->rig().sensor.bits;
-
-  fs::create_directories(o.out / "views");
+  const int bits = rig->bits;
   if (save_raw) fs::create_directories(o.out / "raw" / "000");
-  const Calibration cal = world->rig().TrueCalibration();
-  WriteCalibration(o.out / "calibration.json", cal);
+  json ground_truth;
+  const json rig_block = WriteRigFiles(*rig, o.out, &ground_truth);
+  const Calibration& cal = rig->calibration;
 
-  turntable->Home(std::chrono::seconds(60));
+  turntable->Home(std::chrono::milliseconds(std::lround(o.rig.turntable.home_timeout_s * 1000)));
   turntable->MoveTo(o.angle_deg * std::numbers::pi / 180);
   projector->Upload(patterns);
-  camera->Configure(CameraConfig{});
+  camera->Configure(o.rig.camera);
   camera->Start();
-  projector->StartSequence({});
+  projector->StartSequence({o.rig.camera.exposure_us, 1e6 / o.rig.camera.fps, true});
   std::vector<cv::Mat> frames;
   std::vector<std::string> files;
   json frame_log = json::array();
@@ -162,24 +155,17 @@ json CaptureView(const CaptureOptions& o) {
     view["decode"] = {{"noise_dn", r.decoded.noise}, {"decoded_pixels", r.decoded.Valid()}};
   }
 
-  const Rigid3d camera_from_object = world->CameraFromObject();
-  json truth_view = WriteTruth(o.out, world->Trace(), camera_from_object, 0);
-  json ground_truth = {{"object", world->scene().spec},
-                       {"camera_from_turntable", TransformToJson(world->rig().camera_from_turntable)},
-                       {"camera_from_projector", TransformToJson(world->rig().camera_from_projector)},
-                       {"views", {truth_view}}};
-  if (world->scene().mesh) {
-    WritePly(o.out / "truth" / "object.ply", *world->scene().mesh);
-    ground_truth["mesh"] = "truth/object.ply";
+  if (rig->world) {
+    const json truth_view = WriteTruth(o.out, rig->world->Trace(), rig->world->CameraFromObject(), 0);
+    ground_truth["views"] = json::array({truth_view});
   }
   json session = {
       {"format", "sherd-session/1"},
-      {"rig", {{"backend", o.rig}, {"camera", camera->Id()}, {"projector", projector->Id()},
-               {"turntable", turntable->Id()}, {"params", params}}},
+      {"rig", rig_block},
       {"patterns", ours ? set.Manifest() : json{{"kind", "png-sequence"}, {"count", patterns.size()}}},
       {"views", {view}},
-      {"status", "complete"},
-      {"ground_truth", ground_truth}};
+      {"status", "complete"}};
+  if (!ground_truth.is_null()) session["ground_truth"] = ground_truth;
   WriteFileAtomically(o.out / "session.json", session.dump(2) + "\n");
   return session;
 }

@@ -13,19 +13,18 @@
 
 #include "common/patterns.h"
 #include "common/view_pipeline.h"
+#include "device/rig_config.h"
 
 namespace sherd {
 
 struct CaptureOptions {
-  std::string rig = "sim";
-  std::string object = "builtin:amphora";
+  RigConfig rig = DefaultRigConfig();  // backends, patterns, camera settings
+  std::string object;                  // virtual rig: replaces the configuration's object
   std::filesystem::path out;
   double angle_deg = 0;
   // PNG sequence shown in name order instead of Sherd's patterns: captured raw, not decoded.
   std::filesystem::path patterns_dir;
   bool save_raw = false;               // keep the raw frames (always with patterns_dir)
-  PatternOptions patterns;             // size is taken from the projector
-  nlohmann::json rig_params;           // backend parameters (the sim world's config)
   ViewOptions processing;
   std::function<void(int done, int total)> progress;
   void Check() const;

@@ -5,12 +5,14 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 
 #include "common/error.h"
 #include "common/main_guard.h"
 #include "common/file_util.h"
 #include "common/progress.h"
 #include "device/capture.h"
+#include "device/rig_config.h"
 #include "device/scan.h"
 #include "drivers/devices.h"
 
@@ -18,16 +20,6 @@ namespace {
 
 std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int) { g_stop = true; }
-
-nlohmann::json ReadRigParams(const std::string& path) {
-  if (path.empty()) return nlohmann::json::object();
-  const auto bytes = sherd::ReadFileBytes(path);
-  try {
-    return nlohmann::json::parse(bytes.begin(), bytes.end());
-  } catch (const nlohmann::json::parse_error& e) {
-    throw sherd::InputError(sherd::Cat(path, ": not valid JSON: ", e.what()));
-  }
-}
 
 int Run(int argc, char** argv) {
   CLI::App app{"sherd-scan: drive the turntable structured-light rig and write scan sessions"};
@@ -40,33 +32,38 @@ int Run(int argc, char** argv) {
   std::string devices_rig = "sim";
   devices->add_option("--rig", devices_rig, "backend to probe (sim)");
 
+  auto* config = app.add_subcommand("config", "print the default rig configuration (the virtual rig), to edit");
+
+  const std::string rig_help = "sim (the virtual rig) or a rig configuration file (TOML; see sherd-scan config)";
   auto* capture = app.add_subcommand("capture", "capture one view into a new session directory");
   sherd::CaptureOptions co;
-  std::string params_file;
+  std::string capture_rig = "sim";
   std::string out;
   std::string patterns;
-  capture->add_option("--rig", co.rig, "rig backend: sim (the virtual rig)")->capture_default_str();
-  capture->add_option("--object", co.object, "virtual rig scene: builtin:NAME or a mesh file")->capture_default_str();
+  std::optional<int> phase_steps;
+  std::optional<double> phase_period;
+  bool rows = false;
+  capture->add_option("--rig", capture_rig, rig_help)->capture_default_str();
+  capture->add_option("--object", co.object, "virtual rig scene: builtin:NAME or a mesh file (default: the rig's)");
   capture->add_option("--out", out, "session directory to create")->required();
   capture->add_option("--angle-deg", co.angle_deg, "platter angle of the view")->capture_default_str();
   capture->add_option("--patterns", patterns, "folder of PNG patterns to project, in name order");
-  capture->add_option("--rig-config", params_file, "JSON file of virtual-rig parameters");
   capture->add_flag("--save-raw", co.save_raw, "keep the raw pattern images (raw/000/*.png)");
-  capture->add_option("--phase-steps", co.patterns.phase_steps, "phase-shift steps (>= 4)")->capture_default_str();
-  capture->add_option("--phase-period", co.patterns.phase_period_px, "phase-shift period, projector pixels")
-      ->capture_default_str();
-  capture->add_flag("--rows", co.patterns.rows, "also code projector rows (epipolar check)");
+  capture->add_option("--phase-steps", phase_steps, "phase-shift steps (>= 4; default: the rig's)");
+  capture->add_option("--phase-period", phase_period, "phase-shift period, projector pixels (default: the rig's)");
+  capture->add_flag("--rows", rows, "also code projector rows (epipolar check)");
 
   auto* scan = app.add_subcommand("scan", "a turntable scan of N views into a session; --resume continues one");
   sherd::ScanOptions so;
-  std::string scan_out, resume, scan_params;
-  scan->add_option("--rig", so.rig, "rig backend: sim (the virtual rig)")->capture_default_str();
-  scan->add_option("--object", so.object, "virtual rig scene: builtin:NAME or a mesh file")->capture_default_str();
+  std::string scan_rig = "sim", scan_out, resume;
+  std::optional<int> views, retries;
+  std::optional<double> start_deg;
+  scan->add_option("--rig", scan_rig, rig_help)->capture_default_str();
+  scan->add_option("--object", so.object, "virtual rig scene: builtin:NAME or a mesh file (default: the rig's)");
   scan->add_option("--out", scan_out, "session directory to create");
-  scan->add_option("--views", so.views, "views over one turn")->capture_default_str();
-  scan->add_option("--start-deg", so.start_deg, "platter angle of the first view")->capture_default_str();
-  scan->add_option("--retries", so.retries, "retries per view for transient faults")->capture_default_str();
-  scan->add_option("--rig-config", scan_params, "JSON file of virtual-rig parameters");
+  scan->add_option("--views", views, "views over one turn (default: the rig's plan)");
+  scan->add_option("--start-deg", start_deg, "platter angle of the first view (default: the rig's plan)");
+  scan->add_option("--retries", retries, "retries per view for transient faults (default: the rig's)");
   scan->add_option("--resume", resume, "continue this stopped or interrupted session")->check(CLI::ExistingDirectory);
 
   try {
@@ -76,6 +73,10 @@ int Run(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
 
+  if (*config) {
+    std::cout << sherd::DefaultRigToml();
+    return 0;
+  }
   if (*devices) {
     std::cout << "camera backends:";
     for (const auto& b : sherd::CameraBackends()) std::cout << ' ' << b;
@@ -101,9 +102,12 @@ int Run(int argc, char** argv) {
     return 0;
   }
   if (*capture) {
+    co.rig = sherd::LoadRigConfig(capture_rig);
+    if (phase_steps) co.rig.patterns.phase_steps = *phase_steps;
+    if (phase_period) co.rig.patterns.phase_period_px = *phase_period;
+    if (rows) co.rig.patterns.rows = true;
     co.out = out;
     co.patterns_dir = patterns;
-    co.rig_params = ReadRigParams(params_file);
     sherd::ProgressBar bar("capture", quiet);
     co.progress = [&](int done, int total) { bar.Update(done, total); };
     const auto session = sherd::CaptureView(co);
@@ -120,7 +124,14 @@ int Run(int argc, char** argv) {
     std::signal(SIGTERM, OnSignal);
     so.stop = &g_stop;
     so.out = scan_out;
-    so.rig_params = ReadRigParams(scan_params);
+    if (resume.empty()) {
+      so.rig = sherd::LoadRigConfig(scan_rig);
+      if (views) so.rig.views = *views;
+      if (start_deg) so.rig.start_deg = *start_deg;
+      if (retries) so.rig.retries = *retries;
+    } else if (views || start_deg || retries || scan_rig != "sim" || !so.object.empty()) {
+      throw sherd::InputError("--resume continues with the rig and plan the session recorded; drop the other options");
+    }
     sherd::ProgressBar bar("scan", quiet);
     so.progress = [&](const sherd::ScanProgress& p) { bar.Update(p.view, p.views); };
     const auto session = resume.empty() ? sherd::Scan(so) : sherd::ResumeScan(resume, so);

@@ -21,8 +21,8 @@
 #include "common/error.h"
 #include "common/file_util.h"
 #include "common/ply.h"
-#include "drivers/devices.h"
-#include "drivers/sim/sim_rig.h"
+#include "common/denoise_pipeline.h"
+#include "device/rig.h"
 
 namespace sherd {
 namespace fs = std::filesystem;
@@ -30,11 +30,10 @@ using nlohmann::json;
 
 void ScanOptions::Check() const {
   SHERD_CHECK_INPUT(!out.empty(), "--out is required");
-  SHERD_CHECK_INPUT(views >= 1 && views <= 3600, "--views must be 1..3600, not ", views);
-  SHERD_CHECK_INPUT(std::isfinite(start_deg), "--start-deg must be a number");
-  SHERD_CHECK_INPUT(retries >= 0 && retries <= 10, "--retries must be 0..10");
-  SHERD_CHECK_INPUT(rig == "sim", "rig '", rig, "' is not available: only the virtual rig (--rig sim) is built yet");
-  patterns.Check();
+  SHERD_CHECK_INPUT(std::isfinite(rig.start_deg), "--start-deg must be a number");
+  rig.Check();
+  processing.decode.Check();
+  processing.triangulate.Check();
 }
 
 namespace {
@@ -118,19 +117,17 @@ bool Transient(FaultKind k) {
   return k == FaultKind::kTimeout || k == FaultKind::kCorruptFrame || k == FaultKind::kDroppedFrame;
 }
 
-json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
+json RunScan(const ScanOptions& o, Rig& rig, json session, std::map<int, json> done) {
   const fs::path& out = o.out;
-  json params = session["rig"]["params"];
-  BackendContext ctx;
-  auto camera = MakeCamera(o.rig, params, ctx);
-  auto projector = MakeProjector(o.rig, params, ctx);
-  auto turntable = MakeTurntable(o.rig, params, ctx);
-  auto world = sim::WorldOf(ctx, params);
+  const RigConfig& config = rig.config;
+  Camera* camera = rig.camera.get();
+  Projector* projector = rig.projector.get();
+  Turntable* turntable = rig.turntable.get();
   const PatternSet set = PatternSet::FromManifest(session["patterns"], "session patterns");
-  const int bits = world->rig().sensor.bits;
-  const Calibration cal = ReadCalibration(out / "calibration.json");
-  const Triangulator tri(cal);
-  const Rigid3d turntable_from_camera = cal.cameras[0].camera_from_turntable.inverse();
+  const int bits = rig.bits;
+  const Triangulator tri(rig.calibration);
+  const Rigid3d turntable_from_camera = rig.calibration.cameras[0].camera_from_turntable.inverse();
+  const auto home_timeout = std::chrono::milliseconds(std::lround(config.turntable.home_timeout_s * 1000));
   const int n = session["plan"]["views"].get<int>();
   const double start = session["plan"]["start_deg"].get<double>(), step = 360.0 / n;
 
@@ -146,7 +143,7 @@ json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
       truth.push_back({{"index", k}, {"camera_from_object", entry["camera_from_object"]}});
     }
     session["views"] = views;
-    session["ground_truth"]["views"] = truth;
+    if (rig.world) session["ground_truth"]["views"] = truth;
     session["status"] = status;
     if (message.empty())
       session.erase("message");
@@ -176,13 +173,13 @@ json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
         ViewResult r;
         ProcessView(set, v->frames, bits, tri, o.processing, &r);
         PointCloud cloud = std::move(r.map.cloud);
-        if (o.crop_above_platter_mm >= 0) {
+        if (config.crop_above_platter_mm >= 0) {
           std::vector<std::uint8_t> keep(cloud.size());
           for (std::size_t i = 0; i < cloud.size(); ++i)
-            keep[i] = (turntable_from_camera * cloud.positions[i].cast<double>()).z() > o.crop_above_platter_mm;
+            keep[i] = (turntable_from_camera * cloud.positions[i].cast<double>()).z() > config.crop_above_platter_mm;
           cloud = Select(cloud, keep);
         }
-        if (o.denoise) cloud = Select(cloud, StatisticalKeep(cloud, o.statistical));
+        if (!config.denoise.empty()) cloud = Select(cloud, DenoiseKeep(cloud, config.denoise));
         const std::string file = "views/" + ViewName(v->index) + ".ply";
         WriteViewCloud(out / file, cloud);
         const double process_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
@@ -215,9 +212,9 @@ json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
   });
 
   try {
-    turntable->Home(std::chrono::seconds(120));
+    turntable->Home(home_timeout);
     projector->Upload(RenderPatterns(set));
-    camera->Configure(CameraConfig{});
+    camera->Configure(config.camera);
     camera->Start();
     for (int k = 0; k < n; ++k) {
       if (initially_done.count(k)) continue;
@@ -230,7 +227,7 @@ json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
       for (int attempt = 0;; ++attempt) {
         try {
           turntable->MoveTo(angle * std::numbers::pi / 180);
-          projector->StartSequence({});
+          projector->StartSequence({config.camera.exposure_us, 1e6 / config.camera.fps, true});
           v.frames.clear();
           for (std::size_t p = 0; p < set.frames.size(); ++p) {
             CameraFrame f = camera->Capture(std::chrono::milliseconds(1000));
@@ -243,14 +240,15 @@ json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
         } catch (const DeviceFault& e) {
           projector->Stop();
           const bool stall = e.kind() == FaultKind::kStall;
-          if (attempt >= o.retries || !(Transient(e.kind()) || stall)) throw;
-          std::fprintf(stderr, "sherd-scan: view %d: %s; retrying (%d of %d)\n", k, e.what(), attempt + 1, o.retries);
-          if (stall) turntable->Home(std::chrono::seconds(120));  // position is lost after a stall
+          if (attempt >= config.retries || !(Transient(e.kind()) || stall)) throw;
+          std::fprintf(stderr, "sherd-scan: view %d: %s; retrying (%d of %d)\n", k, e.what(), attempt + 1,
+                       config.retries);
+          if (stall) turntable->Home(home_timeout);  // position is lost after a stall
         }
       }
       v.capture_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_capture).count();
       v.angle_deg = turntable->Status().angle_rad * 180 / std::numbers::pi;
-      v.camera_from_object = world->CameraFromObject();
+      if (rig.world) v.camera_from_object = rig.world->CameraFromObject();
       queue.Push(std::move(v));
     }
   } catch (const DeviceFault& e) {
@@ -293,42 +291,27 @@ json RunScan(const ScanOptions& o, json session, std::map<int, json> done) {
 
 json Scan(const ScanOptions& o) {
   o.Check();
-  if (fs::exists(o.out) && !fs::is_empty(o.out))
-    throw InputError(Cat(o.out.string(), ": already exists and is not empty; choose a new --out or use --resume"));
-  json params = o.rig_params.is_null() ? json::object() : o.rig_params;
-  if (!params.contains("object")) params["object"] = o.object;
-  fs::create_directories(o.out / "views");
-  // The world is made once here for the calibration and the truth mesh.
-  BackendContext ctx;
-  auto projector = MakeProjector(o.rig, params, ctx);
-  auto world = sim::WorldOf(ctx, params);
-  const ProjectorInfo info = projector->Info();
-  PatternOptions po = o.patterns;
+  CreateSessionDir(o.out, "choose a new --out or use --resume");
+  auto rig = OpenRig(o.rig, o.object);
+  const ProjectorInfo info = rig->projector->Info();
+  PatternOptions po = o.rig.patterns;
   po.width = info.width;
   po.height = info.height;
-  WriteCalibration(o.out / "calibration.json", world->rig().TrueCalibration());
-  json ground_truth = {{"object", world->scene().spec},
-                       {"camera_from_turntable", TransformToJson(world->rig().camera_from_turntable)},
-                       {"camera_from_projector", TransformToJson(world->rig().camera_from_projector)}};
-  if (world->scene().mesh) {
-    fs::create_directories(o.out / "truth");
-    WritePly(o.out / "truth" / "object.ply", *world->scene().mesh);
-    ground_truth["mesh"] = "truth/object.ply";
-  }
+  json ground_truth;
+  json rig_block = WriteRigFiles(*rig, o.out, &ground_truth);
+  json denoise = json::array();
+  for (const auto& step : o.rig.denoise) denoise.push_back(DenoiseStepToJson(step));
+  const int n = o.rig.views;
   json session = {{"format", "sherd-session/1"},
-                  {"rig", {{"backend", o.rig}, {"params", params}}},
-                  {"plan", {{"views", o.views}, {"start_deg", o.start_deg}, {"step_deg", 360.0 / o.views}}},
-                  {"processing",
-                   {{"crop_above_platter_mm", o.crop_above_platter_mm},
-                    {"denoise", o.denoise},
-                    {"statistical_k", o.statistical.k},
-                    {"statistical_std_ratio", o.statistical.std_ratio}}},
+                  {"rig", rig_block},
+                  {"plan", {{"views", n}, {"start_deg", o.rig.start_deg}, {"step_deg", 360.0 / n}}},
+                  {"processing", {{"crop_above_platter_mm", o.rig.crop_above_platter_mm}, {"denoise", denoise}}},
                   {"patterns", MakePatternSet(po).Manifest()},
                   {"views", json::array()},
-                  {"status", "scanning"},
-                  {"ground_truth", ground_truth}};
+                  {"status", "scanning"}};
+  if (!ground_truth.is_null()) session["ground_truth"] = ground_truth;
   WriteFileAtomically(o.out / "session.json", session.dump(2) + "\n");
-  return RunScan(o, session, {});
+  return RunScan(o, *rig, session, {});
 }
 
 json ResumeScan(const fs::path& dir, const ScanOptions& overrides) {
@@ -339,20 +322,14 @@ json ResumeScan(const fs::path& dir, const ScanOptions& overrides) {
   } catch (const json::parse_error& e) {
     throw InputError(Cat((dir / "session.json").string(), ": not valid JSON: ", e.what()));
   }
-  SHERD_CHECK_INPUT(session.value("format", "") == "sherd-session/1" && session.contains("plan"),
+  SHERD_CHECK_INPUT(session.value("format", "") == "sherd-session/1" && session.contains("plan") &&
+                        session.contains("rig"),
                     (dir / "session.json").string(), ": not a scan session");
+  auto rig = OpenRecordedRig(session["rig"], dir);
   ScanOptions o = overrides;
   o.out = dir;
-  o.rig = session["rig"].value("backend", "sim");
-  // The views still to come are processed as the first ones were.
-  if (session.contains("processing")) {
-    const json& p = session["processing"];
-    o.crop_above_platter_mm = p.value("crop_above_platter_mm", o.crop_above_platter_mm);
-    o.denoise = p.value("denoise", o.denoise);
-    o.statistical.k = p.value("statistical_k", o.statistical.k);
-    o.statistical.std_ratio = p.value("statistical_std_ratio", o.statistical.std_ratio);
-  }
-  return RunScan(o, session, ReadJournal(dir));
+  o.rig = rig->config;
+  return RunScan(o, *rig, session, ReadJournal(dir));
 }
 
 }  // namespace sherd

@@ -13,9 +13,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "common/denoise.h"
-#include "common/patterns.h"
 #include "common/view_pipeline.h"
+#include "device/rig_config.h"
 
 namespace sherd {
 
@@ -26,21 +25,10 @@ struct ScanProgress {
 };
 
 struct ScanOptions {
-  std::string rig = "sim";
-  std::string object = "builtin:amphora";
+  RigConfig rig = DefaultRigConfig();  // backends, plan, patterns, retries, on-device clean-up
+  std::string object;                  // virtual rig: replaces the configuration's object
   std::filesystem::path out;
-  int views = 24;
-  double start_deg = 0;
-  nlohmann::json rig_params;
-  PatternOptions patterns;
-  ViewOptions processing;
-  int retries = 2;  // per view, for transient faults (timeouts, corrupt or dropped frames)
-  // On-device clean-up of each view: points at or below this height above the platter (in
-  // the turntable frame, from the calibration) are the platter, not the object; then
-  // statistical outlier removal.
-  double crop_above_platter_mm = 1.0;  // negative: keep the platter
-  bool denoise = true;
-  StatisticalOptions statistical;
+  ViewOptions processing;              // decoding and triangulation
   std::function<void(const ScanProgress&)> progress;
   const std::atomic<bool>* stop = nullptr;  // set (e.g. on SIGINT) to stop after the current view
   void Check() const;
@@ -50,7 +38,8 @@ struct ScanOptions {
 // cure, writes the session as "stopped" (the finished views kept) and throws DeviceFault
 // whose message names the view and says how to resume.
 nlohmann::json Scan(const ScanOptions& options);
-// Continues a stopped or interrupted session with the plan and parameters it recorded.
+// Continues a stopped or interrupted session with the rig, plan and processing it recorded
+// (of `overrides` only the progress, stop and decoding options are used).
 nlohmann::json ResumeScan(const std::filesystem::path& session, const ScanOptions& overrides);
 
 }  // namespace sherd

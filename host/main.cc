@@ -6,7 +6,7 @@
 
 #include "common/error.h"
 #include "common/main_guard.h"
-#include "common/denoise.h"
+#include "common/denoise_pipeline.h"
 #include "common/obj.h"
 #include "common/ply.h"
 #include "host/decode.h"
@@ -39,19 +39,24 @@ int Run(int argc, char** argv) {
 
   auto* denoise = app.add_subcommand("denoise", "remove outliers from a point cloud");
   std::string dn_in, dn_out, method = "statistical";
-  sherd::StatisticalOptions sor;
-  sherd::RadiusOptions ror;
-  sherd::ComponentOptions com;
+  sherd::DenoiseStep step;
+  auto& sor = step.statistical;
+  auto& ror = step.radius;
+  auto& com = step.components;
+  auto& km = step.kmeans;
   denoise->add_option("IN", dn_in, "PLY or OBJ point cloud")->required()->check(CLI::ExistingFile);
   denoise->add_option("--out", dn_out, "PLY file to write")->required();
-  denoise->add_option("--method", method, "statistical | radius | components")
-      ->check(CLI::IsMember({"statistical", "radius", "components"}))
+  denoise->add_option("--method", method, "statistical | radius | components | kmeans (paper 000, §3.4)")
+      ->check(CLI::IsMember({"statistical", "radius", "components", "kmeans"}))
       ->capture_default_str();
   denoise->add_option("--k", sor.k, "statistical: neighbours")->capture_default_str();
   denoise->add_option("--std-ratio", sor.std_ratio, "statistical: standard deviations")->capture_default_str();
   denoise->add_option("--radius", ror.radius_mm, "radius / components: radius in mm")->capture_default_str();
   denoise->add_option("--min-neighbors", ror.min_neighbors, "radius: neighbours needed")->capture_default_str();
   denoise->add_option("--min-size", com.min_size, "components: smallest group kept")->capture_default_str();
+  denoise->add_option("--kr", km.k_r, "kmeans: K_r, the distance cut in mean distances to the centre")
+      ->capture_default_str();
+  denoise->add_option("--layer-points", km.points_per_layer, "kmeans: points per layer")->capture_default_str();
 
   try {
     app.parse(argc, argv);
@@ -69,9 +74,8 @@ int Run(int argc, char** argv) {
   if (*denoise) {
     const sherd::PointCloud cloud = sherd::ReadPointCloud(dn_in);
     com.radius_mm = ror.radius_mm;
-    const auto keep = method == "statistical" ? sherd::StatisticalKeep(cloud, sor)
-                      : method == "radius"    ? sherd::RadiusKeep(cloud, ror)
-                                              : sherd::ComponentKeep(cloud, com);
+    step.method = sherd::ParseMethod(method);
+    const auto keep = sherd::DenoiseKeep(cloud, {step});
     const sherd::PointCloud kept = sherd::Select(cloud, keep);
     sherd::WritePly(dn_out, kept);
     if (!quiet) std::cerr << "wrote " << dn_out << ": kept " << kept.size() << " of " << cloud.size() << " points\n";

@@ -9,7 +9,7 @@ PACKAGES=(
   clang libclang-rt-14-dev                     # the asan preset and the libFuzzer targets
   libeigen3-dev libembree-dev libnanoflann-dev libtbb-dev
   libopencv-dev libopencv-contrib-dev
-  nlohmann-json3-dev libcli11-dev
+  nlohmann-json3-dev libcli11-dev libtoml11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

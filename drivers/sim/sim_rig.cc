@@ -17,7 +17,8 @@ void OnlyKeys(const json& j, const std::string& where, std::initializer_list<con
     if (allowed.count(k)) continue;
     std::string list;
     for (const auto* a : keys) list += Cat(" ", a);
-    throw InputError(Cat("sim rig config: unknown key '", where.empty() ? k : where + "." + k, "'; allowed:", list));
+    const std::string path = where.empty() ? k : where + "." + k;
+    throw ConfigKeyError(path, Cat("sim rig config: unknown key '", path, "'; allowed:", list));
   }
 }
 
@@ -27,8 +28,8 @@ void Take(const json& j, const char* key, const std::string& where, T* out) {
   try {
     *out = j.at(key).get<T>();
   } catch (const json::exception&) {
-    throw InputError(Cat("sim rig config: '", where.empty() ? "" : where + ".", key, "' has the wrong type (",
-                         j.at(key).type_name(), ")"));
+    const std::string path = where.empty() ? std::string(key) : where + "." + key;
+    throw ConfigKeyError(path, Cat("sim rig config: '", path, "' has the wrong type (", j.at(key).type_name(), ")"));
   }
 }
 
@@ -185,7 +186,7 @@ const ViewTrace& World::Trace() {
   return TraceLocked();
 }
 
-CameraFrame World::RenderNext(double fps) {
+CameraFrame World::RenderNext(double fps, double exposure_us, double exposure_scale) {
   std::lock_guard lock(mutex_);
   const long index = frames_++;
   const auto& f = config_.faults;
@@ -206,10 +207,17 @@ CameraFrame World::RenderNext(double fps) {
   const std::uint64_t view_key = static_cast<std::uint64_t>(std::llround(angle_ * 1e9));
   const std::uint64_t frame_key = (static_cast<std::uint64_t>(slot) << 32) | static_cast<std::uint64_t>(repeats_[slot]++);
   CameraFrame frame;
-  frame.image = RenderFrame(trace, pattern >= 0 ? emitted_[pattern] : black_, config_.rig, view_key, frame_key);
+  const VirtualRigModel* model = &config_.rig;
+  VirtualRigModel scaled;
+  if (exposure_scale != 1) {
+    scaled = config_.rig;
+    scaled.sensor.exposure *= exposure_scale;
+    model = &scaled;
+  }
+  frame.image = RenderFrame(trace, pattern >= 0 ? emitted_[pattern] : black_, *model, view_key, frame_key);
   frame.sequence = static_cast<std::uint64_t>(index);
   frame.timestamp_ns = clock_ns_;
-  frame.exposure_us = 1e6 / fps;
+  frame.exposure_us = exposure_us;
   frame.pattern_index = pattern;
   clock_ns_ += static_cast<std::int64_t>(1e9 / fps);
   if (index == f.corrupt_frame_at)  // a frame cut short by the transport
@@ -241,7 +249,8 @@ class SimCamera : public Camera {
   void Stop() override { started_ = false; }
   CameraFrame Capture(std::chrono::milliseconds) override {
     if (!started_) throw DeviceFault("camera sim0", FaultKind::kNotConfigured, "Capture() before Start()");
-    CameraFrame f = world_->RenderNext(config_.fps);
+    CameraFrame f = world_->RenderNext(config_.fps, config_.exposure_us,
+                                       config_.exposure_us / World::kReferenceExposureUs * config_.gain);
     const auto& c = world_->rig().camera;
     if (f.image.rows != c.height || f.image.cols != c.width)
       throw DeviceFault("camera sim0", FaultKind::kCorruptFrame,

@@ -65,7 +65,10 @@ class World {
   void StopSequence();
 
   // Camera side: renders what the camera sees now and advances the simulated clock.
-  CameraFrame RenderNext(double fps);
+  // `exposure_scale` multiplies the signal: the camera's exposure time and gain against
+  // the reference (kReferenceExposureUs at gain 1) the sensor model was set up for.
+  CameraFrame RenderNext(double fps, double exposure_us = kReferenceExposureUs, double exposure_scale = 1);
+  static constexpr double kReferenceExposureUs = 16000;
   // The geometry of the current view (traced once per angle) with its truth.
   const ViewTrace& Trace();
 

@@ -154,10 +154,11 @@ TEST_F(Capture, CommandLine) {
   EXPECT_EQ(r.status, 0);
   r = RunCommand(exe + " frobnicate");
   EXPECT_EQ(r.status, 2);
-  std::ofstream(dir_ / "bad.json") << "{\"camera\": {\"bitz\": 8}}";
-  r = RunCommand(exe + " capture --object builtin:sphere --rig-config " + (dir_ / "bad.json").string() + " --out " + (dir_ / "d").string());
+  std::ofstream(dir_ / "bad.toml") << "[sim]\nobject = \"builtin:sphere\"\n\n[sim.camera]\nbitz = 8\n";
+  r = RunCommand(exe + " capture --rig " + (dir_ / "bad.toml").string() + " --out " + (dir_ / "d").string());
   EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_NE(r.output.find("camera.bitz"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("bad.toml:5: sim.camera.bitz"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "d")) << "a bad configuration is refused before anything is written";
 }
 
 }  // namespace

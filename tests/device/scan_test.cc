@@ -35,10 +35,9 @@ class ScanTest : public ::testing::Test {
   ScanOptions Options(const std::string& name, json faults = json::object()) {
     ScanOptions o;
     o.object = "builtin:sphere";
-    o.views = kViews;
+    o.rig.views = kViews;
     o.out = dir_ / name;
-    o.rig_params = {{"object", "builtin:sphere"}};
-    if (!faults.empty()) o.rig_params["faults"] = faults;
+    if (!faults.empty()) o.rig.sim["faults"] = faults;
     return o;
   }
   static json Read(const fs::path& p) {

@@ -1,0 +1,154 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The rig configuration file: the embedded default, and errors that name file, line and key.
+#include "device/rig_config.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "../cli_util.h"
+#include "common/calibration.h"
+#include "common/error.h"
+#include "common/render.h"
+
+namespace sherd {
+namespace {
+
+// The message of the InputError that parsing `text` throws ("" if none).
+std::string ErrorOf(const std::string& text) {
+  try {
+    (void)ParseRigToml(text, "rig.toml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(RigConfig, TheDefaultIsTheVirtualRig) {
+  const RigConfig c = DefaultRigConfig();
+  EXPECT_TRUE(c.IsVirtual());
+  EXPECT_EQ(c.views, 24);
+  EXPECT_EQ(c.turntable.StepsPerTurn(), 200 * 16 * 9);
+  EXPECT_EQ(c.patterns.phase_steps, 16);
+  ASSERT_EQ(c.denoise.size(), 1u);
+  EXPECT_EQ(c.denoise[0].method, DenoiseStep::Method::kStatistical);
+  EXPECT_EQ(c.denoise[0].statistical.k, 16);
+  EXPECT_EQ(c.sim["object"], "builtin:amphora");
+  const auto p = c.BackendParams();
+  EXPECT_EQ(p["turntable"]["steps_per_turn"], 28800);
+  EXPECT_EQ(p["turntable"]["settle_ms"], 150.0);
+  // The recorded form reads back to the same configuration.
+  const RigConfig again = RigConfigFromJson(c.source);
+  EXPECT_EQ(again.views, c.views);
+  EXPECT_EQ(again.BackendParams(), p);
+}
+
+TEST(RigConfig, ReadsEverySection) {
+  const RigConfig c = ParseRigToml(R"(
+name = "bench rig"
+[camera]
+fps = 30
+exposure_us = 20000
+[turntable]
+step_line = 17
+dir_line = 27
+home_line = 22
+microstepping = 8
+gear_ratio = 4.5
+speed_deg_s = 30.0
+[patterns]
+phase_steps = 8
+rows = true
+[scan]
+step_deg = 15.0
+start_deg = 7.5
+retries = 4
+[processing]
+crop_above_platter_mm = -1.0
+[[denoise]]
+method = "kmeans"
+k_r = 1.5
+[[denoise]]
+method = "components"
+radius_mm = 0.8
+min_size = 50
+[sim]
+object = "builtin:sphere"
+[sim.faults]
+corrupt_frame_at = 3
+)",
+                                   "rig.toml");
+  EXPECT_EQ(c.name, "bench rig");
+  EXPECT_EQ(c.camera.fps, 30);
+  EXPECT_EQ(c.camera.exposure_us, 20000);
+  EXPECT_EQ(c.turntable.step_line, 17);
+  EXPECT_EQ(c.turntable.StepsPerTurn(), 200 * 8 * 9 / 2);
+  EXPECT_EQ(c.patterns.phase_steps, 8);
+  EXPECT_TRUE(c.patterns.rows);
+  EXPECT_EQ(c.views, 24);
+  EXPECT_EQ(c.start_deg, 7.5);
+  EXPECT_EQ(c.retries, 4);
+  EXPECT_LT(c.crop_above_platter_mm, 0);
+  ASSERT_EQ(c.denoise.size(), 2u);
+  EXPECT_EQ(c.denoise[0].method, DenoiseStep::Method::kKMeans);
+  EXPECT_EQ(c.denoise[0].kmeans.k_r, 1.5);
+  EXPECT_EQ(c.denoise[1].components.min_size, 50);
+  EXPECT_EQ(c.BackendParams()["faults"]["corrupt_frame_at"], 3);
+  EXPECT_EQ(c.BackendParams()["turntable"]["speed_deg_s"], 30.0);
+}
+
+TEST(RigConfig, ErrorsNameTheLineAndTheKey) {
+  EXPECT_EQ(ErrorOf("[camera]\nfps = 30\nexpsure_us = 100\n").rfind("rig.toml:3: camera.expsure_us: unknown key", 0), 0u)
+      << ErrorOf("[camera]\nfps = 30\nexpsure_us = 100\n");
+  EXPECT_NE(ErrorOf("\n[turntable]\nspeed_deg_s = \"fast\"\n").find("rig.toml:3: turntable.speed_deg_s: expected a number"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("[turntable]\nspeed_deg_s = -3.0\n").find("rig.toml:1: turntable: speed and acceleration must be"),
+            std::string::npos)
+      << ErrorOf("[turntable]\nspeed_deg_s = -3.0\n");
+  EXPECT_NE(ErrorOf("[turntable]\nstep_line = 4\ndir_line = 4\n").find("wired twice"), std::string::npos);
+  EXPECT_NE(ErrorOf("[scan]\nviews = 12\nstep_deg = 30.0\n").find("rig.toml:3: scan.step_deg: give views or step_deg"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("[scan]\nstep_deg = 7.0\n").find("does not divide the turn"), std::string::npos);
+  EXPECT_NE(ErrorOf("[scan]\nviews = 0\n").find("rig.toml:2: scan.views: must be 1..3600"), std::string::npos);
+  EXPECT_NE(ErrorOf("[camera]\nbackend = \"v4l2\"\n").find("rig.toml:2: camera.backend: 'v4l2' is not built"),
+            std::string::npos)
+      << ErrorOf("[camera]\nbackend = \"v4l2\"\n");
+  EXPECT_NE(ErrorOf("[camera]\nfps = 100\nexposure_us = 20000\n").find("does not fit in a frame"), std::string::npos);
+  EXPECT_NE(ErrorOf("[[denoise]]\nmethod = \"median\"\n").find("rig.toml:2: denoise[0].method: unknown denoising method"),
+            std::string::npos)
+      << ErrorOf("[[denoise]]\nmethod = \"median\"\n");
+  EXPECT_NE(ErrorOf("[[denoise]]\nmethod = \"radius\"\n\n[[denoise]]\nmethod = \"statistical\"\nradius_mm = 1.0\n")
+                .find("rig.toml:6: denoise[1].radius_mm: not a setting of method statistical"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("[[denoise]]\nmethod = \"kmeans\"\nk_r = 0.0\n").find("denoise[0]: k-means denoising: K_r must be"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("[sim.layout]\nstandoff_mm = \"far\"\n").find("rig.toml:2: sim.layout.standoff_mm: "),
+            std::string::npos)
+      << ErrorOf("[sim.layout]\nstandoff_mm = \"far\"\n");
+  EXPECT_NE(ErrorOf("colour = 3\n").find("rig.toml:1: colour: unknown key; top level takes:"), std::string::npos);
+  const std::string syntax = ErrorOf("[camera]\nfps = = 3\n");
+  EXPECT_EQ(syntax.rfind("rig.toml:2: not valid TOML", 0), 0u) << syntax;
+}
+
+TEST(RigConfig, LoadsAFileAndItsCalibrationBesideIt) {
+  const auto dir = sherd::testing::ScratchDir("sherd_rig_config_test");
+  std::filesystem::create_directories(dir);
+  EXPECT_TRUE(LoadRigConfig("sim").IsVirtual());
+  std::ofstream(dir / "rig.toml") << "calibration = \"cal.json\"\n[scan]\nviews = 8\n";
+  try {
+    (void)LoadRigConfig((dir / "rig.toml").string());
+    ADD_FAILURE() << "a missing calibration file must be refused";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("cal.json does not exist"), std::string::npos) << e.what();
+  }
+  WriteCalibration(dir / "cal.json", VirtualRigModel::Default().TrueCalibration());
+  const RigConfig c = LoadRigConfig((dir / "rig.toml").string());
+  EXPECT_EQ(c.views, 8);
+  EXPECT_EQ(c.calibration, dir / "cal.json");
+  EXPECT_EQ(c.file, dir / "rig.toml");
+  EXPECT_THROW(LoadRigConfig((dir / "none.toml").string()), InputError);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace sherd
