@@ -4,11 +4,16 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
 
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <numeric>
+#include <tuple>
 
+#include "common/cell_grid.h"
 #include "common/error.h"
 #include "common/knn.h"
 
@@ -32,16 +37,18 @@ std::vector<std::uint8_t> StatisticalKeep(const PointCloud& c, const Statistical
   const std::size_t n = c.size();
   std::vector<std::uint8_t> keep(n, 1);
   if (n <= std::size_t(o.k)) return keep;
-  const KnnIndex index(c.positions);
+  const KnnIndex index(c.positions, 32);  // larger leaves: a faster build, as fast a k = 16 query
   std::vector<float> mean_d(n);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
     std::vector<std::uint32_t> idx;
     std::vector<float> d2;
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
-      index.Knn(c.positions[i], o.k + 1, &idx, &d2);  // the first is the point itself
+      index.Knn(c.positions[i], o.k + 1, &idx, &d2);
       double s = 0;
-      for (std::size_t j = 1; j < d2.size(); ++j) s += std::sqrt(d2[j]);
-      mean_d[i] = float(s / double(d2.size() - 1));
+      int m = 0;
+      for (std::size_t j = 0; j < idx.size() && m < o.k; ++j)  // all but the point itself
+        if (idx[j] != i) s += std::sqrt(d2[j]), ++m;
+      mean_d[i] = float(s / std::max(1, m));
     }
   });
   double sum = 0, sum2 = 0;
@@ -100,27 +107,58 @@ void Unite(std::vector<std::atomic<std::uint32_t>>& parent, std::uint32_t a, std
 
 }  // namespace
 
+// Components of the graph "closer than r" without a radius search per point: points are
+// binned in cubic cells of side r / sqrt(3), so the points of one cell are all within r of
+// each other and join at once; two cells join as soon as one pair of their points is
+// within r, found with an early exit. Dense surfaces make that first pair the first one
+// tried, so the work is ~ cells x neighbour cells, not points x neighbours.
 std::vector<std::uint8_t> ComponentKeep(const PointCloud& c, const ComponentOptions& o) {
   o.Check();
   const std::size_t n = c.size();
   std::vector<std::uint8_t> keep(n, 1);
   if (n == 0) return keep;
-  const KnnIndex index(c.positions);
-  std::vector<std::atomic<std::uint32_t>> parent(n);
-  for (std::size_t i = 0; i < n; ++i) parent[i].store(std::uint32_t(i));
-  const float r = float(o.radius_mm);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& range) {
-    std::vector<std::uint32_t> idx;
-    std::vector<float> d2;
-    for (std::size_t i = range.begin(); i < range.end(); ++i) {
-      index.Radius(c.positions[i], r, &idx, &d2);
-      for (std::uint32_t j : idx)
-        if (j > i) Unite(parent, std::uint32_t(i), j);
+  const double side = o.radius_mm / std::sqrt(3.0) * (1 - 1e-9);  // a cell's diagonal is within r
+  const CellGrid grid(c.positions, side);
+  const auto& order = grid.order();
+  const std::size_t cells = grid.cells();
+  // Neighbour offsets (half of them: each pair of cells is tried once) whose closest
+  // approach is within r.
+  std::vector<std::array<int, 3>> offsets;
+  const double reach = o.radius_mm / side;
+  for (int dx = -2; dx <= 2; ++dx)
+    for (int dy = -2; dy <= 2; ++dy)
+      for (int dz = -2; dz <= 2; ++dz) {
+        if (std::make_tuple(dx, dy, dz) <= std::make_tuple(0, 0, 0)) continue;
+        const double gx = std::max(0, std::abs(dx) - 1), gy = std::max(0, std::abs(dy) - 1),
+                     gz = std::max(0, std::abs(dz) - 1);
+        if (gx * gx + gy * gy + gz * gz <= reach * reach) offsets.push_back({dx, dy, dz});
+      }
+  std::vector<std::atomic<std::uint32_t>> parent(cells);
+  for (std::size_t i = 0; i < cells; ++i) parent[i].store(std::uint32_t(i));
+  const float r2 = float(o.radius_mm * o.radius_mm);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cells, 1024), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t a = range.begin(); a < range.end(); ++a) {
+      const auto xyz = grid.Coords(a);
+      for (const auto& off : offsets) {
+        const long b = grid.Find(xyz[0] + off[0], xyz[1] + off[1], xyz[2] + off[2]);
+        if (b < 0 || Find(parent, std::uint32_t(a)) == Find(parent, std::uint32_t(b))) continue;
+        bool joined = false;
+        for (std::uint32_t i = grid.begin(a); i < grid.end(a) && !joined; ++i)
+          for (std::uint32_t j = grid.begin(b); j < grid.end(b); ++j)
+            if ((c.positions[order[i]] - c.positions[order[j]]).squaredNorm() <= r2) {
+              joined = true;
+              break;
+            }
+        if (joined) Unite(parent, std::uint32_t(a), std::uint32_t(b));
+      }
     }
   });
-  std::vector<std::uint32_t> size(n, 0), root(n);
-  for (std::size_t i = 0; i < n; ++i) ++size[root[i] = Find(parent, std::uint32_t(i))];
-  for (std::size_t i = 0; i < n; ++i) keep[i] = size[root[i]] >= std::uint32_t(o.min_size);
+  std::vector<std::uint32_t> size(cells, 0);
+  for (std::size_t a = 0; a < cells; ++a) size[Find(parent, std::uint32_t(a))] += grid.end(a) - grid.begin(a);
+  for (std::size_t a = 0; a < cells; ++a) {
+    const bool big = size[Find(parent, std::uint32_t(a))] >= std::uint32_t(o.min_size);
+    for (std::uint32_t i = grid.begin(a); i < grid.end(a); ++i) keep[order[i]] = big;
+  }
   return keep;
 }
 

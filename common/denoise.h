@@ -26,8 +26,8 @@ struct RadiusOptions {
   void Check() const;
 };
 struct ComponentOptions {
-  double radius_mm = 1.0;  // points closer than this are connected
-  int min_size = 200;      // components with fewer points go
+  double radius_mm = 1.5;  // points closer than this are connected (~7 point spacings on the rig)
+  int min_size = 50;       // components with fewer points go
   void Check() const;
 };
 

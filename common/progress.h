@@ -10,7 +10,8 @@ class ProgressBar {
  public:
   ProgressBar(std::string label, bool quiet);
   ~ProgressBar();
-  void Update(long done, long total);
+  // `note` follows the count (e.g. "212345 points, 1 min 20 s left").
+  void Update(long done, long total, const std::string& note = "");
   void Finish();
 
  private:

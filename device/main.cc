@@ -2,6 +2,7 @@
 // sherd-scan: the rig's device program.
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
@@ -133,7 +134,12 @@ int Run(int argc, char** argv) {
       throw sherd::InputError("--resume continues with the rig and plan the session recorded; drop the other options");
     }
     sherd::ProgressBar bar("scan", quiet);
-    so.progress = [&](const sherd::ScanProgress& p) { bar.Update(p.view, p.views); };
+    so.progress = [&](const sherd::ScanProgress& p) {
+      const long eta = std::lround(p.eta_s);
+      bar.Update(p.view, p.views,
+                 sherd::Cat(p.points, " points in the last view, ",
+                            eta >= 60 ? sherd::Cat(eta / 60, " min ", eta % 60, " s") : sherd::Cat(eta, " s"), " left"));
+    };
     const auto session = resume.empty() ? sherd::Scan(so) : sherd::ResumeScan(resume, so);
     bar.Finish();
     if (!quiet)

@@ -60,11 +60,14 @@ retries = 2            # per view, for timeouts, dropped or corrupt frames and s
 [processing]
 crop_above_platter_mm = 1.0   # negative keeps the platter
 
-# Outlier removal after each view, in order: statistical | radius | components | kmeans.
+# Outlier removal after each view, in order: statistical | radius | components | kmeans
+# (docs/rig-config.md). Groups of fewer than min_size points not within radius_mm of the
+# rest go: the scattered outliers and small floating clusters, not the sparse parts of the
+# surface a statistical filter also takes.
 [[denoise]]
-method = "statistical"
-k = 16
-std_ratio = 2.0
+method = "components"
+radius_mm = 1.5
+min_size = 50
 
 # The virtual world: the object on the platter and the simulated optics and faults.
 [sim]

@@ -2,6 +2,7 @@
 // sherd: the host tool.
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <optional>
 #include <iostream>
 
 #include "common/error.h"
@@ -51,7 +52,8 @@ int Run(int argc, char** argv) {
       ->capture_default_str();
   denoise->add_option("--k", sor.k, "statistical: neighbours")->capture_default_str();
   denoise->add_option("--std-ratio", sor.std_ratio, "statistical: standard deviations")->capture_default_str();
-  denoise->add_option("--radius", ror.radius_mm, "radius / components: radius in mm")->capture_default_str();
+  std::optional<double> radius;
+  denoise->add_option("--radius", radius, "radius / components: radius in mm (default 1.0 / 1.5)");
   denoise->add_option("--min-neighbors", ror.min_neighbors, "radius: neighbours needed")->capture_default_str();
   denoise->add_option("--min-size", com.min_size, "components: smallest group kept")->capture_default_str();
   denoise->add_option("--kr", km.k_r, "kmeans: K_r, the distance cut in mean distances to the centre")
@@ -73,7 +75,7 @@ int Run(int argc, char** argv) {
   }
   if (*denoise) {
     const sherd::PointCloud cloud = sherd::ReadPointCloud(dn_in);
-    com.radius_mm = ror.radius_mm;
+    if (radius) ror.radius_mm = com.radius_mm = *radius;
     step.method = sherd::ParseMethod(method);
     const auto keep = sherd::DenoiseKeep(cloud, {step});
     const sherd::PointCloud kept = sherd::Select(cloud, keep);

@@ -4,11 +4,17 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
-if ! dpkg-query -W -f='${Status}' python3-open3d 2>/dev/null | grep -q "install ok installed"; then
-  apt-get install -y -q --no-install-recommends python3-open3d
-fi
+# The peers: Open3D (python3-open3d), OpenCV's structured_light (libopencv-contrib-dev) and
+# PCL (libpcl-dev, large: only the benchmarks need it).
+for p in python3-open3d libpcl-dev; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "$p"
+  fi
+done
 cmake --preset release -DSHERD_BUILD_BENCH=ON >/dev/null
-cmake --build --preset release --target render_bench ply_bench decode_bench
+cmake --build --preset release --target render_bench ply_bench decode_bench denoise_bench scan_bench
 ./build/release/bench/render_bench
 ./build/release/bench/ply_bench
 ./build/release/bench/decode_bench
+./build/release/bench/denoise_bench
+./build/release/bench/scan_bench

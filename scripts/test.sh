@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # The whole test suite, from a fresh Debian 12 machine: install, build the release and
 # the asan (AddressSanitizer + UBSan, Clang) configurations with warnings as errors, and
-# run every test in both.
+# run every test in both - except the tests labelled `slow` (the full 24-view accuracy
+# scan), which run in release only: the sanitizers see the same code in the short scans.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -12,5 +13,9 @@ for preset in release asan; do
   echo "=== $preset ==="
   cmake --preset "$preset" -DSHERD_BUILD_TESTS=ON >/dev/null
   cmake --build --preset "$preset"
-  ctest --preset "$preset" --parallel 2
+  if [ "$preset" = asan ]; then
+    ctest --preset "$preset" --parallel 2 --output-on-failure --label-exclude slow
+  else
+    ctest --preset "$preset" --parallel 2 --output-on-failure
+  fi
 done

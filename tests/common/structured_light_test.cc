@@ -6,7 +6,7 @@
 
 #include "common/decode.h"
 #include "common/error.h"
-#include "common/knn.h"
+#include "common/mesh_distance.h"
 #include "common/object_scene.h"
 #include "common/patterns.h"
 #include "common/render.h"
@@ -46,25 +46,9 @@ const ObjectScene& Amphora();
 // and, for every point, its distance to the true surfaces (the object's mesh, whose
 // vertices lie ~0.4 mm apart, and the platter plane): a flying pixel bridging a depth
 // gap is millimetres from both.
-// Exact distance to the mesh: the nearest of the triangles whose centroids are nearest.
 double DistanceToAmphora(const Eigen::Vector3d& q) {
-  static const TriangleMesh& m = *Amphora().mesh;
-  static const std::vector<Eigen::Vector3f> centroids = [] {
-    std::vector<Eigen::Vector3f> v;
-    for (const auto& t : m.triangles) v.push_back((m.vertices[t[0]] + m.vertices[t[1]] + m.vertices[t[2]]) / 3);
-    return v;
-  }();
-  static const KnnIndex index(centroids);
-  std::vector<std::uint32_t> idx;
-  std::vector<float> d2;
-  index.Knn(q.cast<float>(), 48, &idx, &d2);
-  double best = 1e9;
-  for (auto i : idx) {
-    const auto& t = m.triangles[i];
-    best = std::min(best, (ClosestPointOnTriangle(q, m.vertices[t[0]].cast<double>(), m.vertices[t[1]].cast<double>(),
-                                                  m.vertices[t[2]].cast<double>()) - q).norm());
-  }
-  return best;
+  static const MeshDistance distance(*Amphora().mesh);
+  return distance.Distance(q);
 }
 
 Figures Measure(const Capture& c, const PointMap& pm) {

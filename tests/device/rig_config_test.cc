@@ -31,8 +31,8 @@ TEST(RigConfig, TheDefaultIsTheVirtualRig) {
   EXPECT_EQ(c.turntable.StepsPerTurn(), 200 * 16 * 9);
   EXPECT_EQ(c.patterns.phase_steps, 16);
   ASSERT_EQ(c.denoise.size(), 1u);
-  EXPECT_EQ(c.denoise[0].method, DenoiseStep::Method::kStatistical);
-  EXPECT_EQ(c.denoise[0].statistical.k, 16);
+  EXPECT_EQ(c.denoise[0].method, DenoiseStep::Method::kComponents);
+  EXPECT_EQ(c.denoise[0].components.min_size, 50);
   EXPECT_EQ(c.sim["object"], "builtin:amphora");
   const auto p = c.BackendParams();
   EXPECT_EQ(p["turntable"]["steps_per_turn"], 28800);
