@@ -152,7 +152,9 @@ TEST(DenoiseOnTheRig, KMeansSmallerKrRemovesMore) {
     const Score s = Evaluate(Cat("kmeans K_r ", kr).c_str(), DenoiseKeep(Scanned().cloud, {k}));
     EXPECT_GT(s.removed, last) << "K_r " << kr;
     last = s.removed;
-    if (kr == 2.0) EXPECT_GT(s.recall[kScattered], 0.5);
+    if (kr == 2.0) {
+      EXPECT_GT(s.recall[kScattered], 0.5);
+    }
   }
 }
 
