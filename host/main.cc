@@ -10,6 +10,7 @@
 #include "common/denoise_pipeline.h"
 #include "common/obj.h"
 #include "common/ply.h"
+#include "host/align.h"
 #include "host/decode.h"
 #include "host/info.h"
 
@@ -37,6 +38,24 @@ int Run(int argc, char** argv) {
   decode->add_option("--calibration", calibration, "calibration.json of the rig")->required()->check(CLI::ExistingFile);
   decode->add_option("--out", out, "PLY file to write")->required();
   decode->add_option("--camera", camera, "camera index in the calibration")->capture_default_str();
+
+  auto* align = app.add_subcommand("align", "register one cloud onto another (point-to-plane ICP)");
+  std::string al_src, al_tgt, al_init, al_out, kernel = "tukey";
+  sherd::IcpOptions icp;
+  align->add_option("SRC", al_src, "PLY or OBJ cloud to move")->required()->check(CLI::ExistingFile);
+  align->add_option("TGT", al_tgt, "PLY or OBJ cloud to move it onto (normals estimated if absent)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  align->add_option("--init", al_init, "initial target_from_source (a transform JSON file)")->check(CLI::ExistingFile);
+  align->add_option("--out", al_out, "transform JSON file to write")->required();
+  align->add_option("--max-distance", icp.max_correspondence_mm, "pairs farther apart are ignored, mm")
+      ->capture_default_str();
+  align->add_option("--kernel", kernel, "robust kernel: tukey | huber | l2")
+      ->check(CLI::IsMember({"tukey", "huber", "l2"}))
+      ->capture_default_str();
+  align->add_option("--kernel-scale", icp.kernel_scale_mm, "kernel scale on the point-to-plane residual, mm")
+      ->capture_default_str();
+  align->add_option("--iterations", icp.max_iterations, "at most this many iterations")->capture_default_str();
 
   auto* denoise = app.add_subcommand("denoise", "remove outliers from a point cloud");
   std::string dn_in, dn_out, method = "statistical";
@@ -71,6 +90,18 @@ int Run(int argc, char** argv) {
       const auto j = sherd::FileInfo(f, io);
       std::cout << (as_json ? j.dump(2) + "\n" : sherd::FormatInfo(j));
     }
+    return 0;
+  }
+  if (*align) {
+    icp.kernel = kernel == "l2" ? sherd::RobustKernel::kL2
+                 : kernel == "huber" ? sherd::RobustKernel::kHuber
+                                     : sherd::RobustKernel::kTukey;
+    const sherd::Rigid3d init = al_init.empty() ? sherd::Rigid3d::Identity() : sherd::ReadTransformFile(al_init);
+    const auto r = sherd::AlignFiles(al_src, al_tgt, init, icp, al_out);
+    if (!quiet)
+      std::cerr << "wrote " << al_out << ": " << r["iterations"] << " iterations, fitness " << r["fitness"].get<double>()
+                << ", RMSE " << r["rmse_mm"].get<double>() << " mm" << (r["converged"].get<bool>() ? "" : " (not converged)")
+                << "\n";
     return 0;
   }
   if (*denoise) {

@@ -1,0 +1,154 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "common/icp.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "common/error.h"
+
+namespace sherd {
+
+void IcpOptions::Check() const {
+  SHERD_CHECK_INPUT(max_iterations >= 1, "ICP: max iterations must be >= 1");
+  SHERD_CHECK_INPUT(max_correspondence_mm > 0, "ICP: max correspondence distance must be positive");
+  SHERD_CHECK_INPUT(kernel_scale_mm > 0, "ICP: kernel scale must be positive");
+  SHERD_CHECK_INPUT(convergence_mm > 0, "ICP: convergence threshold must be positive");
+}
+
+namespace {
+
+double Weight(RobustKernel kernel, double r, double scale) {
+  const double a = std::abs(r);
+  switch (kernel) {
+    case RobustKernel::kL2: return 1;
+    case RobustKernel::kHuber: return a <= scale ? 1 : scale / a;
+    case RobustKernel::kTukey: {
+      if (a >= scale) return 0;
+      const double u = 1 - (a / scale) * (a / scale);
+      return u * u;
+    }
+  }
+  return 1;
+}
+
+// The normal equations of one iteration: sum of w J^T J and w J^T r over the pairs.
+struct System {
+  Eigen::Matrix<double, 6, 6> jtj = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> jtr = Eigen::Matrix<double, 6, 1>::Zero();
+  long pairs = 0;
+  double sq_sum = 0;  // point-to-point squared distances of the pairs
+  void Add(const System& o) {
+    jtj += o.jtj;
+    jtr += o.jtr;
+    pairs += o.pairs;
+    sq_sum += o.sq_sum;
+  }
+};
+
+Rigid3d Exp(const Eigen::Matrix<double, 6, 1>& xi) {
+  Rigid3d t = Rigid3d::Identity();
+  const Eigen::Vector3d w = xi.head<3>();
+  const double angle = w.norm();
+  if (angle > 0) t.linear() = Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
+  t.translation() = xi.tail<3>();
+  return t;
+}
+
+System Linearise(const PointCloud& source, const PointCloud& target, const KnnIndex& index, const Rigid3d& t,
+                 const IcpOptions& o) {
+  const float max_d2 = float(o.max_correspondence_mm * o.max_correspondence_mm);
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, source.size(), 2048), System{},
+      [&](const tbb::blocked_range<std::size_t>& r, System s) {
+        for (std::size_t i = r.begin(); i < r.end(); ++i) {
+          const Eigen::Vector3d p = t * source.positions[i].cast<double>();
+          float d2 = 0;
+          const std::uint32_t j = index.Nearest(p.cast<float>(), &d2);
+          if (d2 > max_d2) continue;
+          const Eigen::Vector3d q = target.positions[j].cast<double>();
+          const Eigen::Vector3d n = target.normals[j].cast<double>();
+          const double res = n.dot(p - q);
+          const double w = Weight(o.kernel, res, o.kernel_scale_mm);
+          ++s.pairs;
+          s.sq_sum += (p - q).squaredNorm();
+          if (w == 0) continue;
+          Eigen::Matrix<double, 6, 1> jac;
+          jac.head<3>() = p.cross(n);  // d res / d rotation (left-multiplied small rotation)
+          jac.tail<3>() = n;
+          s.jtj.noalias() += w * jac * jac.transpose();
+          s.jtr.noalias() += w * res * jac;
+        }
+        return s;
+      },
+      [](System a, const System& b) {
+        a.Add(b);
+        return a;
+      });
+}
+
+}  // namespace
+
+IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, const KnnIndex& index,
+                            const Rigid3d& init, const IcpOptions& o) {
+  o.Check();
+  SHERD_CHECK_INPUT(target.HasNormals(), "ICP: the target needs normals (EstimateNormals)");
+  SHERD_CHECK_INPUT(index.size() == target.size(), "ICP: the index holds ", index.size(), " points, the target ",
+                    target.size());
+  SHERD_CHECK_INPUT(!source.empty() && !target.empty(), "ICP: empty point cloud");
+  IcpResult r;
+  r.target_from_source = init;
+  for (r.iterations = 1; r.iterations <= o.max_iterations; ++r.iterations) {
+    const System s = Linearise(source, target, index, r.target_from_source, o);
+    if (s.pairs < 6) throw Error(Cat("ICP: only ", s.pairs, " point pairs within ", o.max_correspondence_mm,
+                                     " mm; the initial pose is too far off"));
+    // A tiny damping keeps degenerate geometry (a plane slides along itself) solvable.
+    const Eigen::Matrix<double, 6, 6> a = s.jtj + 1e-9 * s.jtj.trace() * Eigen::Matrix<double, 6, 6>::Identity();
+    const Eigen::Matrix<double, 6, 1> xi = a.ldlt().solve(-s.jtr);
+    r.target_from_source = Exp(xi) * r.target_from_source;
+    if (xi.head<3>().norm() * 100 + xi.tail<3>().norm() < o.convergence_mm) {
+      r.converged = true;
+      break;
+    }
+  }
+  r.iterations = std::min(r.iterations, o.max_iterations);
+  const System final_state = Linearise(source, target, index, r.target_from_source, o);
+  r.correspondences = final_state.pairs;
+  r.fitness = double(final_state.pairs) / double(source.size());
+  r.rmse_mm = final_state.pairs ? std::sqrt(final_state.sq_sum / double(final_state.pairs)) : 0;
+  return r;
+}
+
+void EstimateNormals(PointCloud* cloud, int k, const Eigen::Vector3f& viewpoint) {
+  SHERD_CHECK_INPUT(k >= 3, "normal estimation needs k >= 3");
+  const std::size_t n = cloud->size();
+  cloud->normals.assign(n, Eigen::Vector3f::UnitZ());
+  if (n < 3) return;
+  const KnnIndex index(cloud->positions, 32);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 2048), [&](const tbb::blocked_range<std::size_t>& r) {
+    std::vector<std::uint32_t> idx;
+    std::vector<float> d2;
+    for (std::size_t i = r.begin(); i < r.end(); ++i) {
+      index.Knn(cloud->positions[i], k, &idx, &d2);
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (auto j : idx) mean += cloud->positions[j].cast<double>();
+      mean /= double(idx.size());
+      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+      for (auto j : idx) {
+        const Eigen::Vector3d d = cloud->positions[j].cast<double>() - mean;
+        cov += d * d.transpose();
+      }
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+      Eigen::Vector3f nrm = eig.eigenvectors().col(0).cast<float>();  // the smallest spread
+      if (nrm.dot(viewpoint - cloud->positions[i]) < 0) nrm = -nrm;
+      cloud->normals[i] = nrm;
+    }
+  });
+}
+
+}  // namespace sherd

@@ -1,0 +1,56 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "host/align.h"
+
+#include "common/calibration.h"
+#include "common/error.h"
+#include "common/file_util.h"
+#include "common/obj.h"
+
+namespace sherd {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+Rigid3d ReadTransformFile(const fs::path& file) {
+  const auto bytes = ReadFileBytes(file);
+  json j;
+  try {
+    j = json::parse(bytes.begin(), bytes.end());
+  } catch (const json::parse_error& e) {
+    throw InputError(Cat(file.string(), ": not valid JSON: ", e.what()));
+  }
+  const json& m = j.is_object() && j.contains("target_from_source") ? j["target_from_source"] : j;
+  SHERD_CHECK_INPUT(m.is_array() && m.size() == 16, file.string(),
+                    ": expected \"target_from_source\": [16 numbers] (row-major 4x4)");
+  std::array<double, 16> a;
+  for (int i = 0; i < 16; ++i) {
+    SHERD_CHECK_INPUT(m[i].is_number(), file.string(), ": target_from_source[", i, "] is not a number");
+    a[i] = m[i].get<double>();
+  }
+  return RigidFromRowMajor(a, file.string() + ": target_from_source");
+}
+
+json AlignFiles(const fs::path& source_file, const fs::path& target_file, const Rigid3d& init, const IcpOptions& o,
+                const fs::path& out) {
+  const PointCloud source = ReadPointCloud(source_file);
+  PointCloud target = ReadPointCloud(target_file);
+  SHERD_CHECK_INPUT(!source.empty(), source_file.string(), ": no points");
+  SHERD_CHECK_INPUT(!target.empty(), target_file.string(), ": no points");
+  const bool estimated = !target.HasNormals();
+  if (estimated) EstimateNormals(&target);
+  const KnnIndex index(target.positions);
+  const IcpResult r = AlignPointToPlane(source, target, index, init, o);
+  const json result = {{"source", source_file.string()},
+                       {"target", target_file.string()},
+                       {"target_from_source", TransformToJson(r.target_from_source)},
+                       {"method", "point-to-plane ICP"},
+                       {"iterations", r.iterations},
+                       {"converged", r.converged},
+                       {"correspondences", r.correspondences},
+                       {"fitness", r.fitness},
+                       {"rmse_mm", r.rmse_mm},
+                       {"target_normals", estimated ? "estimated" : "from the file"}};
+  WriteFileAtomically(out, result.dump(2) + "\n");
+  return result;
+}
+
+}  // namespace sherd
