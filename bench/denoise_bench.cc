@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "bench_util.h"
+#include "common/calibration.h"
 #include "common/denoise_pipeline.h"
 #include "common/mesh_distance.h"
 #include "common/obj.h"
@@ -48,9 +49,7 @@ Labelled MakeCloud(const fs::path& dir) {
   const TriangleMesh mesh = ReadMesh(o.out / "truth" / "object.ply");
   Labelled l;
   for (int k = 0; k < 5; ++k) {
-    std::array<double, 16> m;
-    for (int i = 0; i < 16; ++i) m[i] = s["ground_truth"]["views"][k]["camera_from_object"][i];
-    const Rigid3d object_from_camera = RigidFromRowMajor(m, "truth").inverse();
+    const Rigid3d object_from_camera = TransformFromJson(s["ground_truth"]["views"][k]["camera_from_object"], "truth").inverse();
     for (const auto& p : ReadPly(o.out / s["views"][k]["file"].get<std::string>()).cloud.positions)
       l.cloud.positions.push_back((object_from_camera * p.cast<double>()).cast<float>());
   }

@@ -23,19 +23,6 @@ T Get(const json& j, const char* k, const std::string& where) {
   }
 }
 
-Rigid3d GetTransform(const json& j, const std::string& where) {
-  std::vector<double> v;
-  try {
-    v = j.get<std::vector<double>>();
-  } catch (const json::exception&) {
-    throw InputError(Cat(where, ": a transform must be an array of 16 numbers"));
-  }
-  SHERD_CHECK_INPUT(v.size() == 16, where, ": a transform must have 16 numbers, not ", v.size());
-  std::array<double, 16> a;
-  std::copy(v.begin(), v.end(), a.begin());
-  return RigidFromRowMajor(a, where);
-}
-
 PinholeCamera GetIntrinsics(const json& j, const std::string& where) {
   PinholeCamera c;
   c.width = Get<int>(j, "width", where);
@@ -64,6 +51,19 @@ json PutIntrinsics(const PinholeCamera& c) {
 }
 
 }  // namespace
+
+Rigid3d TransformFromJson(const json& j, const std::string& where) {
+  std::vector<double> v;
+  try {
+    v = j.get<std::vector<double>>();
+  } catch (const json::exception&) {
+    throw InputError(Cat(where, ": a transform must be an array of 16 numbers"));
+  }
+  SHERD_CHECK_INPUT(v.size() == 16, where, ": a transform must have 16 numbers, not ", v.size());
+  std::array<double, 16> a;
+  std::copy(v.begin(), v.end(), a.begin());
+  return RigidFromRowMajor(a, where);
+}
 
 json TransformToJson(const Rigid3d& t) {
   const auto m = RowMajor(t);
@@ -108,8 +108,8 @@ Calibration ParseCalibration(const std::string& text, const std::string& name) {
     c.name = cams[i].value("name", Cat("cam", i));
     c.intrinsics = GetIntrinsics(cams[i], where);
     c.reprojection_rms_px = cams[i].value("reprojection_rms_px", 0.0);
-    c.camera_from_projector = GetTransform(cfp[i], Cat(name, ": projector.camera_from_projector[", i, "]"));
-    c.camera_from_turntable = GetTransform(cft[i], Cat(name, ": turntable.camera_from_turntable[", i, "]"));
+    c.camera_from_projector = TransformFromJson(cfp[i], Cat(name, ": projector.camera_from_projector[", i, "]"));
+    c.camera_from_turntable = TransformFromJson(cft[i], Cat(name, ": turntable.camera_from_turntable[", i, "]"));
     cal.cameras.push_back(c);
   }
   cal.steps_per_turn = Get<long>(tt, "steps_per_turn", name + ": turntable");

@@ -40,6 +40,8 @@ struct Calibration {
 
 // A rigid transform as DESIGN.md's JSON: 16 numbers, row-major.
 nlohmann::json TransformToJson(const Rigid3d& t);
+// The inverse; throws InputError naming `where` if it is not 16 numbers or not rigid.
+Rigid3d TransformFromJson(const nlohmann::json& j, const std::string& where);
 
 Calibration ParseCalibration(const std::string& json_text, const std::string& name);
 Calibration ReadCalibration(const std::filesystem::path& path);

@@ -125,11 +125,17 @@ IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, 
 }
 
 void EstimateNormals(PointCloud* cloud, int k, const Eigen::Vector3f& viewpoint) {
+  const KnnIndex index(cloud->positions, 32);
+  EstimateNormals(cloud, index, k, viewpoint);
+}
+
+void EstimateNormals(PointCloud* cloud, const KnnIndex& index, int k, const Eigen::Vector3f& viewpoint) {
   SHERD_CHECK_INPUT(k >= 3, "normal estimation needs k >= 3");
+  SHERD_CHECK_INPUT(index.size() == cloud->size(), "normal estimation: the index holds ", index.size(),
+                    " points, the cloud ", cloud->size());
   const std::size_t n = cloud->size();
   cloud->normals.assign(n, Eigen::Vector3f::UnitZ());
   if (n < 3) return;
-  const KnnIndex index(cloud->positions, 32);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 2048), [&](const tbb::blocked_range<std::size_t>& r) {
     std::vector<std::uint32_t> idx;
     std::vector<float> d2;

@@ -42,5 +42,8 @@ IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, 
 // Unit normals from the principal axes of each point's k nearest neighbours, turned to
 // face `viewpoint` (the sign matters for fusion, not for point-to-plane ICP).
 void EstimateNormals(PointCloud* cloud, int k = 16, const Eigen::Vector3f& viewpoint = Eigen::Vector3f::Zero());
+// The same with an index over cloud->positions the caller already has.
+void EstimateNormals(PointCloud* cloud, const KnnIndex& index, int k = 16,
+                     const Eigen::Vector3f& viewpoint = Eigen::Vector3f::Zero());
 
 }  // namespace sherd

@@ -111,12 +111,12 @@ json CaptureView(const CaptureOptions& o) {
   const json rig_block = WriteRigFiles(*rig, o.out, &ground_truth);
   const Calibration& cal = rig->calibration;
 
-  turntable->Home(std::chrono::milliseconds(std::lround(o.rig.turntable.home_timeout_s * 1000)));
+  turntable->Home(o.rig.turntable.HomeTimeout());
   turntable->MoveTo(o.angle_deg * std::numbers::pi / 180);
   projector->Upload(patterns);
   camera->Configure(o.rig.camera);
   camera->Start();
-  projector->StartSequence({o.rig.camera.exposure_us, 1e6 / o.rig.camera.fps, true});
+  projector->StartSequence(o.rig.Timing());
   std::vector<cv::Mat> frames;
   std::vector<std::string> files;
   json frame_log = json::array();

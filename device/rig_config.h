@@ -6,6 +6,8 @@
 // `sherd-scan config`), so the virtual rig needs no file. Errors name the file, the line
 // and the key.
 
+#include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -28,6 +30,9 @@ struct TurntableSettings {
   double settle_ms = 150;   // wait after a move before the first exposure
   double home_timeout_s = 120;
   long StepsPerTurn() const;
+  std::chrono::milliseconds HomeTimeout() const {
+    return std::chrono::milliseconds(std::lround(home_timeout_s * 1000));
+  }
   void Check() const;
 };
 
@@ -48,6 +53,8 @@ struct RigConfig {
   nlohmann::json source;  // the configuration as read (JSON form), recorded in the session
 
   bool IsVirtual() const { return camera_backend == "sim"; }
+  // The projector's pattern timing: one camera frame per pattern, exposed for exposure_us.
+  SequenceTiming Timing() const { return {camera.exposure_us, 1e6 / camera.fps, true}; }
   // What the driver factories get: for the virtual rig the world's config, its
   // turntable filled from `turntable`.
   nlohmann::json BackendParams() const;

@@ -127,7 +127,7 @@ json RunScan(const ScanOptions& o, Rig& rig, json session, std::map<int, json> d
   const int bits = rig.bits;
   const Triangulator tri(rig.calibration);
   const Rigid3d turntable_from_camera = rig.calibration.cameras[0].camera_from_turntable.inverse();
-  const auto home_timeout = std::chrono::milliseconds(std::lround(config.turntable.home_timeout_s * 1000));
+  const auto home_timeout = config.turntable.HomeTimeout();
   const int n = session["plan"]["views"].get<int>();
   const double start = session["plan"]["start_deg"].get<double>(), step = 360.0 / n;
 
@@ -156,7 +156,6 @@ json RunScan(const ScanOptions& o, Rig& rig, json session, std::map<int, json> d
   for (const auto& [k, unused] : done) initially_done.insert(k);
   ViewQueue queue(1);
   std::mutex fault_mutex;
-  std::string fault_message;
   std::optional<DeviceFault> fault;
   const auto t0 = std::chrono::steady_clock::now();
   int processed_now = 0;
@@ -227,7 +226,7 @@ json RunScan(const ScanOptions& o, Rig& rig, json session, std::map<int, json> d
       for (int attempt = 0;; ++attempt) {
         try {
           turntable->MoveTo(angle * std::numbers::pi / 180);
-          projector->StartSequence({config.camera.exposure_us, 1e6 / config.camera.fps, true});
+          projector->StartSequence(config.Timing());
           v.frames.clear();
           for (std::size_t p = 0; p < set.frames.size(); ++p) {
             CameraFrame f = camera->Capture(std::chrono::milliseconds(1000));

@@ -19,14 +19,7 @@ Rigid3d ReadTransformFile(const fs::path& file) {
     throw InputError(Cat(file.string(), ": not valid JSON: ", e.what()));
   }
   const json& m = j.is_object() && j.contains("target_from_source") ? j["target_from_source"] : j;
-  SHERD_CHECK_INPUT(m.is_array() && m.size() == 16, file.string(),
-                    ": expected \"target_from_source\": [16 numbers] (row-major 4x4)");
-  std::array<double, 16> a;
-  for (int i = 0; i < 16; ++i) {
-    SHERD_CHECK_INPUT(m[i].is_number(), file.string(), ": target_from_source[", i, "] is not a number");
-    a[i] = m[i].get<double>();
-  }
-  return RigidFromRowMajor(a, file.string() + ": target_from_source");
+  return TransformFromJson(m, file.string() + ": target_from_source");
 }
 
 json AlignFiles(const fs::path& source_file, const fs::path& target_file, const Rigid3d& init, const IcpOptions& o,
@@ -35,9 +28,9 @@ json AlignFiles(const fs::path& source_file, const fs::path& target_file, const 
   PointCloud target = ReadPointCloud(target_file);
   SHERD_CHECK_INPUT(!source.empty(), source_file.string(), ": no points");
   SHERD_CHECK_INPUT(!target.empty(), target_file.string(), ": no points");
+  const KnnIndex index(target.positions);  // one tree for the normals and the pairing
   const bool estimated = !target.HasNormals();
-  if (estimated) EstimateNormals(&target);
-  const KnnIndex index(target.positions);
+  if (estimated) EstimateNormals(&target, index);
   const IcpResult r = AlignPointToPlane(source, target, index, init, o);
   const json result = {{"source", source_file.string()},
                        {"target", target_file.string()},

@@ -63,9 +63,7 @@ TEST_F(Capture, WritesASessionWithGroundTruth) {
   }
   // The truth: points put into the object frame lie on the sphere (centre (0,0,40), r 40).
   const json& gt = s["ground_truth"]["views"][0];
-  std::array<double, 16> m;
-  for (int i = 0; i < 16; ++i) m[i] = gt["camera_from_object"][i];
-  const Rigid3d object_from_camera = RigidFromRowMajor(m, "truth").inverse();
+  const Rigid3d object_from_camera = TransformFromJson(gt["camera_from_object"], "truth").inverse();
   const PlyData truth = ReadPly(o.out / gt["points_file"].get<std::string>());
   ASSERT_GT(truth.cloud.size(), 50000u);
   EXPECT_EQ(truth.cloud.size(), gt["object_pixels"].get<std::size_t>());

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "../cli_util.h"
+#include "common/calibration.h"
 #include "common/denoise_pipeline.h"
 #include "common/file_util.h"
 #include "common/mesh_distance.h"
@@ -46,9 +47,7 @@ const RigCloud& Scanned() {
     o.rig.sim["camera"] = {{"supersampling", 2}};
     o.out = dir;
     const json s = Scan(o);
-    std::array<double, 16> m;
-    for (int i = 0; i < 16; ++i) m[i] = s["ground_truth"]["views"][0]["camera_from_object"][i];
-    const Rigid3d object_from_camera = RigidFromRowMajor(m, "truth").inverse();
+    const Rigid3d object_from_camera = TransformFromJson(s["ground_truth"]["views"][0]["camera_from_object"], "truth").inverse();
     const TriangleMesh mesh = ReadMesh(dir / "truth" / "object.ply");
     PointCloud view = ReadPly(dir / "views" / "000.ply").cloud;
     fs::remove_all(dir);

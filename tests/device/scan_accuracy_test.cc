@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "../cli_util.h"
+#include "common/calibration.h"
 #include "common/knn.h"
 #include "common/mesh_distance.h"
 #include "common/obj.h"
@@ -32,9 +33,7 @@ TEST(ScanAccuracy, TwentyFourViewsOfTheAmphoraLieOnTheTrueSurface) {
   std::vector<Eigen::Vector3f> all;
   std::vector<double> d_all;
   for (int k = 0; k < 24; ++k) {
-    std::array<double, 16> m;
-    for (int i = 0; i < 16; ++i) m[i] = s["ground_truth"]["views"][k]["camera_from_object"][i];
-    const Rigid3d object_from_camera = RigidFromRowMajor(m, "truth").inverse();
+    const Rigid3d object_from_camera = TransformFromJson(s["ground_truth"]["views"][k]["camera_from_object"], "truth").inverse();
     const PlyData d = ReadPly(dir / s["views"][k]["file"].get<std::string>());
     std::vector<Eigen::Vector3f> pts;
     for (const auto& p : d.cloud.positions) pts.push_back((object_from_camera * p.cast<double>()).cast<float>());

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "../cli_util.h"
+#include "common/calibration.h"
 #include "common/error.h"
 #include "common/file_util.h"
 #include "common/ply.h"
@@ -65,9 +66,7 @@ TEST_F(ScanTest, ViewsLieOnTheTrueSurface) {
   for (int k = 0; k < kViews; ++k) {
     const json& v = s["views"][k];
     EXPECT_NEAR(v["angle_deg"].get<double>(), 360.0 / kViews * k, 0.02);
-    std::array<double, 16> m;
-    for (int i = 0; i < 16; ++i) m[i] = s["ground_truth"]["views"][k]["camera_from_object"][i];
-    const Rigid3d object_from_camera = RigidFromRowMajor(m, "truth").inverse();
+    const Rigid3d object_from_camera = TransformFromJson(s["ground_truth"]["views"][k]["camera_from_object"], "truth").inverse();
     const PlyData d = ReadPly(dir_ / "a" / v["file"].get<std::string>());
     double s2 = 0;
     long n = 0;
