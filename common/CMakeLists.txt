@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 add_library(sherd_common
-  builtin_objects.cc calibration.cc camera.cc cell_grid.cc decode.cc denoise.cc denoise_pipeline.cc file_util.cc geometry.cc icp.cc image_io.cc kmeans_denoise.cc knn.cc mesh_distance.cc obj.cc patterns.cc progress.cc triangulate.cc view_pipeline.cc
+  builtin_objects.cc calibration.cc camera.cc cell_grid.cc decode.cc denoise.cc denoise_pipeline.cc edge_points.cc file_util.cc geometry.cc icp.cc image_io.cc kmeans_denoise.cc knn.cc mesh_distance.cc obj.cc patterns.cc progress.cc triangulate.cc view_pipeline.cc
   object_scene.cc ply.cc render.cc scene.cc transform.cc)
 target_include_directories(sherd_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(sherd_common SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

@@ -19,6 +19,11 @@ void IcpOptions::Check() const {
   SHERD_CHECK_INPUT(max_correspondence_mm > 0, "ICP: max correspondence distance must be positive");
   SHERD_CHECK_INPUT(kernel_scale_mm > 0, "ICP: kernel scale must be positive");
   SHERD_CHECK_INPUT(convergence_mm > 0, "ICP: convergence threshold must be positive");
+  SHERD_CHECK_INPUT(prior_rotation_sigma_deg >= 0 && prior_translation_sigma_mm >= 0,
+                    "ICP: prior sigmas must be >= 0");
+  SHERD_CHECK_INPUT((prior_rotation_sigma_deg > 0) == (prior_translation_sigma_mm > 0),
+                    "ICP: give both prior sigmas or neither");
+  SHERD_CHECK_INPUT(max_normal_angle_deg > 0 && max_normal_angle_deg <= 180, "ICP: max normal angle must be in (0, 180]");
 }
 
 namespace {
@@ -61,8 +66,10 @@ Rigid3d Exp(const Eigen::Matrix<double, 6, 1>& xi) {
 }
 
 System Linearise(const PointCloud& source, const PointCloud& target, const KnnIndex& index, const Rigid3d& t,
-                 const IcpOptions& o) {
+                 const IcpOptions& o, const std::vector<std::uint8_t>* skip) {
   const float max_d2 = float(o.max_correspondence_mm * o.max_correspondence_mm);
+  const bool check_normals = source.HasNormals() && o.max_normal_angle_deg < 180;
+  const double min_cos = std::cos(o.max_normal_angle_deg * M_PI / 180);
   return tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, source.size(), 2048), System{},
       [&](const tbb::blocked_range<std::size_t>& r, System s) {
@@ -70,9 +77,10 @@ System Linearise(const PointCloud& source, const PointCloud& target, const KnnIn
           const Eigen::Vector3d p = t * source.positions[i].cast<double>();
           float d2 = 0;
           const std::uint32_t j = index.Nearest(p.cast<float>(), &d2);
-          if (d2 > max_d2) continue;
+          if (d2 > max_d2 || (skip && (*skip)[j])) continue;
           const Eigen::Vector3d q = target.positions[j].cast<double>();
           const Eigen::Vector3d n = target.normals[j].cast<double>();
+          if (check_normals && std::abs((t.linear() * source.normals[i].cast<double>()).dot(n)) < min_cos) continue;
           const double res = n.dot(p - q);
           const double w = Weight(o.kernel, res, o.kernel_scale_mm);
           ++s.pairs;
@@ -92,24 +100,60 @@ System Linearise(const PointCloud& source, const PointCloud& target, const KnnIn
       });
 }
 
+// The prior's normal equations at pose t, in the left-perturbation parameters about the
+// origin. Its residual is the motion from init, expressed about centre c, where a
+// rotation does not also carry the object around a far-off origin: xi = M xi_c with
+// M = [I 0; [c]x I] (v = v_c + c x w), so the prior's information is M^-T L M^-1.
+void AddPrior(const Rigid3d& t, const Rigid3d& init, const Eigen::Vector3d& c, const IcpOptions& o,
+              Eigen::Matrix<double, 6, 6>* a, Eigen::Matrix<double, 6, 1>* b) {
+  Rigid3d to_c = Rigid3d::Identity();
+  to_c.translation() = -c;
+  const Rigid3d d = to_c * t * init.inverse() * to_c.inverse();
+  Eigen::Matrix<double, 6, 1> delta;
+  const Eigen::AngleAxisd aa(d.rotation());
+  delta.head<3>() = aa.angle() * aa.axis();
+  delta.tail<3>() = d.translation();
+  Eigen::Matrix<double, 6, 6> m_inv = Eigen::Matrix<double, 6, 6>::Identity();
+  Eigen::Matrix3d cx;
+  cx << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
+  m_inv.block<3, 3>(3, 0) = -cx;
+  const double sr = o.prior_rotation_sigma_deg * M_PI / 180, st = o.prior_translation_sigma_mm;
+  const double scale = o.kernel_scale_mm * o.kernel_scale_mm;
+  Eigen::Matrix<double, 6, 1> info;
+  info << Eigen::Vector3d::Constant(scale / (sr * sr)), Eigen::Vector3d::Constant(scale / (st * st));
+  const Eigen::Matrix<double, 6, 6> l = info.asDiagonal();
+  *a += m_inv.transpose() * l * m_inv;
+  *b += m_inv.transpose() * l * delta;
+}
+
 }  // namespace
 
 IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, const KnnIndex& index,
-                            const Rigid3d& init, const IcpOptions& o) {
+                            const Rigid3d& init, const IcpOptions& o, const std::vector<std::uint8_t>* skip) {
   o.Check();
   SHERD_CHECK_INPUT(target.HasNormals(), "ICP: the target needs normals (EstimateNormals)");
   SHERD_CHECK_INPUT(index.size() == target.size(), "ICP: the index holds ", index.size(), " points, the target ",
                     target.size());
   SHERD_CHECK_INPUT(!source.empty() && !target.empty(), "ICP: empty point cloud");
+  SHERD_CHECK_INPUT(!skip || skip->size() == target.size(), "ICP: ", skip ? skip->size() : 0, " skip flags for ",
+                    target.size(), " target points");
   IcpResult r;
   r.target_from_source = init;
+  const bool prior = o.prior_rotation_sigma_deg > 0;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  if (prior) {
+    for (const auto& p : target.positions) centre += p.cast<double>();
+    centre /= double(target.size());
+  }
   for (r.iterations = 1; r.iterations <= o.max_iterations; ++r.iterations) {
-    const System s = Linearise(source, target, index, r.target_from_source, o);
+    const System s = Linearise(source, target, index, r.target_from_source, o, skip);
     if (s.pairs < 6) throw Error(Cat("ICP: only ", s.pairs, " point pairs within ", o.max_correspondence_mm,
                                      " mm; the initial pose is too far off"));
     // A tiny damping keeps degenerate geometry (a plane slides along itself) solvable.
-    const Eigen::Matrix<double, 6, 6> a = s.jtj + 1e-9 * s.jtj.trace() * Eigen::Matrix<double, 6, 6>::Identity();
-    const Eigen::Matrix<double, 6, 1> xi = a.ldlt().solve(-s.jtr);
+    Eigen::Matrix<double, 6, 6> a = s.jtj + 1e-9 * s.jtj.trace() * Eigen::Matrix<double, 6, 6>::Identity();
+    Eigen::Matrix<double, 6, 1> b = s.jtr;
+    if (prior) AddPrior(r.target_from_source, init, centre, o, &a, &b);
+    const Eigen::Matrix<double, 6, 1> xi = a.ldlt().solve(-b);
     r.target_from_source = Exp(xi) * r.target_from_source;
     if (xi.head<3>().norm() * 100 + xi.tail<3>().norm() < o.convergence_mm) {
       r.converged = true;
@@ -117,11 +161,21 @@ IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, 
     }
   }
   r.iterations = std::min(r.iterations, o.max_iterations);
-  const System final_state = Linearise(source, target, index, r.target_from_source, o);
+  const System final_state = Linearise(source, target, index, r.target_from_source, o, skip);
   r.correspondences = final_state.pairs;
   r.fitness = double(final_state.pairs) / double(source.size());
   r.rmse_mm = final_state.pairs ? std::sqrt(final_state.sq_sum / double(final_state.pairs)) : 0;
   return r;
+}
+
+Eigen::Matrix<double, 6, 6> IcpInformation(const PointCloud& source, const PointCloud& target, const KnnIndex& index,
+                                           const Rigid3d& t, double max_correspondence_mm, const IcpOptions& options,
+                                           const std::vector<std::uint8_t>* skip) {
+  IcpOptions o = options;
+  o.max_correspondence_mm = max_correspondence_mm;
+  o.Check();
+  SHERD_CHECK_INPUT(target.HasNormals(), "ICP: the target needs normals (EstimateNormals)");
+  return Linearise(source, target, index, t, o, skip).jtj;
 }
 
 void EstimateNormals(PointCloud* cloud, int k, const Eigen::Vector3f& viewpoint) {

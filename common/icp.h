@@ -22,6 +22,17 @@ struct IcpOptions {
   double kernel_scale_mm = 0.3;  // Huber's threshold, Tukey's cut-off, on the point-to-plane residual
   // Stop when an update moves less than this (rotation in radians times 100 mm, plus translation).
   double convergence_mm = 1e-4;
+  // When the source has normals too, pairs whose normals differ by more than this take no
+  // part: where two views' overlap ends, the unmatched rim of one pairs with the edge of
+  // the other and, on a near surface of revolution, would turn it about the axis.
+  double max_normal_angle_deg = 45;
+  // A soft prior on how far the result may move from the initial pose, about the
+  // target's centroid (0 = none). A near surface of revolution pins the turn about its
+  // axis only by its details; with wide correspondences, the rims of a partial overlap
+  // can turn it by a whole flute. The prior, weighed against the data as if each pair's
+  // residual had the kernel scale as its sigma, keeps that turn within reason.
+  double prior_rotation_sigma_deg = 0;
+  double prior_translation_sigma_mm = 0;
   void Check() const;
 };
 
@@ -36,8 +47,19 @@ struct IcpResult {
 
 // The target's normals are required (from the scanner, or EstimateNormals). `target_index`
 // must index target.positions.
+// `skip_target`, if given, flags target points no pair may end on (a view's rim: see
+// common/edge_points.h BoundaryPoints).
 IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, const KnnIndex& target_index,
-                            const Rigid3d& target_from_source_init, const IcpOptions& options = {});
+                            const Rigid3d& target_from_source_init, const IcpOptions& options = {},
+                            const std::vector<std::uint8_t>* skip_target = nullptr);
+
+// The point-to-plane normal equations J^T W J at a pose (rotation first, then translation,
+// for a left-multiplied small motion of target_from_source): how firmly the overlap pins
+// each direction of motion. A pose graph takes it as the edge's information.
+Eigen::Matrix<double, 6, 6> IcpInformation(const PointCloud& source, const PointCloud& target, const KnnIndex& target_index,
+                                           const Rigid3d& target_from_source, double max_correspondence_mm,
+                                           const IcpOptions& options = {},
+                                           const std::vector<std::uint8_t>* skip_target = nullptr);
 
 // Unit normals from the principal axes of each point's k nearest neighbours, turned to
 // face `viewpoint` (the sign matters for fusion, not for point-to-plane ICP).

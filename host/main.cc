@@ -11,6 +11,7 @@
 #include "common/obj.h"
 #include "common/ply.h"
 #include "host/align.h"
+#include "host/register.h"
 #include "host/decode.h"
 #include "host/info.h"
 
@@ -79,6 +80,18 @@ int Run(int argc, char** argv) {
       ->capture_default_str();
   denoise->add_option("--layer-points", km.points_per_layer, "kmeans: points per layer")->capture_default_str();
 
+  auto* reg = app.add_subcommand("register", "register a scan session's views and fuse them into one model");
+  std::string rg_session, rg_out;
+  sherd::RegisterOptions rg;
+  reg->add_option("SESSION", rg_session, "scan session directory (written by sherd-scan)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  reg->add_option("--out", rg_out, "model PLY to write (the report goes beside it as .json)")->required();
+  reg->add_option("--neighbours", rg.multiview.neighbours, "register each view to the next N views")
+      ->capture_default_str();
+  reg->add_option("--sample", rg.multiview.sample_mm, "ICP source sampling cell, mm")->capture_default_str();
+  reg->add_option("--cell", rg.fusion.cell_mm, "fusion cell, mm")->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -102,6 +115,19 @@ int Run(int argc, char** argv) {
       std::cerr << "wrote " << al_out << ": " << r["iterations"] << " iterations, fitness " << r["fitness"].get<double>()
                 << ", RMSE " << r["rmse_mm"].get<double>() << " mm" << (r["converged"].get<bool>() ? "" : " (not converged)")
                 << "\n";
+    return 0;
+  }
+  if (*reg) {
+    rg.quiet = quiet;
+    const auto r = sherd::RegisterSession(rg_session, rg_out, rg);
+    if (!quiet) {
+      std::cerr << "wrote " << rg_out << ": " << r["fusion"]["points"] << " points from " << r["views"].size()
+                << " views in " << r["seconds"].get<double>() << " s";
+      if (r.contains("truth"))
+        std::cerr << "; against the truth: max rotation error " << r["truth"]["max_rotation_error_deg"].get<double>()
+                  << " deg, max translation error " << r["truth"]["max_translation_error_mm"].get<double>() << " mm";
+      std::cerr << "\n";
+    }
     return 0;
   }
   if (*denoise) {

@@ -50,3 +50,6 @@ sherd_test(denoise_pipeline_test common/denoise_pipeline_test.cc LIBS sherd_comm
 add_dependencies(denoise_test sherd)
 sherd_test(align_test host/align_test.cc LIBS sherd_host LABELS "integration;cli")
 add_dependencies(align_test sherd)
+sherd_test(pose_graph_test host/pose_graph_test.cc LIBS sherd_host LABELS unit)
+sherd_test(fusion_test host/fusion_test.cc LIBS sherd_host LABELS unit)
+sherd_test(multiview_test host/multiview_test.cc LIBS sherd_host LABELS unit)

@@ -1,0 +1,123 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "host/multiview.h"
+
+#include <tbb/parallel_for.h>
+
+#include <memory>
+
+#include "common/cell_grid.h"
+#include "common/edge_points.h"
+#include "common/error.h"
+
+namespace sherd {
+
+void MultiviewOptions::Check() const {
+  SHERD_CHECK_INPUT(neighbours >= 1, "registration: neighbours must be >= 1");
+  SHERD_CHECK_INPUT(sample_mm >= 0, "registration: sample size must be >= 0");
+  SHERD_CHECK_INPUT(prior_rotation_sigma_deg > 0 && prior_translation_sigma_mm > 0,
+                    "registration: prior sigmas must be positive");
+  SHERD_CHECK_INPUT(min_fitness >= 0 && min_fitness < 1, "registration: min fitness must be in [0, 1)");
+  for (double d : schedule_mm) SHERD_CHECK_INPUT(d > 0, "registration: schedule distances must be positive");
+  icp.Check();
+  graph.Check();
+}
+
+PointCloud SampleOnePerCell(const PointCloud& cloud, double cell_mm) {
+  if (cell_mm <= 0 || cloud.empty()) return cloud;
+  const CellGrid grid(cloud.positions, cell_mm);
+  PointCloud out;
+  for (std::size_t c = 0; c < grid.cells(); ++c) {
+    const Eigen::Vector3d centre = grid.Corner(c) + Eigen::Vector3d::Constant(0.5 * cell_mm);
+    std::uint32_t best = grid.order()[grid.begin(c)];
+    double best_d = 1e300;
+    for (std::uint32_t k = grid.begin(c); k < grid.end(c); ++k) {
+      const std::uint32_t p = grid.order()[k];
+      const double d = (cloud.positions[p].cast<double>() - centre).squaredNorm();
+      if (d < best_d) best_d = d, best = p;
+    }
+    out.positions.push_back(cloud.positions[best]);
+    if (cloud.HasNormals()) out.normals.push_back(cloud.normals[best]);
+    if (cloud.HasColors()) out.colors.push_back(cloud.colors[best]);
+    if (cloud.HasQuality()) out.quality.push_back(cloud.quality[best]);
+  }
+  return out;
+}
+
+MultiviewResult RegisterViews(const std::vector<PointCloud>& views, const std::vector<Rigid3d>& init,
+                              const MultiviewOptions& o) {
+  o.Check();
+  const int n = int(views.size());
+  SHERD_CHECK_INPUT(n >= 2, "registration needs at least two views, got ", n);
+  SHERD_CHECK_INPUT(int(init.size()) == n, "registration: ", init.size(), " prior poses for ", n, " views");
+  for (int k = 0; k < n; ++k) SHERD_CHECK_INPUT(views[k].size() >= 100, "view ", k, ": only ", views[k].size(), " points");
+  for (int k = 0; k < n; ++k) SHERD_CHECK_INPUT(views[k].HasNormals(), "view ", k, ": no normals");
+
+  std::vector<std::unique_ptr<KnnIndex>> index(views.size());
+  std::vector<PointCloud> samples(views.size());
+  std::vector<std::vector<std::uint8_t>> rim(views.size());
+  tbb::parallel_for(0, n, [&](int k) {
+    index[std::size_t(k)] = std::make_unique<KnnIndex>(views[k].positions);
+    samples[std::size_t(k)] = SampleOnePerCell(views[k], o.sample_mm);
+    rim[std::size_t(k)] = BoundaryPoints(views[k], *index[std::size_t(k)]);
+  });
+
+  MultiviewResult result;
+  const int reach = std::min(o.neighbours, n - 1);
+  for (int i = 0; i < n; ++i)
+    for (int d = 1; d <= reach; ++d) {
+      const int j = (i + d) % n;
+      if (n == 2 && i == 1) continue;  // two views: one edge
+      MultiviewEdge e;
+      e.i = i, e.j = j;
+      result.edges.push_back(e);
+    }
+  // Each edge: ICP of view j's sample onto view i, from the prior's relative pose.
+  tbb::parallel_for(std::size_t(0), result.edges.size(), [&](std::size_t k) {
+    MultiviewEdge& e = result.edges[k];
+    Rigid3d t = init[std::size_t(e.i)].inverse() * init[std::size_t(e.j)];
+    IcpResult r;
+    try {
+      for (std::size_t s = 0; s <= o.schedule_mm.size(); ++s) {
+        IcpOptions stage = o.icp;
+        stage.prior_rotation_sigma_deg = o.prior_rotation_sigma_deg;
+        stage.prior_translation_sigma_mm = o.prior_translation_sigma_mm;
+        if (s < o.schedule_mm.size()) {
+          stage.max_correspondence_mm = o.schedule_mm[s];
+          stage.kernel_scale_mm = o.schedule_mm[s] / 3;
+          stage.convergence_mm = std::max(o.icp.convergence_mm, 1e-3);
+        } else {
+          stage.max_correspondence_mm = std::max(3 * o.icp.kernel_scale_mm, 0.5);
+        }
+        r = AlignPointToPlane(samples[std::size_t(e.j)], views[std::size_t(e.i)], *index[std::size_t(e.i)], t, stage,
+                              &rim[std::size_t(e.i)]);
+        t = r.target_from_source;
+      }
+    } catch (const Error&) {
+      return;  // too little overlap from the prior: the edge stays unused
+    }
+    e.i_from_j = t;
+    e.fitness = r.fitness;
+    e.rmse_mm = r.rmse_mm;
+    e.iterations = r.iterations;
+    e.used = r.fitness >= o.min_fitness;
+  });
+
+  std::vector<PoseGraphEdge> graph;
+  for (const auto& e : result.edges) {
+    if (!e.used) continue;
+    PoseGraphEdge g;
+    g.i = e.i, g.j = e.j, g.i_from_j = e.i_from_j;
+    // The last stage's normal equations at the solution: how well the overlap pins each
+    // direction of motion (a surface of revolution barely pins the turn about its axis).
+    g.information = IcpInformation(samples[std::size_t(e.j)], views[std::size_t(e.i)], *index[std::size_t(e.i)], e.i_from_j,
+                                   std::max(3 * o.icp.kernel_scale_mm, 0.5), o.icp, &rim[std::size_t(e.i)]);
+    graph.push_back(g);
+  }
+  result.object_from_camera = init;
+  PoseGraphOptions go = o.graph;
+  go.fixed_node = 0;
+  result.graph = OptimisePoseGraph(&result.object_from_camera, graph, go);
+  return result;
+}
+
+}  // namespace sherd

@@ -1,0 +1,36 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// `sherd register SESSION --out model.ply`: the session's views, from the rig's prior
+// (calibration + platter angles), registered to each other and fused into one model in
+// the object frame. Beside the model, MODEL.json records every view's pose, every edge
+// of the registration and, on the virtual rig, the error against the true poses.
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "host/fusion.h"
+#include "host/multiview.h"
+#include "host/session.h"
+
+namespace sherd {
+
+struct RegisterOptions {
+  MultiviewOptions multiview;
+  FusionOptions fusion;
+  bool quiet = false;
+};
+
+// Per-view pose error against the truth, with the gauge (the whole model's placement,
+// which no registration can know) removed by taking poses relative to view 0.
+struct PoseErrors {
+  double max_rotation_deg = 0, mean_rotation_deg = 0, max_translation_mm = 0, mean_translation_mm = 0;
+};
+PoseErrors ComparePoses(const std::vector<Rigid3d>& object_from_camera, const std::vector<Rigid3d>& true_object_from_camera);
+
+// The views of a session in their camera frames (normals estimated where the file has none).
+std::vector<PointCloud> ReadSessionViews(const Session& session);
+
+nlohmann::json RegisterSession(const std::filesystem::path& session_dir, const std::filesystem::path& out_model,
+                               const RegisterOptions& options = {});
+
+}  // namespace sherd
