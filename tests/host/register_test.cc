@@ -1,0 +1,182 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// `sherd register` on the default 24-view scan of the amphora, against the virtual rig's
+// truth: poses, the fused model's distance to the true surface, and how much of the
+// surface the rig can see ends up in the model; then the same from a prior off by 3
+// degrees and 5 mm per view.
+#include "host/register.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <random>
+
+#include "../cli_util.h"
+#include "common/file_util.h"
+#include "common/knn.h"
+#include "common/mesh_distance.h"
+#include "common/obj.h"
+#include "common/ply.h"
+#include "common/scene.h"
+#include "device/scan.h"
+
+namespace sherd {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// Points spread evenly over the true surface, each with its normal.
+PointCloud SampleSurface(const TriangleMesh& m, int count, std::mt19937& rng) {
+  std::vector<double> area;
+  for (const auto& t : m.triangles)
+    area.push_back(double((m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]).norm()));
+  std::discrete_distribution<std::size_t> pick(area.begin(), area.end());
+  std::uniform_real_distribution<float> u(0, 1);
+  PointCloud c;
+  for (int i = 0; i < count; ++i) {
+    const auto& t = m.triangles[pick(rng)];
+    float s = u(rng), r = u(rng);
+    if (s + r > 1) s = 1 - s, r = 1 - r;
+    const Eigen::Vector3f a = m.vertices[t[0]], b = m.vertices[t[1]], d = m.vertices[t[2]];
+    c.positions.push_back(a + s * (b - a) + r * (d - a));
+    c.normals.push_back((b - a).cross(d - a).normalized());
+  }
+  return c;
+}
+
+// The part of the surface a structured-light rig can measure: seen by the camera and lit
+// by the projector in at least one view, both within `max_incidence_deg` of the normal,
+// above the crop over the platter.
+PointCloud VisibleSurface(const PointCloud& samples, const TriangleMesh& mesh, const Calibration& cal,
+                          const std::vector<Rigid3d>& camera_from_object, double max_incidence_deg, double min_z) {
+  Scene scene;
+  scene.AddMesh(mesh, Rigid3d::Identity(), Material{});
+  scene.Commit();
+  const CameraCalibration& cam = cal.cameras[0];
+  const double min_cos = std::cos(max_incidence_deg * M_PI / 180);
+  auto sees = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& n, const Eigen::Vector3d& eye,
+                  const Rigid3d& device_from_object, const PinholeCamera& k) {
+    const Eigen::Vector3d to_eye = eye - p;
+    const double dist = to_eye.norm();
+    if (n.dot(to_eye) < min_cos * dist) return false;
+    Eigen::Vector2d px;
+    if (!k.Project(device_from_object * p, &px) || !k.InImage(px)) return false;
+    Ray ray;
+    ray.origin = p;
+    ray.direction = to_eye / dist;
+    ray.tmin = 0.01;
+    ray.tmax = dist;
+    return !scene.Occluded(ray);
+  };
+  PointCloud out;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const Eigen::Vector3d p = samples.positions[i].cast<double>(), n = samples.normals[i].cast<double>();
+    if (p.z() < min_z) continue;
+    for (const auto& c : camera_from_object) {
+      const Rigid3d projector_from_object = cam.camera_from_projector.inverse() * c;
+      if (sees(p, n, c.inverse().translation(), c, cam.intrinsics) &&
+          sees(p, n, projector_from_object.inverse().translation(), projector_from_object, cal.projector)) {
+        out.positions.push_back(samples.positions[i]);
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+struct ModelFigures {
+  double rms_mm = 0, max_mm = 0, coverage = 0;
+  long points = 0;
+};
+
+ModelFigures Measure(const PointCloud& model, const MeshDistance& truth, const PointCloud& visible) {
+  const auto st = SummariseErrors(truth.Distances(model.positions), 0.5);
+  const KnnIndex index(model.positions);
+  long near = 0;
+  for (const auto& p : visible.positions) {
+    float d2 = 0;
+    index.Nearest(p, &d2);
+    near += d2 <= 0.25f;
+  }
+  return {st.rms_mm, st.max_mm, double(near) / double(visible.size()), st.points};
+}
+
+Rigid3d Perturbation(std::mt19937& rng, double deg, double mm) {
+  std::normal_distribution<double> g(0, 1);
+  Rigid3d r = Rigid3d::Identity();
+  r.linear() = Eigen::AngleAxisd(deg * M_PI / 180, Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized()).toRotationMatrix();
+  const Eigen::Vector3d c(0, 0, 75);
+  r.translation() = c - r.linear() * c + Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized() * mm;
+  return r;
+}
+
+TEST(Register, TwentyFourViewsOfTheAmphoraMakeOneAccurateModel) {
+  const fs::path dir = sherd::testing::ScratchDir("sherd_register_test");
+  fs::remove_all(dir);
+  ScanOptions o;
+  o.out = dir / "session";
+  ASSERT_EQ(Scan(o)["status"], "complete");
+
+  const std::string exe = SHERD_SHERD_EXE;
+  const auto run = sherd::testing::RunCommand(exe + " register " + (dir / "session").string() + " --out " +
+                                              (dir / "model" / "amphora.ply").string());
+  ASSERT_EQ(run.status, 0) << run.output;
+  const auto bytes = ReadFileBytes(dir / "model" / "amphora.json");
+  const json report = json::parse(bytes.begin(), bytes.end());
+  EXPECT_EQ(report["format"], "sherd-registration/1");
+  EXPECT_EQ(report["views"].size(), 24u);
+  EXPECT_LE(report["truth"]["max_rotation_error_deg"].get<double>(), 0.05);
+
+  const Session s = ReadSession(dir / "session");
+  const TriangleMesh mesh = ReadMesh(s.truth_mesh);
+  const MeshDistance truth(mesh);
+  std::vector<Rigid3d> true_camera_from_object, true_object_from_camera;
+  for (const auto& v : s.views) {
+    true_camera_from_object.push_back(*v.true_camera_from_object);
+    true_object_from_camera.push_back(v.true_camera_from_object->inverse());
+  }
+  std::mt19937 rng(7);
+  const PointCloud samples = SampleSurface(mesh, 300000, rng);
+  const PointCloud visible = VisibleSurface(samples, mesh, s.calibration, true_camera_from_object, 75, 1.5);
+  const PointCloud model = ReadPly(dir / "model" / "amphora.ply").cloud;
+  const ModelFigures fig = Measure(model, truth, visible);
+  // For the record, a looser "visible": anything the rig sees and lights at all (85 degrees).
+  const PointCloud grazing = VisibleSurface(samples, mesh, s.calibration, true_camera_from_object, 85, 1.5);
+  std::printf("of the surface seen and lit within 85 degrees (%zu samples), %.2f %% within 0.5 mm\n", grazing.size(),
+              100 * Measure(model, truth, grazing).coverage);
+  std::printf("exact prior: max rotation error %.4f deg, %ld model points, RMS %.4f mm, max %.3f mm, "
+              "%.2f %% of %zu visible surface samples within 0.5 mm\n",
+              report["truth"]["max_rotation_error_deg"].get<double>(), fig.points, fig.rms_mm, fig.max_mm,
+              100 * fig.coverage, visible.size());
+  EXPECT_LE(fig.rms_mm, 0.08);
+  EXPECT_GE(fig.coverage, 0.98);
+
+  // The prior off by 3 degrees about a random axis through the object's middle and 5 mm,
+  // for every view. No registration can know where the whole model sits, so view 0's
+  // true pose fixes that (the gauge) before the model is measured.
+  std::vector<PointCloud> views = ReadSessionViews(s);
+  std::vector<Rigid3d> prior;
+  for (const auto& t : true_object_from_camera) prior.push_back(Perturbation(rng, 3, 5) * t);
+  const MultiviewResult mv = RegisterViews(views, prior);
+  const PoseErrors before = ComparePoses(prior, true_object_from_camera);
+  const PoseErrors after = ComparePoses(mv.object_from_camera, true_object_from_camera);
+  const Rigid3d gauge = true_object_from_camera[0] * mv.object_from_camera[0].inverse();
+  for (std::size_t k = 0; k < views.size(); ++k) {
+    const Rigid3d t = gauge * mv.object_from_camera[k];
+    for (auto& p : views[k].positions) p = (t * p.cast<double>()).cast<float>();
+    for (auto& n : views[k].normals) n = (t.linear() * n.cast<double>()).cast<float>();
+  }
+  const ModelFigures pfig = Measure(FuseViews(views), truth, visible);
+  std::printf("perturbed prior (max %.2f deg, %.1f mm off): max rotation error %.4f deg, translation %.4f mm; "
+              "RMS %.4f mm, %.2f %% within 0.5 mm\n",
+              before.max_rotation_deg, before.max_translation_mm, after.max_rotation_deg, after.max_translation_mm,
+              pfig.rms_mm, 100 * pfig.coverage);
+  EXPECT_GT(before.max_rotation_deg, 3);
+  EXPECT_LE(after.max_rotation_deg, 0.05);
+  EXPECT_LE(pfig.rms_mm, 0.08);
+  EXPECT_GE(pfig.coverage, 0.98);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace sherd
