@@ -29,7 +29,7 @@ if(SHERD_SANITIZE)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d)
 find_package(embree 3 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(nanoflann REQUIRED)

@@ -87,6 +87,16 @@ double Relief(double theta, double z, double relief) {
   return relief * band * (0.4 + 0.6 * bosses) + flutes + groove;
 }
 
+// A potter's stamp: a round boss on the body at one angle only. Everything else about the
+// vessel repeats every half turn, so without it the two handles would make its pose
+// ambiguous by 180 degrees, as no real pot is.
+double Stamp(double theta, double z, double height) {
+  const double theta0 = kPi / 2, z0 = 50, radius = 7;
+  const double dtheta = std::remainder(theta - theta0, 2 * kPi);
+  const double ds = std::hypot(Profile(z0) * dtheta, z - z0);
+  return height * (1 - Smoothstep(radius - 1.5, radius, ds));
+}
+
 Rgb Paint(double theta, double z) {
   const Rgb clay{192, 112, 72}, black{38, 30, 26};
   if (z > 60 && z < 67) return black;                               // a black band
@@ -147,7 +157,8 @@ TriangleMesh MakeAmphora(const AmphoraOptions& o) {
   // Outer wall, z from 0 to the lip.
   std::vector<int> outer;
   auto outer_pt = [&](int i, int j) {
-    const double z = height * j / (nv - 1), r = Profile(z) + Relief(theta(i), z, o.relief_mm);
+    const double z = height * j / (nv - 1), r = Profile(z) + Relief(theta(i), z, o.relief_mm) +
+                                                     (o.stamp ? Stamp(theta(i), z, o.relief_mm) : 0);
     return Eigen::Vector3d(r * std::cos(theta(i)), r * std::sin(theta(i)), z);
   };
   AddGrid(m, nu, nv, true, outer_pt, Eigen::Vector3d(1, 0, 0), &outer);

@@ -17,6 +17,7 @@ struct AmphoraOptions {
   double wall_mm = 5.0;
   double relief_mm = 0.8;  // height of the raised decoration band
   bool handles = true;
+  bool stamp = true;       // a potter's stamp on one side: the only feature that breaks the half-turn symmetry
 };
 
 // A two-handled vessel of revolution ~150 mm tall, ~100 mm across, with a raised

@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
+#include "common/edge_points.h"
 #include "common/error.h"
 
 namespace sherd {
@@ -165,6 +166,26 @@ IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, 
   r.correspondences = final_state.pairs;
   r.fitness = double(final_state.pairs) / double(source.size());
   r.rmse_mm = final_state.pairs ? std::sqrt(final_state.sq_sum / double(final_state.pairs)) : 0;
+  return r;
+}
+
+IcpResult AlignEdgePointsFirst(const PointCloud& source, const KnnIndex& source_index, const PointCloud& target,
+                               const KnnIndex& target_index, const Rigid3d& init, const IcpOptions& o,
+                               int refine_iterations, EdgeIcpReport* report) {
+  SHERD_CHECK_INPUT(refine_iterations >= 1, "ICP: refine iterations must be >= 1");
+  EdgePointsReport er;
+  const std::vector<std::uint32_t> edges = EdgePointsOtsu(source, source_index, 16, &er);
+  PointCloud edge_cloud;
+  edge_cloud.positions.reserve(edges.size());
+  for (auto i : edges) edge_cloud.positions.push_back(source.positions[i]);
+  if (source.HasNormals())
+    for (auto i : edges) edge_cloud.normals.push_back(source.normals[i]);
+  const IcpResult first = edge_cloud.size() >= 6 ? AlignPointToPlane(edge_cloud, target, target_index, init, o) : IcpResult{};
+  IcpOptions refine = o;
+  refine.max_iterations = refine_iterations;
+  IcpResult r = AlignPointToPlane(source, target, target_index, edge_cloud.size() >= 6 ? first.target_from_source : init, refine);
+  r.iterations += first.iterations;
+  if (report) report->edge_points = long(edges.size()), report->threshold_mm = er.threshold_mm, report->edges = first;
   return r;
 }
 

@@ -53,6 +53,19 @@ IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, 
                             const Rigid3d& target_from_source_init, const IcpOptions& options = {},
                             const std::vector<std::uint8_t>* skip_target = nullptr);
 
+// Paper 000 §3.5's speed-up: ICP of the source's edge points alone (EdgePointsOtsu,
+// eqs. 12-21), then at most `refine_iterations` on the whole source. The source index is
+// for the edge points' neighbourhoods.
+struct EdgeIcpReport {
+  long edge_points = 0;
+  double threshold_mm = 0;
+  IcpResult edges;  // the first stage
+};
+IcpResult AlignEdgePointsFirst(const PointCloud& source, const KnnIndex& source_index, const PointCloud& target,
+                               const KnnIndex& target_index, const Rigid3d& target_from_source_init,
+                               const IcpOptions& options = {}, int refine_iterations = 5,
+                               EdgeIcpReport* report = nullptr);
+
 // The point-to-plane normal equations J^T W J at a pose (rotation first, then translation,
 // for a left-multiplied small motion of target_from_source): how firmly the overlap pins
 // each direction of motion. A pose graph takes it as the edge's information.

@@ -81,10 +81,14 @@ int Run(int argc, char** argv) {
   denoise->add_option("--layer-points", km.points_per_layer, "kmeans: points per layer")->capture_default_str();
 
   auto* reg = app.add_subcommand("register", "register a scan session's views and fuse them into one model");
-  std::string rg_session, rg_out;
+  std::vector<std::string> rg_sessions;
+  std::string rg_out;
   sherd::RegisterOptions rg;
-  reg->add_option("SESSION", rg_session, "scan session directory (written by sherd-scan)")
+  reg->add_option("SESSION", rg_sessions,
+                  "scan session directory (written by sherd-scan); a second session of the same object (flipped) "
+                  "is joined to the first")
       ->required()
+      ->expected(1, 2)
       ->check(CLI::ExistingDirectory);
   reg->add_option("--out", rg_out, "model PLY to write (the report goes beside it as .json)")->required();
   reg->add_option("--neighbours", rg.multiview.neighbours, "register each view to the next N views")
@@ -119,14 +123,20 @@ int Run(int argc, char** argv) {
   }
   if (*reg) {
     rg.quiet = quiet;
-    const auto r = sherd::RegisterSession(rg_session, rg_out, rg);
+    const auto r = sherd::RegisterSessions({rg_sessions.begin(), rg_sessions.end()}, rg_out, rg);
     if (!quiet) {
-      std::cerr << "wrote " << rg_out << ": " << r["fusion"]["points"] << " points from " << r["views"].size()
-                << " views in " << r["seconds"].get<double>() << " s";
-      if (r.contains("truth"))
-        std::cerr << "; against the truth: max rotation error " << r["truth"]["max_rotation_error_deg"].get<double>()
-                  << " deg, max translation error " << r["truth"]["max_translation_error_mm"].get<double>() << " mm";
-      std::cerr << "\n";
+      std::cerr << "wrote " << rg_out << ": " << r["fusion"]["points"] << " points in " << r["seconds"].get<double>()
+                << " s\n";
+      for (const auto& s : r["sessions"]) {
+        std::cerr << "  " << s["dir"].get<std::string>() << ": " << s["views"].size() << " views";
+        if (s.contains("truth"))
+          std::cerr << "; against the truth: max rotation error " << s["truth"]["max_rotation_error_deg"].get<double>()
+                    << " deg, max translation error " << s["truth"]["max_translation_error_mm"].get<double>() << " mm";
+        std::cerr << "\n";
+      }
+      if (r.contains("join"))
+        std::cerr << "  joined: " << r["join"]["global"]["inliers"] << " RANSAC inliers, ICP RMSE "
+                  << r["join"]["icp"]["rmse_mm"].get<double>() << " mm\n";
     }
     return 0;
   }

@@ -5,6 +5,7 @@
 
 #include <chrono>
 
+#include "common/edge_points.h"
 #include "common/error.h"
 #include "common/file_util.h"
 #include "common/ply.h"
@@ -40,62 +41,57 @@ std::vector<PointCloud> ReadSessionViews(const Session& s) {
   return views;
 }
 
-json RegisterSession(const fs::path& dir, const fs::path& out_model, const RegisterOptions& o) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const Session s = ReadSession(dir);
+void TransformCloud(PointCloud* c, const Rigid3d& t) {
+  for (auto& p : c->positions) p = (t * p.cast<double>()).cast<float>();
+  for (auto& n : c->normals) n = (t.linear() * n.cast<double>()).cast<float>();
+}
+
+RegisteredSession RegisterOneSession(const fs::path& dir, const RegisterOptions& o) {
+  RegisteredSession r;
+  r.session = ReadSession(dir);
+  const Session& s = r.session;
   SHERD_CHECK_INPUT(s.views.size() >= 2, (dir / "session.json").string(), ": ", s.views.size(),
                     " decoded views; registration needs at least two");
-  if (out_model.has_parent_path()) fs::create_directories(out_model.parent_path());
-  ProgressBar bar("register", o.quiet);
-  bar.Update(0, 3, "reading views");
-  std::vector<PointCloud> views = ReadSessionViews(s);
-  std::vector<Rigid3d> prior;
-  for (const auto& v : s.views) prior.push_back(CoarseCameraFromObject(s.calibration, v).inverse());
-  bar.Update(1, 3, "pairwise ICP and pose graph");
-  const MultiviewResult mv = RegisterViews(views, prior, o.multiview);
-  bar.Update(2, 3, "fusing");
-  tbb::parallel_for(std::size_t(0), views.size(), [&](std::size_t k) {
-    const Rigid3d& t = mv.object_from_camera[k];
-    for (auto& p : views[k].positions) p = (t * p.cast<double>()).cast<float>();
-    for (auto& n : views[k].normals) n = (t.linear() * n.cast<double>()).cast<float>();
-  });
-  FusionReport fr;
-  const PointCloud model = FuseViews(views, o.fusion, &fr);
-  WritePly(out_model, model);
-  bar.Finish();
+  r.views = ReadSessionViews(s);
+  for (const auto& v : s.views) r.prior.push_back(CoarseCameraFromObject(s.calibration, v).inverse());
+  r.multiview = RegisterViews(r.views, r.prior, o.multiview);
+  tbb::parallel_for(std::size_t(0), r.views.size(),
+                    [&](std::size_t k) { TransformCloud(&r.views[k], r.multiview.object_from_camera[k]); });
+  return r;
+}
 
+json SessionReport(const RegisteredSession& r) {
+  const Session& s = r.session;
   json jviews = json::array(), jedges = json::array();
   for (std::size_t k = 0; k < s.views.size(); ++k) {
-    const Rigid3d change = prior[k].inverse() * mv.object_from_camera[k];
+    const Rigid3d change = r.prior[k].inverse() * r.multiview.object_from_camera[k];
     jviews.push_back({{"index", s.views[k].index},
-                      {"file", fs::relative(s.views[k].file, dir).string()},
+                      {"file", fs::relative(s.views[k].file, s.dir).string()},
                       {"angle_deg", s.views[k].angle_deg},
-                      {"object_from_camera", TransformToJson(mv.object_from_camera[k])},
+                      {"object_from_camera", TransformToJson(r.multiview.object_from_camera[k])},
                       {"change_from_prior_deg", RotationAngle(change) * 180 / M_PI},
                       {"change_from_prior_mm", change.translation().norm()}});
   }
-  for (const auto& e : mv.edges)
+  for (const auto& e : r.multiview.edges)
     jedges.push_back({{"a", s.views[std::size_t(e.i)].index},
                       {"b", s.views[std::size_t(e.j)].index},
                       {"used", e.used},
                       {"fitness", e.fitness},
                       {"rmse_mm", e.rmse_mm},
                       {"iterations", e.iterations}});
-  json r = {{"format", "sherd-registration/1"},
-            {"units", "mm"},
-            {"session", fs::absolute(dir).lexically_normal().string()},
-            {"model", out_model.filename().string()},
-            {"frame", "object"},
+  json j = {{"dir", fs::absolute(s.dir).lexically_normal().string()},
             {"views", jviews},
             {"edges", jedges},
-            {"pose_graph", {{"iterations", mv.graph.iterations}, {"initial_cost", mv.graph.initial_cost}, {"final_cost", mv.graph.final_cost}}},
-            {"fusion", {{"cell_mm", o.fusion.cell_mm}, {"input_points", fr.input_points}, {"points", fr.output_points}}}};
+            {"pose_graph",
+             {{"iterations", r.multiview.graph.iterations},
+              {"initial_cost", r.multiview.graph.initial_cost},
+              {"final_cost", r.multiview.graph.final_cost}}}};
   std::vector<Rigid3d> truth;
   for (const auto& v : s.views)
     if (v.true_camera_from_object) truth.push_back(v.true_camera_from_object->inverse());
   if (truth.size() == s.views.size()) {
-    const PoseErrors pe = ComparePoses(mv.object_from_camera, truth), prior_error = ComparePoses(prior, truth);
-    r["truth"] = {{"max_rotation_error_deg", pe.max_rotation_deg},
+    const PoseErrors pe = ComparePoses(r.multiview.object_from_camera, truth), prior_error = ComparePoses(r.prior, truth);
+    j["truth"] = {{"max_rotation_error_deg", pe.max_rotation_deg},
                   {"mean_rotation_error_deg", pe.mean_rotation_deg},
                   {"max_translation_error_mm", pe.max_translation_mm},
                   {"mean_translation_error_mm", pe.mean_translation_mm},
@@ -103,6 +99,80 @@ json RegisterSession(const fs::path& dir, const fs::path& out_model, const Regis
                   {"prior_max_translation_error_mm", prior_error.max_translation_mm},
                   {"note", "poses relative to view 0 against the virtual rig's truth"}};
   }
+  return j;
+}
+
+JoinResult JoinModels(const PointCloud& source, const PointCloud& target, const RegisterOptions& o) {
+  JoinResult j;
+  j.global = AlignGlobal(source, target, o.global);
+  // ICP from the global estimate: the models' own rims (where each session's coverage
+  // ends) are kept out of the pairing, as for the views.
+  const PointCloud sample = SampleOnePerCell(source, o.multiview.sample_mm);
+  const KnnIndex index(target.positions);
+  const std::vector<std::uint8_t> rim = BoundaryPoints(target, index);
+  Rigid3d t = j.global.target_from_source;
+  const std::vector<double> schedule = {2 * o.global.inlier_mm, o.global.inlier_mm, 1.0};
+  for (std::size_t s = 0; s <= schedule.size(); ++s) {
+    IcpOptions stage = o.multiview.icp;
+    if (s < schedule.size()) {
+      stage.max_correspondence_mm = schedule[s];
+      stage.kernel_scale_mm = schedule[s] / 3;
+    } else {
+      stage.max_correspondence_mm = std::max(3 * o.multiview.icp.kernel_scale_mm, 0.5);
+    }
+    j.icp = AlignPointToPlane(sample, target, index, t, stage, &rim);
+    t = j.icp.target_from_source;
+  }
+  j.target_from_source = t;
+  return j;
+}
+
+json RegisterSession(const fs::path& dir, const fs::path& out_model, const RegisterOptions& o) {
+  return RegisterSessions({dir}, out_model, o);
+}
+
+json RegisterSessions(const std::vector<fs::path>& dirs, const fs::path& out_model, const RegisterOptions& o) {
+  SHERD_CHECK_INPUT(dirs.size() == 1 || dirs.size() == 2, "register takes one or two sessions, not ", dirs.size());
+  const auto t0 = std::chrono::steady_clock::now();
+  if (out_model.has_parent_path()) fs::create_directories(out_model.parent_path());
+  ProgressBar bar("register", o.quiet);
+  const long steps = dirs.size() == 1 ? 2 : 4;
+  std::vector<RegisteredSession> sessions;
+  for (std::size_t k = 0; k < dirs.size(); ++k) {
+    bar.Update(long(k), steps, Cat("session ", k + 1, ": pairwise ICP and pose graph"));
+    sessions.push_back(RegisterOneSession(dirs[k], o));
+  }
+  json r = {{"format", "sherd-registration/1"}, {"units", "mm"}, {"model", out_model.filename().string()}, {"frame", "object"}};
+  std::vector<PointCloud> all = sessions[0].views;
+  if (sessions.size() == 2) {
+    bar.Update(2, steps, "joining the sessions (FPFH + RANSAC, ICP)");
+    const PointCloud a = FuseViews(sessions[0].views, {.cell_mm = 1.0}), b = FuseViews(sessions[1].views, {.cell_mm = 1.0});
+    const JoinResult join = JoinModels(b, a, o);
+    for (PointCloud v : sessions[1].views) {
+      TransformCloud(&v, join.target_from_source);
+      all.push_back(std::move(v));
+    }
+    r["sessions"] = {SessionReport(sessions[0]), SessionReport(sessions[1])};
+    r["join"] = {{"a_from_b", TransformToJson(join.target_from_source)},
+                 {"method", "FPFH + RANSAC, then point-to-plane ICP"},
+                 {"global",
+                  {{"a_points", join.global.target_points},
+                   {"b_points", join.global.source_points},
+                   {"matches", join.global.matches},
+                   {"inliers", join.global.inliers},
+                   {"iterations", join.global.iterations},
+                   {"fitness", join.global.fitness}}},
+                 {"icp", {{"fitness", join.icp.fitness}, {"rmse_mm", join.icp.rmse_mm}, {"iterations", join.icp.iterations}}},
+                 {"note", "the model is in session A's object frame"}};
+  } else {
+    r["sessions"] = {SessionReport(sessions[0])};
+  }
+  bar.Update(steps - 1, steps, "fusing");
+  FusionReport fr;
+  const PointCloud model = FuseViews(all, o.fusion, &fr);
+  WritePly(out_model, model);
+  bar.Finish();
+  r["fusion"] = {{"cell_mm", o.fusion.cell_mm}, {"input_points", fr.input_points}, {"points", fr.output_points}};
   r["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   fs::path report = out_model;
   report.replace_extension(".json");

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "host/fusion.h"
+#include "host/global_registration.h"
 #include "host/multiview.h"
 #include "host/session.h"
 
@@ -17,6 +18,7 @@ namespace sherd {
 struct RegisterOptions {
   MultiviewOptions multiview;
   FusionOptions fusion;
+  GlobalOptions global;  // joining two sessions
   bool quiet = false;
 };
 
@@ -27,9 +29,34 @@ struct PoseErrors {
 };
 PoseErrors ComparePoses(const std::vector<Rigid3d>& object_from_camera, const std::vector<Rigid3d>& true_object_from_camera);
 
+// Moves positions and normals.
+void TransformCloud(PointCloud* cloud, const Rigid3d& t);
+
 // The views of a session in their camera frames (normals estimated where the file has none).
 std::vector<PointCloud> ReadSessionViews(const Session& session);
 
+// One session's views registered, each cloud moved into the object frame.
+struct RegisteredSession {
+  Session session;
+  std::vector<PointCloud> views;  // object frame
+  std::vector<Rigid3d> prior;     // object_from_camera from the rig
+  MultiviewResult multiview;
+};
+RegisteredSession RegisterOneSession(const std::filesystem::path& dir, const RegisterOptions& options = {});
+
+// Two models of one object with no prior between them: global registration, then ICP.
+struct JoinResult {
+  Rigid3d target_from_source = Rigid3d::Identity();
+  GlobalResult global;
+  IcpResult icp;
+};
+JoinResult JoinModels(const PointCloud& source, const PointCloud& target, const RegisterOptions& options = {});
+
+// One session, or two of the same object (upright, then flipped: the second is joined to
+// the first and the model is in the first one's object frame). Writes the model and,
+// beside it, MODEL.json ("format": "sherd-registration/1").
+nlohmann::json RegisterSessions(const std::vector<std::filesystem::path>& session_dirs,
+                                const std::filesystem::path& out_model, const RegisterOptions& options = {});
 nlohmann::json RegisterSession(const std::filesystem::path& session_dir, const std::filesystem::path& out_model,
                                const RegisterOptions& options = {});
 

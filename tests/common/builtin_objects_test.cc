@@ -6,6 +6,7 @@
 #include <map>
 
 #include "common/error.h"
+#include "common/mesh_distance.h"
 #include "common/object_scene.h"
 
 namespace sherd {
@@ -47,6 +48,26 @@ TEST(BuiltinObjects, DefaultAmphoraIsAMillionTriangles) {
   const TriangleMesh m = MakeAmphora();
   EXPECT_GT(m.triangles.size(), 1000000u);
   EXPECT_EQ(BadEdges(m), 0);
+}
+
+// The stamp is the amphora's one feature that does not repeat every half turn: with it,
+// the vessel turned by 180 degrees is a different shape; without it, the same.
+TEST(BuiltinObjects, TheStampBreaksTheHalfTurnSymmetry) {
+  for (const bool stamp : {true, false}) {
+    AmphoraOptions o;
+    o.segments = 360, o.rows = 300, o.stamp = stamp;
+    const TriangleMesh m = MakeAmphora(o);
+    const MeshDistance distance(m);
+    std::vector<Eigen::Vector3f> turned;
+    for (const auto& v : m.vertices) turned.emplace_back(-v.x(), -v.y(), v.z());
+    double worst = 0;
+    for (double d : distance.Distances(turned)) worst = std::max(worst, d);
+    if (stamp) {
+      EXPECT_GT(worst, 0.6);
+    } else {
+      EXPECT_LT(worst, 0.05);
+    }
+  }
 }
 
 TEST(BuiltinObjects, SherdIsClosedOutwardAndRough) {

@@ -15,7 +15,9 @@
 #include "common/knn.h"
 #include "common/mesh_distance.h"
 #include "common/obj.h"
+#include "common/builtin_objects.h"
 #include "common/ply.h"
+#include "common/calibration.h"
 #include "common/scene.h"
 #include "device/scan.h"
 
@@ -124,8 +126,10 @@ TEST(Register, TwentyFourViewsOfTheAmphoraMakeOneAccurateModel) {
   const auto bytes = ReadFileBytes(dir / "model" / "amphora.json");
   const json report = json::parse(bytes.begin(), bytes.end());
   EXPECT_EQ(report["format"], "sherd-registration/1");
-  EXPECT_EQ(report["views"].size(), 24u);
-  EXPECT_LE(report["truth"]["max_rotation_error_deg"].get<double>(), 0.05);
+  ASSERT_EQ(report["sessions"].size(), 1u);
+  const json& session_report = report["sessions"][0];
+  EXPECT_EQ(session_report["views"].size(), 24u);
+  EXPECT_LE(session_report["truth"]["max_rotation_error_deg"].get<double>(), 0.05);
 
   const Session s = ReadSession(dir / "session");
   const TriangleMesh mesh = ReadMesh(s.truth_mesh);
@@ -146,7 +150,7 @@ TEST(Register, TwentyFourViewsOfTheAmphoraMakeOneAccurateModel) {
               100 * Measure(model, truth, grazing).coverage);
   std::printf("exact prior: max rotation error %.4f deg, %ld model points, RMS %.4f mm, max %.3f mm, "
               "%.2f %% of %zu visible surface samples within 0.5 mm\n",
-              report["truth"]["max_rotation_error_deg"].get<double>(), fig.points, fig.rms_mm, fig.max_mm,
+              session_report["truth"]["max_rotation_error_deg"].get<double>(), fig.points, fig.rms_mm, fig.max_mm,
               100 * fig.coverage, visible.size());
   EXPECT_LE(fig.rms_mm, 0.08);
   EXPECT_GE(fig.coverage, 0.98);
@@ -175,6 +179,56 @@ TEST(Register, TwentyFourViewsOfTheAmphoraMakeOneAccurateModel) {
   EXPECT_LE(after.max_rotation_deg, 0.05);
   EXPECT_LE(pfig.rms_mm, 0.08);
   EXPECT_GE(pfig.coverage, 0.98);
+  fs::remove_all(dir);
+}
+
+// The amphora scanned upright, then turned upside down (standing on its lip) and scanned
+// again: nothing relates the two sessions' frames but the object itself.
+TEST(Register, TwoSessionsUprightAndFlippedJoin) {
+  const fs::path dir = sherd::testing::ScratchDir("sherd_register_two_test");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  TriangleMesh flipped = MakeAmphora();
+  for (auto& v : flipped.vertices) v = Eigen::Vector3f(v.x(), -v.y(), -v.z());  // half a turn about x
+  for (auto& n : flipped.normals) n = Eigen::Vector3f(n.x(), -n.y(), -n.z());
+  WritePly(dir / "flipped.ply", flipped);
+  ScanOptions a, b;
+  a.out = dir / "upright";
+  b.object = (dir / "flipped.ply").string();
+  b.out = dir / "flipped";
+  ASSERT_EQ(Scan(a)["status"], "complete");
+  ASSERT_EQ(Scan(b)["status"], "complete");
+
+  const std::string exe = SHERD_SHERD_EXE;
+  const auto run = sherd::testing::RunCommand(exe + " register " + a.out.string() + " " + b.out.string() + " --out " +
+                                              (dir / "model.ply").string());
+  ASSERT_EQ(run.status, 0) << run.output;
+  const auto bytes = ReadFileBytes(dir / "model.json");
+  const json report = json::parse(bytes.begin(), bytes.end());
+  ASSERT_EQ(report["sessions"].size(), 2u);
+  const Rigid3d a_from_b = TransformFromJson(report["join"]["a_from_b"], "a_from_b");
+
+  // The truth: the same mesh in both sessions' object frames, vertex for vertex.
+  const TriangleMesh ma = ReadMesh(ReadSession(a.out).truth_mesh), mb = ReadMesh(ReadSession(b.out).truth_mesh);
+  ASSERT_EQ(ma.vertices.size(), mb.vertices.size());
+  Eigen::Matrix3Xd pa(3, 1000), pb(3, 1000);
+  for (int k = 0; k < 1000; ++k) {
+    const std::size_t i = std::size_t(k) * (ma.vertices.size() / 1000);
+    pa.col(k) = ma.vertices[i].cast<double>(), pb.col(k) = mb.vertices[i].cast<double>();
+  }
+  Rigid3d true_a_from_b = Rigid3d::Identity();
+  true_a_from_b.matrix() = Eigen::umeyama(pb, pa, false);
+  const Rigid3d error = true_a_from_b.inverse() * a_from_b;
+  const double rot = RotationAngle(error) * 180 / M_PI;
+  const MeshDistance truth(ma);
+  const auto st = SummariseErrors(truth.Distances(ReadPly(dir / "model.ply").cloud.positions), 0.5);
+  std::printf("two sessions: join rotation error %.4f deg, translation %.4f mm (RANSAC %d inliers of %d matches); "
+              "joint model %ld points, RMS %.4f mm to the true surface\n",
+              rot, error.translation().norm(), report["join"]["global"]["inliers"].get<int>(),
+              report["join"]["global"]["matches"].get<int>(), st.points, st.rms_mm);
+  EXPECT_LE(rot, 0.1);
+  EXPECT_LE(error.translation().norm(), 0.2);
+  EXPECT_LE(st.rms_mm, 0.08);
   fs::remove_all(dir);
 }
 

@@ -1,0 +1,185 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "host/global_registration.h"
+
+#include <tbb/parallel_for.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <opencv2/features2d.hpp>
+#include <random>
+
+#include "common/error.h"
+#include "host/multiview.h"
+
+namespace sherd {
+
+void GlobalOptions::Check() const {
+  SHERD_CHECK_INPUT(voxel_mm > 0 && feature_radius_mm > voxel_mm, "global registration: need 0 < voxel < feature radius");
+  SHERD_CHECK_INPUT(inlier_mm > 0, "global registration: inlier distance must be positive");
+  SHERD_CHECK_INPUT(edge_similarity > 0 && edge_similarity < 1, "global registration: edge similarity must be in (0, 1)");
+  SHERD_CHECK_INPUT(max_iterations >= 1, "global registration: max iterations must be >= 1");
+  SHERD_CHECK_INPUT(confidence > 0 && confidence < 1, "global registration: confidence must be in (0, 1)");
+}
+
+namespace {
+
+constexpr int kBins = 11;
+
+int Bin(double v, double lo, double hi) { return std::clamp(int(std::floor(kBins * (v - lo) / (hi - lo))), 0, kBins - 1); }
+
+// The three angles of a point pair in the Darboux frame of the point whose normal is the
+// more nearly along the line joining them (so the features do not depend on the order).
+bool PairFeatures(const Eigen::Vector3f& p1, const Eigen::Vector3f& n1, const Eigen::Vector3f& p2,
+                  const Eigen::Vector3f& n2, int* bins) {
+  Eigen::Vector3f d = p2 - p1;
+  const float len = d.norm();
+  if (len <= 0) return false;
+  d /= len;
+  Eigen::Vector3f u = n1, other = n2;
+  float phi = n1.dot(d);
+  if (std::acos(std::min(1.0f, std::abs(n1.dot(d)))) > std::acos(std::min(1.0f, std::abs(n2.dot(d))))) {
+    u = n2, other = n1, d = -d;
+    phi = n2.dot(d);
+  }
+  Eigen::Vector3f v = d.cross(u);
+  const float vn = v.norm();
+  if (vn <= 1e-9f) return false;
+  v /= vn;
+  const Eigen::Vector3f w = u.cross(v);
+  const double alpha = v.dot(other), theta = std::atan2(w.dot(other), u.dot(other));
+  bins[0] = Bin(theta, -M_PI, M_PI);
+  bins[1] = kBins + Bin(alpha, -1, 1);
+  bins[2] = 2 * kBins + Bin(phi, -1, 1);
+  return true;
+}
+
+void NormaliseThirds(Fpfh* h) {
+  for (int s = 0; s < 3; ++s) {
+    float sum = 0;
+    for (int b = 0; b < kBins; ++b) sum += (*h)[std::size_t(s * kBins + b)];
+    if (sum > 0)
+      for (int b = 0; b < kBins; ++b) (*h)[std::size_t(s * kBins + b)] *= 100.0f / sum;
+  }
+}
+
+Rigid3d FitRigid(const std::vector<Eigen::Vector3f>& src, const std::vector<Eigen::Vector3f>& dst) {
+  Eigen::Matrix3Xd a(3, src.size()), b(3, dst.size());
+  for (std::size_t i = 0; i < src.size(); ++i) a.col(Eigen::Index(i)) = src[i].cast<double>(), b.col(Eigen::Index(i)) = dst[i].cast<double>();
+  Rigid3d t = Rigid3d::Identity();
+  t.matrix() = Eigen::umeyama(a, b, false);
+  return t;
+}
+
+}  // namespace
+
+std::vector<Fpfh> ComputeFpfh(const PointCloud& cloud, const KnnIndex& index, double radius) {
+  SHERD_CHECK_INPUT(cloud.HasNormals(), "FPFH: the cloud needs normals");
+  SHERD_CHECK_INPUT(index.size() == cloud.size(), "FPFH: the index holds ", index.size(), " points, the cloud ", cloud.size());
+  const std::size_t n = cloud.size();
+  std::vector<Fpfh> spfh(n), fpfh(n);
+  std::vector<std::vector<std::uint32_t>> neighbours(n);
+  std::vector<std::vector<float>> dist(n);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
+    std::vector<float> d2;
+    index.Radius(cloud.positions[i], float(radius), &neighbours[i], &d2);
+    Fpfh h{};
+    int bins[3];
+    for (auto j : neighbours[i])
+      if (j != i && PairFeatures(cloud.positions[i], cloud.normals[i], cloud.positions[j], cloud.normals[j], bins))
+        for (int b : bins) h[std::size_t(b)] += 1;
+    NormaliseThirds(&h);
+    spfh[i] = h;
+    dist[i].resize(d2.size());
+    for (std::size_t k = 0; k < d2.size(); ++k) dist[i][k] = std::sqrt(d2[k]);
+  });
+  // FPFH(p) = SPFH(p) + the neighbours' SPFH weighted by 1 / distance (Rusu's eq. 4).
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
+    Fpfh h{};
+    for (std::size_t k = 0; k < neighbours[i].size(); ++k) {
+      const std::uint32_t j = neighbours[i][k];
+      if (j == i || dist[i][k] <= 0) continue;
+      const float w = 1.0f / dist[i][k];
+      for (std::size_t b = 0; b < h.size(); ++b) h[b] += w * spfh[j][b];
+    }
+    NormaliseThirds(&h);
+    for (std::size_t b = 0; b < h.size(); ++b) h[b] += spfh[i][b];
+    fpfh[i] = h;
+  });
+  return fpfh;
+}
+
+GlobalResult AlignGlobal(const PointCloud& source_full, const PointCloud& target_full, const GlobalOptions& o) {
+  o.Check();
+  SHERD_CHECK_INPUT(source_full.HasNormals() && target_full.HasNormals(), "global registration: both clouds need normals");
+  const PointCloud source = SampleOnePerCell(source_full, o.voxel_mm), target = SampleOnePerCell(target_full, o.voxel_mm);
+  GlobalResult r;
+  r.source_points = long(source.size()), r.target_points = long(target.size());
+  SHERD_CHECK_INPUT(source.size() >= 10 && target.size() >= 10, "global registration: too few points (", source.size(),
+                    " and ", target.size(), " after sampling at ", o.voxel_mm, " mm)");
+  const KnnIndex si(source.positions), ti(target.positions);
+  const std::vector<Fpfh> fs = ComputeFpfh(source, si, o.feature_radius_mm), ft = ComputeFpfh(target, ti, o.feature_radius_mm);
+  // Mutual nearest neighbours in feature space (OpenCV's brute-force matcher with cross-check).
+  cv::Mat ms(int(fs.size()), 33, CV_32F, const_cast<float*>(fs[0].data()));
+  cv::Mat mt(int(ft.size()), 33, CV_32F, const_cast<float*>(ft[0].data()));
+  std::vector<cv::DMatch> dm;
+  cv::BFMatcher(cv::NORM_L2, true).match(ms, mt, dm);
+  r.matches = long(dm.size());
+  SHERD_CHECK_INPUT(dm.size() >= 3, "global registration: only ", dm.size(), " feature matches");
+  std::vector<Eigen::Vector3f> ps, pt;
+  for (const auto& m : dm) ps.push_back(source.positions[std::size_t(m.queryIdx)]), pt.push_back(target.positions[std::size_t(m.trainIdx)]);
+
+  const float inlier2 = float(o.inlier_mm * o.inlier_mm);
+  auto count = [&](const Rigid3d& t) {
+    long c = 0;
+    const Eigen::Matrix3f rot = t.linear().cast<float>();
+    const Eigen::Vector3f tr = t.translation().cast<float>();
+    for (std::size_t k = 0; k < ps.size(); ++k) c += (rot * ps[k] + tr - pt[k]).squaredNorm() <= inlier2;
+    return c;
+  };
+  std::mt19937 rng(o.seed);
+  std::uniform_int_distribution<std::size_t> pick(0, ps.size() - 1);
+  long best = 0;
+  Rigid3d best_t = Rigid3d::Identity();
+  long needed = o.max_iterations;
+  const double min_edge = 2 * o.voxel_mm;
+  for (r.iterations = 0; r.iterations < needed; ++r.iterations) {
+    std::size_t k[3] = {pick(rng), pick(rng), pick(rng)};
+    bool ok = k[0] != k[1] && k[1] != k[2] && k[0] != k[2];
+    for (int a = 0; ok && a < 3; ++a) {
+      const int b = (a + 1) % 3;
+      const float ls = (ps[k[a]] - ps[k[b]]).norm(), lt = (pt[k[a]] - pt[k[b]]).norm();
+      ok = ls >= min_edge && lt >= min_edge && std::min(ls, lt) >= o.edge_similarity * std::max(ls, lt);
+    }
+    if (!ok) continue;
+    const Rigid3d t = FitRigid({ps[k[0]], ps[k[1]], ps[k[2]]}, {pt[k[0]], pt[k[1]], pt[k[2]]});
+    const long c = count(t);
+    if (c > best) {
+      best = c, best_t = t;
+      const double w = double(best) / double(ps.size());
+      needed = std::min<long>(o.max_iterations, long(std::ceil(std::log(1 - o.confidence) / std::log(1 - w * w * w))));
+    }
+  }
+  if (best < 3) throw Error(Cat("global registration: no motion is supported by 3 of ", ps.size(), " feature matches"));
+  // Refit to every inlier, twice (the set can grow once the motion is better).
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<Eigen::Vector3f> a, b;
+    const Eigen::Matrix3f rot = best_t.linear().cast<float>();
+    const Eigen::Vector3f tr = best_t.translation().cast<float>();
+    for (std::size_t k = 0; k < ps.size(); ++k)
+      if ((rot * ps[k] + tr - pt[k]).squaredNorm() <= inlier2) a.push_back(ps[k]), b.push_back(pt[k]);
+    if (a.size() < 3) break;
+    best_t = FitRigid(a, b);
+  }
+  r.target_from_source = best_t;
+  r.inliers = count(best_t);
+  long near = 0;
+  for (const auto& p : source.positions) {
+    float d2 = 0;
+    ti.Nearest((best_t * p.cast<double>()).cast<float>(), &d2);
+    near += d2 <= inlier2;
+  }
+  r.fitness = double(near) / double(source.size());
+  return r;
+}
+
+}  // namespace sherd
