@@ -146,8 +146,10 @@ IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, 
     for (const auto& p : target.positions) centre += p.cast<double>();
     centre /= double(target.size());
   }
+  System last;
   for (r.iterations = 1; r.iterations <= o.max_iterations; ++r.iterations) {
     const System s = Linearise(source, target, index, r.target_from_source, o, skip);
+    last = s;
     if (s.pairs < 6) throw Error(Cat("ICP: only ", s.pairs, " point pairs within ", o.max_correspondence_mm,
                                      " mm; the initial pose is too far off"));
     // A tiny damping keeps degenerate geometry (a plane slides along itself) solvable.
@@ -162,7 +164,9 @@ IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, 
     }
   }
   r.iterations = std::min(r.iterations, o.max_iterations);
-  const System final_state = Linearise(source, target, index, r.target_from_source, o, skip);
+  // Converged, the last step moved the source by less than convergence_mm: the pairs it
+  // was computed from are the final ones to well within that, and a pass is saved.
+  const System final_state = r.converged ? last : Linearise(source, target, index, r.target_from_source, o, skip);
   r.correspondences = final_state.pairs;
   r.fitness = double(final_state.pairs) / double(source.size());
   r.rmse_mm = final_state.pairs ? std::sqrt(final_state.sq_sum / double(final_state.pairs)) : 0;

@@ -95,6 +95,8 @@ int Run(int argc, char** argv) {
       ->capture_default_str();
   reg->add_option("--sample", rg.multiview.sample_mm, "ICP source sampling cell, mm")->capture_default_str();
   reg->add_option("--cell", rg.fusion.cell_mm, "fusion cell, mm")->capture_default_str();
+  std::string rg_mesh;
+  reg->add_option("--mesh", rg_mesh, "also write a watertight mesh of the model (Poisson; .ply, .stl or .obj)");
 
   try {
     app.parse(argc, argv);
@@ -123,6 +125,7 @@ int Run(int argc, char** argv) {
   }
   if (*reg) {
     rg.quiet = quiet;
+    rg.mesh = rg_mesh;
     const auto r = sherd::RegisterSessions({rg_sessions.begin(), rg_sessions.end()}, rg_out, rg);
     if (!quiet) {
       std::cerr << "wrote " << rg_out << ": " << r["fusion"]["points"] << " points in " << r["seconds"].get<double>()
@@ -134,6 +137,8 @@ int Run(int argc, char** argv) {
                     << " deg, max translation error " << s["truth"]["max_translation_error_mm"].get<double>() << " mm";
         std::cerr << "\n";
       }
+      if (r.contains("mesh"))
+        std::cerr << "wrote " << rg_mesh << ": " << r["mesh"]["triangles"] << " triangles\n";
       if (r.contains("join"))
         std::cerr << "  joined: " << r["join"]["global"]["inliers"] << " RANSAC inliers, ICP RMSE "
                   << r["join"]["icp"]["rmse_mm"].get<double>() << " mm\n";

@@ -3,6 +3,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <cctype>
 #include <chrono>
 
 #include "common/edge_points.h"
@@ -136,7 +137,14 @@ json RegisterSessions(const std::vector<fs::path>& dirs, const fs::path& out_mod
   const auto t0 = std::chrono::steady_clock::now();
   if (out_model.has_parent_path()) fs::create_directories(out_model.parent_path());
   ProgressBar bar("register", o.quiet);
-  const long steps = dirs.size() == 1 ? 2 : 4;
+  if (!o.mesh.empty()) {
+    std::string ext = o.mesh.extension().string();
+    for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    SHERD_CHECK_INPUT(ext == ".ply" || ext == ".stl" || ext == ".obj", o.mesh.string(),
+                      ": a mesh is written as .ply, .stl or .obj");  // before the work, not after
+    if (o.mesh.has_parent_path()) fs::create_directories(o.mesh.parent_path());
+  }
+  const long steps = (dirs.size() == 1 ? 2 : 4) + (o.mesh.empty() ? 0 : 1);
   std::vector<RegisteredSession> sessions;
   for (std::size_t k = 0; k < dirs.size(); ++k) {
     bar.Update(long(k), steps, Cat("session ", k + 1, ": pairwise ICP and pose graph"));
@@ -167,12 +175,24 @@ json RegisterSessions(const std::vector<fs::path>& dirs, const fs::path& out_mod
   } else {
     r["sessions"] = {SessionReport(sessions[0])};
   }
-  bar.Update(steps - 1, steps, "fusing");
+  bar.Update(long(dirs.size()) * 2 - 1, steps, "fusing");
   FusionReport fr;
   const PointCloud model = FuseViews(all, o.fusion, &fr);
   WritePly(out_model, model);
-  bar.Finish();
   r["fusion"] = {{"cell_mm", o.fusion.cell_mm}, {"input_points", fr.input_points}, {"points", fr.output_points}};
+  if (!o.mesh.empty()) {
+    bar.Update(steps - 1, steps, "Poisson surface");
+    const auto tm = std::chrono::steady_clock::now();
+    const TriangleMesh mesh = PoissonMesh(model, o.poisson);
+    WriteMesh(o.mesh, mesh);
+    r["mesh"] = {{"file", o.mesh.filename().string()},
+                 {"method", "Poisson surface reconstruction (CGAL)"},
+                 {"sample_mm", o.poisson.sample_mm},
+                 {"vertices", mesh.vertices.size()},
+                 {"triangles", mesh.triangles.size()},
+                 {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - tm).count()}};
+  }
+  bar.Finish();
   r["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   fs::path report = out_model;
   report.replace_extension(".json");

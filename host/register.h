@@ -11,6 +11,7 @@
 #include "host/fusion.h"
 #include "host/global_registration.h"
 #include "host/multiview.h"
+#include "host/poisson_mesh.h"
 #include "host/session.h"
 
 namespace sherd {
@@ -19,6 +20,8 @@ struct RegisterOptions {
   MultiviewOptions multiview;
   FusionOptions fusion;
   GlobalOptions global;  // joining two sessions
+  std::filesystem::path mesh;  // if set: a watertight mesh of the model too (.ply, .stl, .obj)
+  PoissonOptions poisson;
   bool quiet = false;
 };
 

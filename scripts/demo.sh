@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # The main job on the virtual rig, from a fresh Debian 12 machine: install, build, capture
 # one view of the built-in amphora with its raw images and ground truth (demo/session), and
-# scan it all round in 24 views (demo/scan).
+# scan it all round in 24 views (demo/scan), and register and fuse the scan into one model
+# (demo/model/amphora.ply).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -11,7 +12,7 @@ cmake --preset release -DSHERD_BUILD_TESTS=OFF -DSHERD_BUILD_BENCH=OFF >/dev/nul
 cmake --build --preset release --target sherd-scan sherd
 
 out=demo/session
-rm -rf "$out" demo/scan
+rm -rf "$out" demo/scan demo/model
 mkdir -p demo
 ./build/release/device/sherd-scan capture --rig sim --object builtin:amphora --save-raw --out "$out"
 ./build/release/host/sherd info "$out/views/000.ply"
@@ -19,3 +20,5 @@ echo "session written to $out: views/000.ply (the decoded cloud), raw/000/*.png 
 echo "truth/ (true point map and mesh), calibration.json"
 ./build/release/device/sherd-scan scan --rig sim --object builtin:amphora --views 24 --out demo/scan
 echo "24-view scan written to demo/scan: views/000.ply ... views/023.ply, journal.jsonl, session.json"
+./build/release/host/sherd register demo/scan --out demo/model/amphora.ply --mesh demo/model/amphora_mesh.ply
+echo "model written to demo/model/amphora.ply (object frame, with normals) with a watertight mesh (amphora_mesh.ply); the registration's record in demo/model/amphora.json"

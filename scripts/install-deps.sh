@@ -10,6 +10,7 @@ PACKAGES=(
   libeigen3-dev libembree-dev libnanoflann-dev libtbb-dev
   libopencv-dev libopencv-contrib-dev
   nlohmann-json3-dev libcli11-dev libtoml11-dev
+  libcgal-dev                                  # the host's Poisson surface reconstruction (header-only, GPL-3+)
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstring>
+#include <map>
 #include <random>
 
 #include "../cli_util.h"
@@ -86,6 +88,38 @@ PointCloud VisibleSurface(const PointCloud& samples, const TriangleMesh& mesh, c
   return out;
 }
 
+// A binary STL back as an indexed mesh (vertices merged by exact position).
+TriangleMesh ReadStl(const fs::path& file) {
+  const auto bytes = ReadFileBytes(file);
+  std::uint32_t n = 0;
+  std::memcpy(&n, bytes.data() + 80, 4);
+  EXPECT_EQ(bytes.size(), 84 + 50 * std::size_t(n));
+  TriangleMesh m;
+  std::map<std::array<float, 3>, int> id;
+  for (std::uint32_t t = 0; t < n && bytes.size() == 84 + 50 * std::size_t(n); ++t) {
+    Eigen::Vector3i tri;
+    for (int k = 0; k < 3; ++k) {
+      std::array<float, 3> p;
+      std::memcpy(p.data(), bytes.data() + 84 + 50 * std::size_t(t) + 12 * std::size_t(k + 1), 12);
+      auto [it, fresh] = id.emplace(p, int(m.vertices.size()));
+      if (fresh) m.vertices.emplace_back(p[0], p[1], p[2]);
+      tri[k] = it->second;
+    }
+    m.triangles.push_back(tri);
+  }
+  return m;
+}
+
+// Every edge shared by exactly two triangles, in opposite directions.
+bool Watertight(const TriangleMesh& m) {
+  std::map<std::pair<int, int>, int> directed;
+  for (const auto& t : m.triangles)
+    for (int k = 0; k < 3; ++k) ++directed[{t[k], t[(k + 1) % 3]}];
+  for (const auto& [e, count] : directed)
+    if (count != 1 || !directed.count({e.second, e.first})) return false;
+  return !m.triangles.empty();
+}
+
 struct ModelFigures {
   double rms_mm = 0, max_mm = 0, coverage = 0;
   long points = 0;
@@ -121,7 +155,8 @@ TEST(Register, TwentyFourViewsOfTheAmphoraMakeOneAccurateModel) {
 
   const std::string exe = SHERD_SHERD_EXE;
   const auto run = sherd::testing::RunCommand(exe + " register " + (dir / "session").string() + " --out " +
-                                              (dir / "model" / "amphora.ply").string());
+                                              (dir / "model" / "amphora.ply").string() + " --mesh " +
+                                              (dir / "model" / "amphora.stl").string());
   ASSERT_EQ(run.status, 0) << run.output;
   const auto bytes = ReadFileBytes(dir / "model" / "amphora.json");
   const json report = json::parse(bytes.begin(), bytes.end());
@@ -154,6 +189,24 @@ TEST(Register, TwentyFourViewsOfTheAmphoraMakeOneAccurateModel) {
               100 * fig.coverage, visible.size());
   EXPECT_LE(fig.rms_mm, 0.08);
   EXPECT_GE(fig.coverage, 0.98);
+
+  // The mesh: closed, and where the rig saw the surface, on it. (Where it did not, inside
+  // the neck and under the foot, Poisson closes the surface as it can.)
+  const TriangleMesh surface = ReadStl(dir / "model" / "amphora.stl");
+  EXPECT_TRUE(Watertight(surface));
+  const KnnIndex model_index(model.positions);
+  std::vector<Eigen::Vector3f> seen;
+  for (const auto& v : surface.vertices) {
+    float d2 = 0;
+    model_index.Nearest(v, &d2);
+    if (d2 <= 1.0f) seen.push_back(v);
+  }
+  const auto mesh_st = SummariseErrors(truth.Distances(seen), 0.5);
+  std::printf("mesh: %zu triangles, %zu of %zu vertices within 1 mm of the scan: RMS %.4f mm, max %.3f mm to the "
+              "true surface\n", surface.triangles.size(), seen.size(), surface.vertices.size(), mesh_st.rms_mm,
+              mesh_st.max_mm);
+  EXPECT_GT(double(seen.size()), 0.8 * double(surface.vertices.size()));
+  EXPECT_LE(mesh_st.rms_mm, 0.12);
 
   // The prior off by 3 degrees about a random axis through the object's middle and 5 mm,
   // for every view. No registration can know where the whole model sits, so view 0's
