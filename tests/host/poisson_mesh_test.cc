@@ -8,6 +8,7 @@
 #include <random>
 
 #include "../cli_util.h"
+#include "mesh_checks.h"
 #include "common/error.h"
 #include "common/obj.h"
 
@@ -30,23 +31,13 @@ PointCloud OpenSphere(int n, std::mt19937& rng) {
   return c;
 }
 
-// Watertight: every edge is shared by exactly two triangles, in opposite directions.
-bool Watertight(const TriangleMesh& m) {
-  std::map<std::pair<int, int>, int> directed;
-  for (const auto& t : m.triangles)
-    for (int k = 0; k < 3; ++k) ++directed[{t[k], t[(k + 1) % 3]}];
-  for (const auto& [e, count] : directed)
-    if (count != 1 || !directed.count({e.second, e.first})) return false;
-  return !m.triangles.empty();
-}
-
 TEST(PoissonMesh, ClosesAnOpenSphereOnTheTrueSurface) {
   std::mt19937 rng(1);
   PoissonOptions o;
   o.sample_mm = 1.0;
   const TriangleMesh m = PoissonMesh(OpenSphere(15000, rng), o);
   ASSERT_GT(m.triangles.size(), 5000u);
-  EXPECT_TRUE(Watertight(m));
+  EXPECT_TRUE(sherd::testing::Watertight(m));
   // Where there were points, away from the hole's rim, the surface is on the sphere.
   double worst = 0, sum = 0;
   long n = 0;

@@ -13,6 +13,7 @@
 #include <random>
 
 #include "../cli_util.h"
+#include "mesh_checks.h"
 #include "common/file_util.h"
 #include "common/knn.h"
 #include "common/mesh_distance.h"
@@ -110,16 +111,6 @@ TriangleMesh ReadStl(const fs::path& file) {
   return m;
 }
 
-// Every edge shared by exactly two triangles, in opposite directions.
-bool Watertight(const TriangleMesh& m) {
-  std::map<std::pair<int, int>, int> directed;
-  for (const auto& t : m.triangles)
-    for (int k = 0; k < 3; ++k) ++directed[{t[k], t[(k + 1) % 3]}];
-  for (const auto& [e, count] : directed)
-    if (count != 1 || !directed.count({e.second, e.first})) return false;
-  return !m.triangles.empty();
-}
-
 struct ModelFigures {
   double rms_mm = 0, max_mm = 0, coverage = 0;
   long points = 0;
@@ -193,7 +184,7 @@ TEST(Register, TwentyFourViewsOfTheAmphoraMakeOneAccurateModel) {
   // The mesh: closed, and where the rig saw the surface, on it. (Where it did not, inside
   // the neck and under the foot, Poisson closes the surface as it can.)
   const TriangleMesh surface = ReadStl(dir / "model" / "amphora.stl");
-  EXPECT_TRUE(Watertight(surface));
+  EXPECT_TRUE(sherd::testing::Watertight(surface));
   const KnnIndex model_index(model.positions);
   std::vector<Eigen::Vector3f> seen;
   for (const auto& v : surface.vertices) {

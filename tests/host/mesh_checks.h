@@ -1,0 +1,21 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// Checks on meshes shared by the host tests.
+#include <map>
+#include <utility>
+
+#include "common/geometry.h"
+
+namespace sherd::testing {
+
+// Watertight: every edge is shared by exactly two triangles, in opposite directions.
+inline bool Watertight(const TriangleMesh& m) {
+  std::map<std::pair<int, int>, int> directed;
+  for (const auto& t : m.triangles)
+    for (int k = 0; k < 3; ++k) ++directed[{t[k], t[(k + 1) % 3]}];
+  for (const auto& [e, count] : directed)
+    if (count != 1 || !directed.count({e.second, e.first})) return false;
+  return !m.triangles.empty();
+}
+
+}  // namespace sherd::testing
