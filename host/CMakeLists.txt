@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 add_library(sherd_host align.cc decode.cc fusion.cc global_registration.cc info.cc multiview.cc pose_graph.cc
-  poisson_mesh.cc register.cc session.cc)
+  fracture.cc poisson_mesh.cc register.cc session.cc surface_nets.cc)
 # CGAL (header-only) for Poisson surface reconstruction; only poisson_mesh.cc includes it.
 find_package(CGAL 5.5 REQUIRED)
 target_link_libraries(sherd_host PUBLIC sherd_common PRIVATE sherd_warnings TBB::tbb CGAL::CGAL)

@@ -2,6 +2,7 @@
 // sherd: the host tool.
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <optional>
 #include <iostream>
 
@@ -11,6 +12,7 @@
 #include "common/obj.h"
 #include "common/ply.h"
 #include "host/align.h"
+#include "host/fracture.h"
 #include "host/register.h"
 #include "host/decode.h"
 #include "host/info.h"
@@ -98,6 +100,16 @@ int Run(int argc, char** argv) {
   std::string rg_mesh;
   reg->add_option("--mesh", rg_mesh, "also write a watertight mesh of the model (Poisson; .ply, .stl or .obj)");
 
+  auto* frac = app.add_subcommand("fracture", "break a solid into a ground-truth set of fragments under random poses");
+  std::string fr_source, fr_out;
+  sherd::FractureOptions fr;
+  frac->add_option("SOURCE", fr_source, "closed mesh (PLY or OBJ) or builtin:amphora | builtin:sherd")->required();
+  frac->add_option("--out", fr_out, "directory for fragment_NN.ply, original.ply and truth.json")->required();
+  frac->add_option("--pieces", fr.pieces, "number of fragments")->capture_default_str();
+  frac->add_option("--seed", fr.seed, "random seed (cells, roughness, poses)")->capture_default_str();
+  frac->add_option("--voxel", fr.voxel_mm, "grid step, mm")->capture_default_str();
+  frac->add_option("--roughness", fr.roughness_mm, "amplitude of the breaks' roughness, mm")->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -142,6 +154,18 @@ int Run(int argc, char** argv) {
       if (r.contains("join"))
         std::cerr << "  joined: " << r["join"]["global"]["inliers"] << " RANSAC inliers, ICP RMSE "
                   << r["join"]["icp"]["rmse_mm"].get<double>() << " mm\n";
+    }
+    return 0;
+  }
+  if (*frac) {
+    if (fr_source.rfind("builtin:", 0) != 0 && !std::filesystem::exists(fr_source))
+      throw sherd::InputError(fr_source + ": no such file");
+    const auto truth = sherd::WriteFractureSet(fr_source, fr_out, fr);
+    if (!quiet) {
+      std::cerr << "wrote " << truth["fragments"].size() << " fragments to " << fr_out << ":";
+      for (const auto& f : truth["fragments"])
+        std::cerr << " " << f["name"].get<std::string>() << " (" << long(f["volume_mm3"].get<double>()) << " mm3)";
+      std::cerr << "\n";
     }
     return 0;
   }

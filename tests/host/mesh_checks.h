@@ -18,4 +18,27 @@ inline bool Watertight(const TriangleMesh& m) {
   return !m.triangles.empty();
 }
 
+// Closed: no border, every directed edge used as often as its reverse (edges may be shared
+// by more than two triangles).
+inline bool Closed(const TriangleMesh& m) {
+  std::map<std::pair<int, int>, int> directed;
+  for (const auto& t : m.triangles)
+    for (int k = 0; k < 3; ++k) ++directed[{t[k], t[(k + 1) % 3]}];
+  for (const auto& [e, count] : directed) {
+    const auto back = directed.find({e.second, e.first});
+    if (back == directed.end() || back->second != count) return false;
+  }
+  return !m.triangles.empty();
+}
+
+// Directed edges used more than once (where more than two triangles meet).
+inline long NonManifoldEdges(const TriangleMesh& m) {
+  std::map<std::pair<int, int>, int> directed;
+  for (const auto& t : m.triangles)
+    for (int k = 0; k < 3; ++k) ++directed[{t[k], t[(k + 1) % 3]}];
+  long n = 0;
+  for (const auto& [e, count] : directed) n += count > 1;
+  return n;
+}
+
 }  // namespace sherd::testing

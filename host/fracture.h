@@ -1,0 +1,52 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// `sherd fracture MESH|builtin:NAME --pieces N --seed S --out DIR`: ground-truth fracture
+// sets. The solid (a closed mesh) is sampled as a signed distance on a grid; N seeds spread
+// through it grow cells by distance *through the solid* (so every piece is in one piece,
+// even across a vessel's hollow), each distance perturbed by multi-scale noise so that the
+// breaks are rough; each piece is the solid cut by its cell, meshed by Surface Nets. The
+// two sides of a break are the zero set of one and the same function, so they match.
+// Every piece is written under a random rigid pose, with truth.json (DESIGN.md):
+//   {"format": "sherd-fracture/1", "units": "mm", "source", "pieces", "seed",
+//    "fragments": [{"file", "name", "original_from_fragment": [16], "volume_mm3",
+//                   "neighbours": [names]}]}
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "common/geometry.h"
+#include "common/transform.h"
+#include "host/surface_nets.h"
+
+namespace sherd {
+
+struct FractureOptions {
+  int pieces = 4;
+  unsigned seed = 1;
+  double voxel_mm = 0.5;         // grid step
+  double roughness_mm = 1.5;     // amplitude of the breaks' noise
+  double wavelength_mm = 12;     // its largest scale (four octaves below it)
+  double pose_shift_mm = 200;    // the random poses' translations, up to this
+  void Check() const;
+};
+
+struct Fragment {
+  TriangleMesh mesh;  // in the original's frame
+  std::vector<int> neighbours;
+  double volume_mm3 = 0;
+};
+
+// The solid's signed distance on a grid around it (negative inside), exact within two
+// steps of the surface and clamped beyond.
+VoxelField SignedDistanceField(const TriangleMesh& solid, double step);
+
+// Throws InputError if the mesh is not closed enough to tell inside from outside.
+std::vector<Fragment> FractureMesh(const TriangleMesh& solid, const FractureOptions& options = {});
+
+// Writes fragment_NN.ply under random poses and truth.json; returns truth.json's content.
+nlohmann::json WriteFractureSet(const std::string& source, const std::filesystem::path& out,
+                                const FractureOptions& options = {});
+
+}  // namespace sherd
