@@ -3,6 +3,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <queue>
@@ -29,6 +30,8 @@ void FractureOptions::Check() const {
   SHERD_CHECK_INPUT(voxel_mm > 0, "fracture: voxel size must be positive");
   SHERD_CHECK_INPUT(roughness_mm >= 0 && wavelength_mm > 0, "fracture: roughness must be >= 0, wavelength > 0");
   SHERD_CHECK_INPUT(pose_shift_mm >= 0, "fracture: pose shift must be >= 0");
+  SHERD_CHECK_INPUT(drop >= 0 && drop <= pieces - 2, "fracture: can drop 0..", pieces - 2, " of ", pieces, " pieces, not ", drop);
+  SHERD_CHECK_INPUT(intruders >= 0 && intruders <= 16, "fracture: intruders must be 0..16");
 }
 
 namespace {
@@ -261,40 +264,75 @@ std::vector<Fragment> FractureMesh(const TriangleMesh& solid, const FractureOpti
   return out;
 }
 
+namespace {
+
+TriangleMesh LoadSolid(const std::string& source) {
+  if (source.rfind("builtin:", 0) != 0) return ReadMesh(source);
+  ObjectScene scene = MakeObjectScene(source);
+  SHERD_CHECK_INPUT(scene.mesh.has_value(), source, ": not a mesh (only amphora and sherd can be fractured)");
+  return std::move(*scene.mesh);
+}
+
+// Moves a piece to a random pose: returns original_from_fragment.
+Rigid3d RandomPose(TriangleMesh* m, double shift, std::mt19937& rng) {
+  std::normal_distribution<double> g(0, 1);
+  std::uniform_real_distribution<double> u(0, 1);
+  Rigid3d original_from_fragment = Rigid3d::Identity();
+  original_from_fragment.linear() = Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized().toRotationMatrix();
+  original_from_fragment.translation() = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized() * shift * std::cbrt(u(rng));
+  const Rigid3d fragment_from_original = original_from_fragment.inverse();
+  for (auto& v : m->vertices) v = (fragment_from_original * v.cast<double>()).cast<float>();
+  for (auto& nrm : m->normals) nrm = (fragment_from_original.linear() * nrm.cast<double>()).cast<float>();
+  return original_from_fragment;
+}
+
+}  // namespace
+
 json WriteFractureSet(const std::string& source, const fs::path& dir, const FractureOptions& o) {
-  TriangleMesh solid;
-  if (source.rfind("builtin:", 0) == 0) {
-    ObjectScene scene = MakeObjectScene(source);
-    SHERD_CHECK_INPUT(scene.mesh.has_value(), source, ": not a mesh (only amphora and sherd can be fractured)");
-    solid = std::move(*scene.mesh);
-  } else {
-    solid = ReadMesh(source);
-  }
+  o.Check();
+  const TriangleMesh solid = LoadSolid(source);
   const std::vector<Fragment> pieces = FractureMesh(solid, o);
   fs::create_directories(dir);
   std::mt19937 rng(o.seed ^ 0x5bd1e995u);
-  std::normal_distribution<double> g(0, 1);
-  std::uniform_real_distribution<double> u(0, 1);
-  json fragments = json::array();
-  auto name = [](std::size_t k) { return Cat("fragment_", k < 10 ? "0" : "", k); };
+  std::vector<std::size_t> order(pieces.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::shuffle(order.begin(), order.end(), rng);
+  const std::set<std::size_t> dropped(order.begin(), order.begin() + o.drop);
+  json fragments = json::array(), dropped_names = json::array(), intruders = json::array();
+  auto name = [](const char* stem, std::size_t k) { return Cat(stem, k < 10 ? "0" : "", k); };
   for (std::size_t k = 0; k < pieces.size(); ++k) {
-    Rigid3d original_from_fragment = Rigid3d::Identity();
-    original_from_fragment.linear() = Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized().toRotationMatrix();
-    original_from_fragment.translation() =
-        Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized() * o.pose_shift_mm * std::cbrt(u(rng));
-    const Rigid3d fragment_from_original = original_from_fragment.inverse();
     TriangleMesh m = pieces[k].mesh;
-    for (auto& v : m.vertices) v = (fragment_from_original * v.cast<double>()).cast<float>();
-    for (auto& nrm : m.normals) nrm = (fragment_from_original.linear() * nrm.cast<double>()).cast<float>();
-    WritePly(dir / (name(k) + ".ply"), m);
+    const Rigid3d original_from_fragment = RandomPose(&m, o.pose_shift_mm, rng);
+    if (dropped.count(k)) {
+      dropped_names.push_back(name("fragment_", k));
+      continue;
+    }
+    WritePly(dir / (name("fragment_", k) + ".ply"), m);
     json nb = json::array();
-    for (int j : pieces[k].neighbours) nb.push_back(name(std::size_t(j)));
-    fragments.push_back({{"file", name(k) + ".ply"},
-                         {"name", name(k)},
+    for (int j : pieces[k].neighbours) nb.push_back(name("fragment_", std::size_t(j)));
+    fragments.push_back({{"file", name("fragment_", k) + ".ply"},
+                         {"name", name("fragment_", k)},
                          {"original_from_fragment", TransformToJson(original_from_fragment)},
                          {"volume_mm3", pieces[k].volume_mm3},
                          {"triangles", m.triangles.size()},
                          {"neighbours", nb}});
+  }
+  if (o.intruders > 0) {
+    // Pieces of another object, broken the same way.
+    const std::string other = source == "builtin:sherd" ? "builtin:amphora" : "builtin:sherd";
+    FractureOptions io = o;
+    io.pieces = std::max(2, o.intruders + 1);
+    io.seed = o.seed * 31u + 17u;
+    io.drop = io.intruders = 0;
+    const std::vector<Fragment> foreign = FractureMesh(LoadSolid(other), io);
+    for (int k = 0; k < o.intruders; ++k) {
+      TriangleMesh m = foreign[std::size_t(k)].mesh;
+      RandomPose(&m, o.pose_shift_mm, rng);
+      WritePly(dir / (name("intruder_", std::size_t(k)) + ".ply"), m);
+      intruders.push_back({{"file", name("intruder_", std::size_t(k)) + ".ply"},
+                           {"name", name("intruder_", std::size_t(k))},
+                           {"source", other}});
+    }
   }
   const json truth = {{"format", "sherd-fracture/1"},
                       {"units", "mm"},
@@ -304,7 +342,9 @@ json WriteFractureSet(const std::string& source, const fs::path& dir, const Frac
                       {"voxel_mm", o.voxel_mm},
                       {"roughness_mm", o.roughness_mm},
                       {"original_volume_mm3", SignedVolume(solid)},
-                      {"fragments", fragments}};
+                      {"fragments", fragments},
+                      {"dropped", dropped_names},
+                      {"intruders", intruders}};
   WritePly(dir / "original.ply", solid);
   WriteFileAtomically(dir / "truth.json", truth.dump(2) + "\n");
   return truth;

@@ -9,7 +9,8 @@
 // Every piece is written under a random rigid pose, with truth.json (DESIGN.md):
 //   {"format": "sherd-fracture/1", "units": "mm", "source", "pieces", "seed",
 //    "fragments": [{"file", "name", "original_from_fragment": [16], "volume_mm3",
-//                   "neighbours": [names]}]}
+//                   "neighbours": [names]}],
+//    "dropped": [names], "intruders": [{"file", "name", "source"}]}
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -29,6 +30,8 @@ struct FractureOptions {
   double roughness_mm = 1.5;     // amplitude of the breaks' noise
   double wavelength_mm = 12;     // its largest scale (four octaves below it)
   double pose_shift_mm = 200;    // the random poses' translations, up to this
+  int drop = 0;                  // pieces left out of the set (missing), listed in truth.json
+  int intruders = 0;             // pieces of another object added (builtin:sherd, or the amphora for it)
   void Check() const;
 };
 

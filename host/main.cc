@@ -109,6 +109,8 @@ int Run(int argc, char** argv) {
   frac->add_option("--seed", fr.seed, "random seed (cells, roughness, poses)")->capture_default_str();
   frac->add_option("--voxel", fr.voxel_mm, "grid step, mm")->capture_default_str();
   frac->add_option("--roughness", fr.roughness_mm, "amplitude of the breaks' roughness, mm")->capture_default_str();
+  frac->add_option("--drop", fr.drop, "leave this many pieces out (missing pieces)")->capture_default_str();
+  frac->add_option("--intruders", fr.intruders, "add this many pieces of another object")->capture_default_str();
 
   try {
     app.parse(argc, argv);
@@ -165,6 +167,8 @@ int Run(int argc, char** argv) {
       std::cerr << "wrote " << truth["fragments"].size() << " fragments to " << fr_out << ":";
       for (const auto& f : truth["fragments"])
         std::cerr << " " << f["name"].get<std::string>() << " (" << long(f["volume_mm3"].get<double>()) << " mm3)";
+      if (!truth["dropped"].empty()) std::cerr << "  dropped: " << truth["dropped"].dump() << "\n";
+      for (const auto& f : truth["intruders"]) std::cerr << "  intruder " << f["name"].get<std::string>() << " (" << f["source"].get<std::string>() << ")";
       std::cerr << "\n";
     }
     return 0;

@@ -119,13 +119,29 @@ TEST(Fracture, CommandLine) {
   const fs::path dir = sherd::testing::ScratchDir("sherd_fracture_cli_test");
   fs::remove_all(dir);
   const std::string exe = SHERD_SHERD_EXE;
-  auto r = sherd::testing::RunCommand(exe + " fracture builtin:sherd --pieces 3 --seed 5 --voxel 0.8 --out " + dir.string());
+  // A mesh file of its own (a smaller sherd), so the intruders are pieces of builtin:sherd.
+  fs::create_directories(dir);
+  SherdOptions small;
+  small.size_mm = 45, small.seed = 11;
+  WritePly(dir / "source.ply", MakeSherd(small));
+  auto r = sherd::testing::RunCommand(exe + " fracture " + (dir / "source.ply").string() +
+                                      " --pieces 4 --drop 1 --intruders 2 --seed 5 --voxel 0.8 --out " + (dir / "set").string());
   ASSERT_EQ(r.status, 0) << r.output;
-  const auto bytes = ReadFileBytes(dir / "truth.json");
+  const auto bytes = ReadFileBytes(dir / "set" / "truth.json");
   const json truth = json::parse(bytes.begin(), bytes.end());
   EXPECT_EQ(truth["format"], "sherd-fracture/1");
-  ASSERT_EQ(truth["fragments"].size(), 3u);
-  for (const auto& f : truth["fragments"]) EXPECT_TRUE(fs::exists(dir / f["file"].get<std::string>()));
+  ASSERT_EQ(truth["fragments"].size(), 3u);  // 4 pieces, one dropped
+  ASSERT_EQ(truth["dropped"].size(), 1u);
+  ASSERT_EQ(truth["intruders"].size(), 2u);
+  for (const auto& f : truth["fragments"]) EXPECT_TRUE(fs::exists(dir / "set" / f["file"].get<std::string>()));
+  EXPECT_FALSE(fs::exists(dir / "set" / (truth["dropped"][0].get<std::string>() + ".ply")));
+  for (const auto& f : truth["intruders"]) {
+    EXPECT_EQ(f["source"], "builtin:sherd");
+    EXPECT_GT(ReadMesh(dir / "set" / f["file"].get<std::string>()).triangles.size(), 100u);
+  }
+  r = sherd::testing::RunCommand(exe + " fracture builtin:sherd --pieces 3 --drop 2 --out " + (dir / "bad").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("drop"), std::string::npos) << r.output;
   r = sherd::testing::RunCommand(exe + " fracture builtin:plane --out " + (dir / "bad").string());
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("builtin:plane"), std::string::npos) << r.output;
