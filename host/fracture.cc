@@ -32,6 +32,7 @@ void FractureOptions::Check() const {
   SHERD_CHECK_INPUT(pose_shift_mm >= 0, "fracture: pose shift must be >= 0");
   SHERD_CHECK_INPUT(drop >= 0 && drop <= pieces - 2, "fracture: can drop 0..", pieces - 2, " of ", pieces, " pieces, not ", drop);
   SHERD_CHECK_INPUT(intruders >= 0 && intruders <= 16, "fracture: intruders must be 0..16");
+  SHERD_CHECK_INPUT(points >= 0 && views >= 1 && noise_mm >= 0, "fracture: points >= 0, views >= 1, noise >= 0");
 }
 
 namespace {
@@ -288,6 +289,50 @@ Rigid3d RandomPose(TriangleMesh* m, double shift, std::mt19937& rng) {
 
 }  // namespace
 
+PointCloud ScanLikeSample(const TriangleMesh& m, const FractureOptions& o, std::mt19937& rng, double* coverage) {
+  SHERD_CHECK_INPUT(!m.triangles.empty(), "scan-like sample: the mesh has no triangles");
+  std::vector<double> area;
+  for (const auto& t : m.triangles)
+    area.push_back(double((m.vertices[std::size_t(t[1])] - m.vertices[std::size_t(t[0])])
+                              .cross(m.vertices[std::size_t(t[2])] - m.vertices[std::size_t(t[0])])
+                              .norm()));
+  std::discrete_distribution<std::size_t> pick(area.begin(), area.end());
+  std::uniform_real_distribution<double> u(0, 1);
+  std::normal_distribution<double> g(0, 1);
+  std::vector<Eigen::Vector3d> directions;
+  for (int v = 0; v < o.views; ++v) directions.push_back(Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized());
+  Scene scene;
+  scene.AddMesh(m, Rigid3d::Identity(), Material{});
+  scene.Commit();
+  PointCloud out;
+  for (int i = 0; i < o.points; ++i) {
+    const auto& t = m.triangles[pick(rng)];
+    double a = u(rng), b = u(rng);
+    if (a + b > 1) a = 1 - a, b = 1 - b;
+    const Eigen::Vector3d p0 = m.vertices[std::size_t(t[0])].cast<double>(), p1 = m.vertices[std::size_t(t[1])].cast<double>(),
+                          p2 = m.vertices[std::size_t(t[2])].cast<double>();
+    const Eigen::Vector3d n = (p1 - p0).cross(p2 - p0).normalized();
+    const Eigen::Vector3d p = p0 + a * (p1 - p0) + b * (p2 - p0);
+    bool seen = false;
+    for (const auto& d : directions) {
+      if (n.dot(d) < 0.2) continue;  // grazing or facing away: the scanner gets nothing
+      Ray ray;
+      ray.origin = p;
+      ray.direction = d;
+      ray.tmin = 0.01;
+      if (!scene.Occluded(ray)) {
+        seen = true;
+        break;
+      }
+    }
+    if (!seen) continue;
+    out.positions.push_back((p + o.noise_mm * g(rng) * n).cast<float>());
+    out.normals.push_back(n.cast<float>());
+  }
+  if (coverage) *coverage = o.points ? double(out.size()) / double(o.points) : 0;
+  return out;
+}
+
 json WriteFractureSet(const std::string& source, const fs::path& dir, const FractureOptions& o) {
   o.Check();
   const TriangleMesh solid = LoadSolid(source);
@@ -307,7 +352,11 @@ json WriteFractureSet(const std::string& source, const fs::path& dir, const Frac
       dropped_names.push_back(name("fragment_", k));
       continue;
     }
-    WritePly(dir / (name("fragment_", k) + ".ply"), m);
+    double coverage = 1;
+    if (o.points > 0)
+      WritePly(dir / (name("fragment_", k) + ".ply"), ScanLikeSample(m, o, rng, &coverage));
+    else
+      WritePly(dir / (name("fragment_", k) + ".ply"), m);
     json nb = json::array();
     for (int j : pieces[k].neighbours) nb.push_back(name("fragment_", std::size_t(j)));
     fragments.push_back({{"file", name("fragment_", k) + ".ply"},
@@ -315,6 +364,7 @@ json WriteFractureSet(const std::string& source, const fs::path& dir, const Frac
                          {"original_from_fragment", TransformToJson(original_from_fragment)},
                          {"volume_mm3", pieces[k].volume_mm3},
                          {"triangles", m.triangles.size()},
+                         {"coverage", coverage},
                          {"neighbours", nb}});
   }
   if (o.intruders > 0) {
@@ -328,7 +378,10 @@ json WriteFractureSet(const std::string& source, const fs::path& dir, const Frac
     for (int k = 0; k < o.intruders; ++k) {
       TriangleMesh m = foreign[std::size_t(k)].mesh;
       RandomPose(&m, o.pose_shift_mm, rng);
-      WritePly(dir / (name("intruder_", std::size_t(k)) + ".ply"), m);
+      if (o.points > 0)
+        WritePly(dir / (name("intruder_", std::size_t(k)) + ".ply"), ScanLikeSample(m, o, rng));
+      else
+        WritePly(dir / (name("intruder_", std::size_t(k)) + ".ply"), m);
       intruders.push_back({{"file", name("intruder_", std::size_t(k)) + ".ply"},
                            {"name", name("intruder_", std::size_t(k))},
                            {"source", other}});
@@ -342,6 +395,8 @@ json WriteFractureSet(const std::string& source, const fs::path& dir, const Frac
                       {"voxel_mm", o.voxel_mm},
                       {"roughness_mm", o.roughness_mm},
                       {"original_volume_mm3", SignedVolume(solid)},
+                      {"representation", o.points > 0 ? "points" : "mesh"},
+                      {"noise_mm", o.points > 0 ? o.noise_mm : 0.0},
                       {"fragments", fragments},
                       {"dropped", dropped_names},
                       {"intruders", intruders}};

@@ -14,6 +14,7 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,12 @@ struct FractureOptions {
   double pose_shift_mm = 200;    // the random poses' translations, up to this
   int drop = 0;                  // pieces left out of the set (missing), listed in truth.json
   int intruders = 0;             // pieces of another object added (builtin:sherd, or the amphora for it)
+  // Scanner-like output instead of clean meshes: this many points spread over each piece,
+  // of which those seen from `views` random directions are kept (partial coverage), moved
+  // along the normal by Gaussian noise of `noise_mm`. 0 = write meshes.
+  int points = 0;
+  int views = 3;
+  double noise_mm = 0.03;
   void Check() const;
 };
 
@@ -47,6 +54,11 @@ VoxelField SignedDistanceField(const TriangleMesh& solid, double step);
 
 // Throws InputError if the mesh is not closed enough to tell inside from outside.
 std::vector<Fragment> FractureMesh(const TriangleMesh& solid, const FractureOptions& options = {});
+
+// Points on `mesh` as a scanner would see them (FractureOptions::points, views, noise_mm);
+// `coverage` gets the fraction of the spread points kept.
+PointCloud ScanLikeSample(const TriangleMesh& mesh, const FractureOptions& options, std::mt19937& rng,
+                          double* coverage = nullptr);
 
 // Writes fragment_NN.ply under random poses and truth.json; returns truth.json's content.
 nlohmann::json WriteFractureSet(const std::string& source, const std::filesystem::path& out,

@@ -111,6 +111,12 @@ int Run(int argc, char** argv) {
   frac->add_option("--roughness", fr.roughness_mm, "amplitude of the breaks' roughness, mm")->capture_default_str();
   frac->add_option("--drop", fr.drop, "leave this many pieces out (missing pieces)")->capture_default_str();
   frac->add_option("--intruders", fr.intruders, "add this many pieces of another object")->capture_default_str();
+  frac->add_option("--points", fr.points,
+                   "write scanner-like point clouds instead of meshes: this many points spread over each piece")
+      ->capture_default_str();
+  frac->add_option("--views", fr.views, "--points: directions the pieces are seen from (partial coverage)")
+      ->capture_default_str();
+  frac->add_option("--noise", fr.noise_mm, "--points: noise along the normal, mm")->capture_default_str();
 
   try {
     app.parse(argc, argv);

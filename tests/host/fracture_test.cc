@@ -115,6 +115,26 @@ TEST(Fracture, SeedsDecideThePiecesAndBadInputIsNamed) {
   EXPECT_THROW(WriteFractureSet("builtin:sphere", sherd::testing::ScratchDir("sherd_fracture_bad"), a), InputError);
 }
 
+// Scanner-like clouds: partial, noisy, on the piece.
+TEST(Fracture, ScanLikeCloudsArePartialNoisyAndOnThePiece) {
+  const TriangleMesh solid = MakeSherd();
+  FractureOptions o;
+  o.pieces = 2;
+  o.points = 20000;
+  o.noise_mm = 0.05;
+  const auto pieces = FractureMesh(solid, o);
+  std::mt19937 rng(1);
+  double coverage = 0;
+  const PointCloud c = ScanLikeSample(pieces[0].mesh, o, rng, &coverage);
+  EXPECT_EQ(c.size(), c.normals.size());
+  EXPECT_GT(coverage, 0.3);
+  EXPECT_LT(coverage, 0.95);  // three views never see all of a piece
+  const MeshDistance piece(pieces[0].mesh);
+  const auto st = SummariseErrors(piece.Distances(c.positions), 0.25);
+  EXPECT_NEAR(st.rms_mm, 0.05, 0.01);
+  EXPECT_EQ(st.beyond, 0);
+}
+
 TEST(Fracture, CommandLine) {
   const fs::path dir = sherd::testing::ScratchDir("sherd_fracture_cli_test");
   fs::remove_all(dir);
