@@ -104,28 +104,56 @@ json SessionReport(const RegisteredSession& r) {
 }
 
 JoinResult JoinModels(const PointCloud& source, const PointCloud& target, const RegisterOptions& o) {
-  JoinResult j;
-  j.global = AlignGlobal(source, target, o.global);
-  // ICP from the global estimate: the models' own rims (where each session's coverage
+  o.global.Check();  // bad options are the caller's, not a failed attempt
+  SHERD_CHECK_INPUT(o.join_attempts >= 1, "joining: attempts must be >= 1");
+  SHERD_CHECK_INPUT(source.HasNormals() && target.HasNormals(), "joining: both models need normals");
+  // ICP from each global estimate: the models' own rims (where each session's coverage
   // ends) are kept out of the pairing, as for the views.
   const PointCloud sample = SampleOnePerCell(source, o.multiview.sample_mm);
   const KnnIndex index(target.positions);
   const std::vector<std::uint8_t> rim = BoundaryPoints(target, index);
-  Rigid3d t = j.global.target_from_source;
   const std::vector<double> schedule = {2 * o.global.inlier_mm, o.global.inlier_mm, 1.0};
-  for (std::size_t s = 0; s <= schedule.size(); ++s) {
-    IcpOptions stage = o.multiview.icp;
-    if (s < schedule.size()) {
-      stage.max_correspondence_mm = schedule[s];
-      stage.kernel_scale_mm = schedule[s] / 3;
-    } else {
-      stage.max_correspondence_mm = std::max(3 * o.multiview.icp.kernel_scale_mm, 0.5);
+  auto refine = [&](JoinResult* j) {
+    Rigid3d t = j->global.target_from_source;
+    for (std::size_t s = 0; s <= schedule.size(); ++s) {
+      IcpOptions stage = o.multiview.icp;
+      if (s < schedule.size()) {
+        stage.max_correspondence_mm = schedule[s];
+        stage.kernel_scale_mm = schedule[s] / 3;
+      } else {
+        stage.max_correspondence_mm = std::max(3 * o.multiview.icp.kernel_scale_mm, 0.5);
+      }
+      j->icp = AlignPointToPlane(sample, target, index, t, stage, &rim);
+      t = j->icp.target_from_source;
     }
-    j.icp = AlignPointToPlane(sample, target, index, t, stage, &rim);
-    t = j.icp.target_from_source;
+    j->target_from_source = t;
+  };
+  // RANSAC can settle on a wrong consensus (a vessel is nearly symmetric): a few runs with
+  // their own seeds, and the one whose ICP pairs the most of the source wins.
+  JoinResult best;
+  bool found = false;
+  std::string last_error;
+  for (int attempt = 0; attempt < o.join_attempts; ++attempt) {
+    JoinResult j;
+    GlobalOptions g = o.global;
+    g.seed = o.global.seed + unsigned(attempt);
+    try {
+      j.global = AlignGlobal(source, target, g);
+      refine(&j);
+    } catch (const Error& e) {  // too few matches, too few pairs: this attempt failed
+      last_error = e.what();
+      continue;
+    }
+    j.attempts = attempt + 1;
+    if (!found || j.icp.fitness > best.icp.fitness) best = j, found = true;
+    if (best.icp.fitness >= o.join_accept_fitness) break;
   }
-  j.target_from_source = t;
-  return j;
+  if (!found) throw Error(Cat("joining the sessions: no alignment found (", last_error, ")"));
+  if (best.icp.fitness < o.join_min_fitness)
+    throw Error(Cat("joining the sessions: the best alignment pairs only ", std::lround(100 * best.icp.fitness),
+                    " % of the second model's points with the first (at least ", std::lround(100 * o.join_min_fitness),
+                    " % needed); are they scans of the same object?"));
+  return best;
 }
 
 json RegisterSession(const fs::path& dir, const fs::path& out_model, const RegisterOptions& o) {
@@ -169,7 +197,8 @@ json RegisterSessions(const std::vector<fs::path>& dirs, const fs::path& out_mod
                    {"matches", join.global.matches},
                    {"inliers", join.global.inliers},
                    {"iterations", join.global.iterations},
-                   {"fitness", join.global.fitness}}},
+                   {"fitness", join.global.fitness},
+                   {"attempts", join.attempts}}},
                  {"icp", {{"fitness", join.icp.fitness}, {"rmse_mm", join.icp.rmse_mm}, {"iterations", join.icp.iterations}}},
                  {"note", "the model is in session A's object frame"}};
   } else {

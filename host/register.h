@@ -20,6 +20,9 @@ struct RegisterOptions {
   MultiviewOptions multiview;
   FusionOptions fusion;
   GlobalOptions global;  // joining two sessions
+  int join_attempts = 3;              // RANSAC runs (own seeds) at most
+  double join_accept_fitness = 0.5;   // stop trying once ICP pairs this much of the second model
+  double join_min_fitness = 0.2;      // below this the join is refused
   std::filesystem::path mesh;  // if set: a watertight mesh of the model too (.ply, .stl, .obj)
   PoissonOptions poisson;
   bool quiet = false;
@@ -47,11 +50,14 @@ struct RegisteredSession {
 };
 RegisteredSession RegisterOneSession(const std::filesystem::path& dir, const RegisterOptions& options = {});
 
-// Two models of one object with no prior between them: global registration, then ICP.
+// Two models of one object with no prior between them: global registration, then ICP,
+// tried up to options.join_attempts times. Throws Error when no alignment pairs at least
+// join_min_fitness of the source (not the same object, or too little in common).
 struct JoinResult {
   Rigid3d target_from_source = Rigid3d::Identity();
   GlobalResult global;
   IcpResult icp;
+  int attempts = 0;  // RANSAC runs it took
 };
 JoinResult JoinModels(const PointCloud& source, const PointCloud& target, const RegisterOptions& options = {});
 

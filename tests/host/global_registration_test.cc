@@ -9,6 +9,7 @@
 #include "common/error.h"
 #include "common/icp.h"
 #include "host/multiview.h"
+#include "host/register.h"
 
 namespace sherd {
 namespace {
@@ -72,6 +73,33 @@ TEST(GlobalRegistration, FindsALargeMotionWithNoPrior) {
     icp.max_correspondence_mm = 3, icp.kernel_scale_mm = 1;
     const IcpResult fine = AlignPointToPlane(thin, target, index, r.target_from_source, icp);
     EXPECT_LT(RotationAngle(fine.target_from_source * truth) * 180 / M_PI, 0.05) << "trial " << trial;
+  }
+}
+
+// Joining two models: found again from any pose, and refused when they are not one object.
+TEST(GlobalRegistration, JoinFindsTheSameObjectAndRefusesAnother) {
+  const PointCloud target = SampleOnePerCell(SherdCloud(), 0.5);
+  const Rigid3d truth = Motion(140, {1, -2, 0.5}, {30, 60, -20});
+  const PointCloud source = Moved(target, truth);
+  RegisterOptions o;
+  o.global.voxel_mm = 1.5, o.global.feature_radius_mm = 7.5, o.global.inlier_mm = 2.25;
+  const JoinResult j = JoinModels(source, target, o);
+  EXPECT_GE(j.attempts, 1);
+  EXPECT_GT(j.icp.fitness, 0.9);
+  EXPECT_LT(RotationAngle(j.target_from_source * truth) * 180 / M_PI, 0.05);
+  // A ball is no part of a sherd.
+  PointCloud ball;
+  std::mt19937 rng(9);
+  std::normal_distribution<float> g(0, 1);
+  for (int i = 0; i < 6000; ++i) {
+    const Eigen::Vector3f d = Eigen::Vector3f(g(rng), g(rng), g(rng)).normalized();
+    ball.positions.push_back(12 * d), ball.normals.push_back(d);
+  }
+  try {
+    JoinModels(ball, target, o);
+    FAIL() << "a ball was joined to a sherd";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("joining"), std::string::npos) << e.what();
   }
 }
 
