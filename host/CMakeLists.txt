@@ -3,6 +3,12 @@ add_library(sherd_host align.cc decode.cc fusion.cc global_registration.cc info.
   fracture.cc poisson_mesh.cc register.cc session.cc surface_nets.cc)
 # CGAL (header-only) for Poisson surface reconstruction; only poisson_mesh.cc includes it.
 find_package(CGAL 5.5 REQUIRED)
+if(SHERD_SANITIZE)
+  # CGAL 5.5's Poisson_reconstruction_function binds a reference to a null cell hint
+  # (Cell_hint::get) on its first evaluation: harmless, but UBSan's null check stops on it.
+  # This one file is spared that check; AddressSanitizer and the other checks still apply.
+  set_source_files_properties(poisson_mesh.cc PROPERTIES COMPILE_OPTIONS "-fno-sanitize=null")
+endif()
 target_link_libraries(sherd_host PUBLIC sherd_common PRIVATE sherd_warnings TBB::tbb CGAL::CGAL)
 add_executable(sherd main.cc)
 target_link_libraries(sherd PRIVATE sherd_host CLI11::CLI11 sherd_warnings)
