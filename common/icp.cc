@@ -57,15 +57,6 @@ struct System {
   }
 };
 
-Rigid3d Exp(const Eigen::Matrix<double, 6, 1>& xi) {
-  Rigid3d t = Rigid3d::Identity();
-  const Eigen::Vector3d w = xi.head<3>();
-  const double angle = w.norm();
-  if (angle > 0) t.linear() = Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
-  t.translation() = xi.tail<3>();
-  return t;
-}
-
 System Linearise(const PointCloud& source, const PointCloud& target, const KnnIndex& index, const Rigid3d& t,
                  const IcpOptions& o, const std::vector<std::uint8_t>* skip) {
   const float max_d2 = float(o.max_correspondence_mm * o.max_correspondence_mm);
@@ -110,10 +101,7 @@ void AddPrior(const Rigid3d& t, const Rigid3d& init, const Eigen::Vector3d& c, c
   Rigid3d to_c = Rigid3d::Identity();
   to_c.translation() = -c;
   const Rigid3d d = to_c * t * init.inverse() * to_c.inverse();
-  Eigen::Matrix<double, 6, 1> delta;
-  const Eigen::AngleAxisd aa(d.rotation());
-  delta.head<3>() = aa.angle() * aa.axis();
-  delta.tail<3>() = d.translation();
+  const Vector6d delta = LogRigid(d);
   Eigen::Matrix<double, 6, 6> m_inv = Eigen::Matrix<double, 6, 6>::Identity();
   Eigen::Matrix3d cx;
   cx << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
@@ -157,7 +145,7 @@ IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, 
     Eigen::Matrix<double, 6, 1> b = s.jtr;
     if (prior) AddPrior(r.target_from_source, init, centre, o, &a, &b);
     const Eigen::Matrix<double, 6, 1> xi = a.ldlt().solve(-b);
-    r.target_from_source = Exp(xi) * r.target_from_source;
+    r.target_from_source = ExpRigid(xi) * r.target_from_source;
     if (xi.head<3>().norm() * 100 + xi.tail<3>().norm() < o.convergence_mm) {
       r.converged = true;
       break;

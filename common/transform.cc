@@ -37,6 +37,22 @@ std::array<double, 16> RowMajor(const Rigid3d& t) {
   return m;
 }
 
+Vector6d LogRigid(const Rigid3d& t) {
+  const Eigen::AngleAxisd aa(t.rotation());
+  Vector6d xi;
+  xi.head<3>() = aa.angle() * aa.axis();
+  xi.tail<3>() = t.translation();
+  return xi;
+}
+
+Rigid3d ExpRigid(const Vector6d& xi) {
+  Rigid3d t = Rigid3d::Identity();
+  const double angle = xi.head<3>().norm();
+  if (angle > 0) t.linear() = Eigen::AngleAxisd(angle, xi.head<3>() / angle).toRotationMatrix();
+  t.translation() = xi.tail<3>();
+  return t;
+}
+
 double RotationAngle(const Rigid3d& t) {
   const double c = (t.linear().trace() - 1.0) / 2.0;
   return std::acos(std::clamp(c, -1.0, 1.0));

@@ -20,6 +20,13 @@ Rigid3d RotZ(double angle);
 Rigid3d RigidFromRowMajor(const std::array<double, 16>& m, const std::string& what);
 std::array<double, 16> RowMajor(const Rigid3d& t);
 
+// A small motion as 6 numbers: rotation vector (radians) then translation (mm), taken
+// apart (not the SE(3) exponential): Exp applies the rotation about the origin, then the
+// translation. ICP's updates and the pose graph's residuals use this one parameterisation.
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+Vector6d LogRigid(const Rigid3d& t);
+Rigid3d ExpRigid(const Vector6d& xi);
+
 // Angle of the rotation part in radians, in [0, pi].
 double RotationAngle(const Rigid3d& t);
 

@@ -12,22 +12,6 @@ void PoseGraphOptions::Check() const {
   SHERD_CHECK_INPUT(convergence > 0, "pose graph: convergence threshold must be positive");
 }
 
-Vector6d LogRigid(const Rigid3d& t) {
-  const Eigen::AngleAxisd aa(t.rotation());
-  Vector6d xi;
-  xi.head<3>() = aa.angle() * aa.axis();
-  xi.tail<3>() = t.translation();
-  return xi;
-}
-
-Rigid3d ExpRigid(const Vector6d& xi) {
-  Rigid3d t = Rigid3d::Identity();
-  const double angle = xi.head<3>().norm();
-  if (angle > 0) t.linear() = Eigen::AngleAxisd(angle, xi.head<3>() / angle).toRotationMatrix();
-  t.translation() = xi.tail<3>();
-  return t;
-}
-
 namespace {
 
 Vector6d Residual(const Rigid3d& xi, const Rigid3d& xj, const Rigid3d& z) { return LogRigid(xi.inverse() * xj * z.inverse()); }

@@ -5,7 +5,7 @@
 //   e_ij = Log(X_i^-1 X_j Z_ij^-1)  (the left error in frame i)
 // which is exactly the small motion the point-to-plane ICP solves for, so the ICP's
 // normal equations at convergence are the edge's information as they stand.
-// Log/Exp here are the rotation vector and the translation taken apart, as in common/icp.
+// Log/Exp: LogRigid/ExpRigid (common/transform.h), as ICP's updates.
 
 #include <Eigen/Core>
 #include <vector>
@@ -15,7 +15,6 @@
 namespace sherd {
 
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
-using Vector6d = Eigen::Matrix<double, 6, 1>;
 
 struct PoseGraphEdge {
   int i = 0, j = 0;
@@ -34,9 +33,6 @@ struct PoseGraphReport {
   int iterations = 0;
   double initial_cost = 0, final_cost = 0;  // sum of e^T I e
 };
-
-Vector6d LogRigid(const Rigid3d& t);
-Rigid3d ExpRigid(const Vector6d& xi);
 
 // Refines world_from_node in place. Throws InputError for edges naming absent nodes.
 PoseGraphReport OptimisePoseGraph(std::vector<Rigid3d>* world_from_node, const std::vector<PoseGraphEdge>& edges,

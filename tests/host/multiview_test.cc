@@ -8,6 +8,7 @@
 #include "common/builtin_objects.h"
 #include "common/error.h"
 #include "host/register.h"
+#include "perturbation.h"
 
 namespace sherd {
 namespace {
@@ -60,17 +61,6 @@ Views MakeTurntableViews(int n, int points_per_view, std::mt19937& rng) {
   return v;
 }
 
-// A pose error of `deg` about a random axis through the object's middle (75 mm above
-// the platter) and `mm` in a random direction, in the object frame.
-Rigid3d Perturbation(std::mt19937& rng, double deg, double mm) {
-  std::normal_distribution<double> g(0, 1);
-  Rigid3d r = Rigid3d::Identity();
-  r.linear() = Eigen::AngleAxisd(deg * M_PI / 180, Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized()).toRotationMatrix();
-  const Eigen::Vector3d c(0, 0, 75);
-  r.translation() = c - r.linear() * c + Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized() * mm;
-  return r;
-}
-
 TEST(Multiview, SamplingKeepsOnePointPerCell) {
   PointCloud c;
   for (int i = 0; i < 100; ++i) c.positions.emplace_back(0.1f * float(i), 0, 0);  // 0 .. 9.9 mm
@@ -97,7 +87,7 @@ TEST(Multiview, RecoversFromAPriorOffByThreeDegreesAndFiveMillimetres) {
   std::mt19937 rng(2);
   const Views v = MakeTurntableViews(12, 30000, rng);
   std::vector<Rigid3d> prior;
-  for (const auto& t : v.object_from_camera) prior.push_back(Perturbation(rng, 3, 5) * t);
+  for (const auto& t : v.object_from_camera) prior.push_back(sherd::testing::Perturbation(rng, 3, 5) * t);
   const PoseErrors before = ComparePoses(prior, v.object_from_camera);
   const MultiviewResult r = RegisterViews(v.clouds, prior);
   const PoseErrors after = ComparePoses(r.object_from_camera, v.object_from_camera);

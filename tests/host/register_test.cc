@@ -13,6 +13,7 @@
 #include <random>
 
 #include "../cli_util.h"
+#include "perturbation.h"
 #include "mesh_checks.h"
 #include "common/file_util.h"
 #include "common/knn.h"
@@ -128,15 +129,6 @@ ModelFigures Measure(const PointCloud& model, const MeshDistance& truth, const P
   return {st.rms_mm, st.max_mm, double(near) / double(visible.size()), st.points};
 }
 
-Rigid3d Perturbation(std::mt19937& rng, double deg, double mm) {
-  std::normal_distribution<double> g(0, 1);
-  Rigid3d r = Rigid3d::Identity();
-  r.linear() = Eigen::AngleAxisd(deg * M_PI / 180, Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized()).toRotationMatrix();
-  const Eigen::Vector3d c(0, 0, 75);
-  r.translation() = c - r.linear() * c + Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized() * mm;
-  return r;
-}
-
 TEST(Register, TwentyFourViewsOfTheAmphoraMakeOneAccurateModel) {
   const fs::path dir = sherd::testing::ScratchDir("sherd_register_test");
   fs::remove_all(dir);
@@ -204,7 +196,7 @@ TEST(Register, TwentyFourViewsOfTheAmphoraMakeOneAccurateModel) {
   // true pose fixes that (the gauge) before the model is measured.
   std::vector<PointCloud> views = ReadSessionViews(s);
   std::vector<Rigid3d> prior;
-  for (const auto& t : true_object_from_camera) prior.push_back(Perturbation(rng, 3, 5) * t);
+  for (const auto& t : true_object_from_camera) prior.push_back(sherd::testing::Perturbation(rng, 3, 5) * t);
   const MultiviewResult mv = RegisterViews(views, prior);
   const PoseErrors before = ComparePoses(prior, true_object_from_camera);
   const PoseErrors after = ComparePoses(mv.object_from_camera, true_object_from_camera);
