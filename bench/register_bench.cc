@@ -90,13 +90,12 @@ void Global(const fs::path& dir) {
   WritePly(dir / "a.ply", a);
   WritePly(dir / "b.ply", b);
   const TriangleMesh ma = ReadMesh(ra.session.truth_mesh), mb = ReadMesh(rb.session.truth_mesh);
-  Eigen::Matrix3Xd pa(3, 1000), pb(3, 1000);
+  std::vector<Eigen::Vector3f> pa, pb;
   for (int k = 0; k < 1000; ++k) {
     const std::size_t i = std::size_t(k) * (ma.vertices.size() / 1000);
-    pa.col(k) = ma.vertices[i].cast<double>(), pb.col(k) = mb.vertices[i].cast<double>();
+    pa.push_back(ma.vertices[i]), pb.push_back(mb.vertices[i]);
   }
-  Rigid3d a_from_b = Rigid3d::Identity();
-  a_from_b.matrix() = Eigen::umeyama(pb, pa, false);
+  const Rigid3d a_from_b = FitRigid(pb, pa);
 
   std::mt19937 rng(5);
   std::normal_distribution<double> g(0, 1);

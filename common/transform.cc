@@ -71,4 +71,15 @@ Rigid3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
   return world_from_camera;
 }
 
+Rigid3d FitRigid(const std::vector<Eigen::Vector3f>& from, const std::vector<Eigen::Vector3f>& to) {
+  SHERD_CHECK_INPUT(from.size() == to.size() && from.size() >= 3, "rigid fit: needs 3 or more point pairs, not ",
+                    from.size(), " and ", to.size());
+  Eigen::Matrix3Xd a(3, from.size()), b(3, to.size());
+  for (std::size_t i = 0; i < from.size(); ++i)
+    a.col(Eigen::Index(i)) = from[i].cast<double>(), b.col(Eigen::Index(i)) = to[i].cast<double>();
+  Rigid3d t = Rigid3d::Identity();
+  t.matrix() = Eigen::umeyama(a, b, false);
+  return t;
+}
+
 }  // namespace sherd

@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <string>
+#include <vector>
 
 namespace sherd {
 
@@ -26,6 +27,10 @@ std::array<double, 16> RowMajor(const Rigid3d& t);
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 Vector6d LogRigid(const Rigid3d& t);
 Rigid3d ExpRigid(const Vector6d& xi);
+
+// The rigid motion that best maps `from` onto `to` in the least-squares sense (Umeyama
+// 1991, no scale); needs at least 3 points, not all on one line.
+Rigid3d FitRigid(const std::vector<Eigen::Vector3f>& from, const std::vector<Eigen::Vector3f>& to);
 
 // Angle of the rotation part in radians, in [0, pi].
 double RotationAngle(const Rigid3d& t);

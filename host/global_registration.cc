@@ -62,14 +62,6 @@ void NormaliseThirds(Fpfh* h) {
   }
 }
 
-Rigid3d FitRigid(const std::vector<Eigen::Vector3f>& src, const std::vector<Eigen::Vector3f>& dst) {
-  Eigen::Matrix3Xd a(3, src.size()), b(3, dst.size());
-  for (std::size_t i = 0; i < src.size(); ++i) a.col(Eigen::Index(i)) = src[i].cast<double>(), b.col(Eigen::Index(i)) = dst[i].cast<double>();
-  Rigid3d t = Rigid3d::Identity();
-  t.matrix() = Eigen::umeyama(a, b, false);
-  return t;
-}
-
 }  // namespace
 
 std::vector<Fpfh> ComputeFpfh(const PointCloud& cloud, const KnnIndex& index, double radius) {

@@ -50,5 +50,17 @@ TEST(Transform, LookAtIsOpenCvCamera) {
   EXPECT_NEAR(world_from_camera.linear().determinant(), 1, 1e-12);
 }
 
+TEST(Transform, FitRigidRecoversAMotion) {
+  Rigid3d truth = Rigid3d::Identity();
+  truth.linear() = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  truth.translation() = Eigen::Vector3d(10, -20, 30);
+  std::vector<Eigen::Vector3f> from = {{0, 0, 0}, {50, 0, 0}, {0, 40, 0}, {0, 0, 30}, {10, 20, 5}}, to;
+  for (const auto& p : from) to.push_back((truth * p.cast<double>()).cast<float>());
+  const Rigid3d fit = FitRigid(from, to);
+  EXPECT_LT(RotationAngle(fit.inverse() * truth), 1e-5);
+  EXPECT_LT((fit.translation() - truth.translation()).norm(), 1e-3);
+  EXPECT_THROW(FitRigid({from[0], from[1]}, {to[0], to[1]}), InputError);
+}
+
 }  // namespace
 }  // namespace sherd

@@ -247,13 +247,12 @@ TEST(Register, TwoSessionsUprightAndFlippedJoin) {
   // The truth: the same mesh in both sessions' object frames, vertex for vertex.
   const TriangleMesh ma = ReadMesh(ReadSession(a.out).truth_mesh), mb = ReadMesh(ReadSession(b.out).truth_mesh);
   ASSERT_EQ(ma.vertices.size(), mb.vertices.size());
-  Eigen::Matrix3Xd pa(3, 1000), pb(3, 1000);
+  std::vector<Eigen::Vector3f> pa, pb;
   for (int k = 0; k < 1000; ++k) {
     const std::size_t i = std::size_t(k) * (ma.vertices.size() / 1000);
-    pa.col(k) = ma.vertices[i].cast<double>(), pb.col(k) = mb.vertices[i].cast<double>();
+    pa.push_back(ma.vertices[i]), pb.push_back(mb.vertices[i]);
   }
-  Rigid3d true_a_from_b = Rigid3d::Identity();
-  true_a_from_b.matrix() = Eigen::umeyama(pb, pa, false);
+  const Rigid3d true_a_from_b = FitRigid(pb, pa);
   const Rigid3d error = true_a_from_b.inverse() * a_from_b;
   const double rot = RotationAngle(error) * 180 / M_PI;
   const MeshDistance truth(ma);
