@@ -345,22 +345,35 @@ json WriteFractureSet(const std::string& source, const fs::path& dir, const Frac
   const std::set<std::size_t> dropped(order.begin(), order.begin() + o.drop);
   json fragments = json::array(), dropped_names = json::array(), intruders = json::array();
   auto name = [](const char* stem, std::size_t k) { return Cat(stem, k < 10 ? "0" : "", k); };
+  // Every file gets a neutral name in shuffled order, intruders among the rest, so that
+  // nothing but truth.json tells which piece is which.
+  const std::size_t files = pieces.size() - dropped.size() + std::size_t(o.intruders);
+  std::vector<std::size_t> label(files);
+  for (std::size_t k = 0; k < files; ++k) label[k] = k;
+  std::shuffle(label.begin(), label.end(), rng);
+  std::vector<std::string> piece_name(pieces.size());
+  std::size_t next = 0;
+  for (std::size_t k = 0; k < pieces.size(); ++k)
+    piece_name[k] = dropped.count(k) ? name("missing_", k) : name("fragment_", label[next++]);
+  auto write = [&](const TriangleMesh& m, const std::string& stem, double* coverage) {
+    if (o.points > 0)
+      WritePly(dir / (stem + ".ply"), ScanLikeSample(m, o, rng, coverage));
+    else
+      WritePly(dir / (stem + ".ply"), m);
+  };
   for (std::size_t k = 0; k < pieces.size(); ++k) {
     TriangleMesh m = pieces[k].mesh;
     const Rigid3d original_from_fragment = RandomPose(&m, o.pose_shift_mm, rng);
     if (dropped.count(k)) {
-      dropped_names.push_back(name("fragment_", k));
+      dropped_names.push_back(piece_name[k]);
       continue;
     }
     double coverage = 1;
-    if (o.points > 0)
-      WritePly(dir / (name("fragment_", k) + ".ply"), ScanLikeSample(m, o, rng, &coverage));
-    else
-      WritePly(dir / (name("fragment_", k) + ".ply"), m);
+    write(m, piece_name[k], &coverage);
     json nb = json::array();
-    for (int j : pieces[k].neighbours) nb.push_back(name("fragment_", std::size_t(j)));
-    fragments.push_back({{"file", name("fragment_", k) + ".ply"},
-                         {"name", name("fragment_", k)},
+    for (int j : pieces[k].neighbours) nb.push_back(piece_name[std::size_t(j)]);
+    fragments.push_back({{"file", piece_name[k] + ".ply"},
+                         {"name", piece_name[k]},
                          {"original_from_fragment", TransformToJson(original_from_fragment)},
                          {"volume_mm3", pieces[k].volume_mm3},
                          {"triangles", m.triangles.size()},
@@ -378,13 +391,9 @@ json WriteFractureSet(const std::string& source, const fs::path& dir, const Frac
     for (int k = 0; k < o.intruders; ++k) {
       TriangleMesh m = foreign[std::size_t(k)].mesh;
       RandomPose(&m, o.pose_shift_mm, rng);
-      if (o.points > 0)
-        WritePly(dir / (name("intruder_", std::size_t(k)) + ".ply"), ScanLikeSample(m, o, rng));
-      else
-        WritePly(dir / (name("intruder_", std::size_t(k)) + ".ply"), m);
-      intruders.push_back({{"file", name("intruder_", std::size_t(k)) + ".ply"},
-                           {"name", name("intruder_", std::size_t(k))},
-                           {"source", other}});
+      const std::string stem = name("fragment_", label[next++]);
+      write(m, stem, nullptr);
+      intruders.push_back({{"file", stem + ".ply"}, {"name", stem}, {"source", other}});
     }
   }
   const json truth = {{"format", "sherd-fracture/1"},
@@ -400,7 +409,10 @@ json WriteFractureSet(const std::string& source, const fs::path& dir, const Frac
                       {"fragments", fragments},
                       {"dropped", dropped_names},
                       {"intruders", intruders}};
-  WritePly(dir / "original.ply", solid);
+  // The uncut solid goes into a folder of its own: the set's folder holds only the puzzle,
+  // and `sherd splice DIR` takes every PLY and OBJ in it.
+  fs::create_directories(dir / "truth");
+  WritePly(dir / "truth" / "original.ply", solid);
   WriteFileAtomically(dir / "truth.json", truth.dump(2) + "\n");
   return truth;
 }

@@ -12,8 +12,6 @@ namespace sherd {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-namespace {
-
 json ReadJsonFile(const fs::path& file) {
   const auto bytes = ReadFileBytes(file);
   try {
@@ -22,6 +20,8 @@ json ReadJsonFile(const fs::path& file) {
     throw InputError(Cat(file.string(), ": not valid JSON: ", e.what()));
   }
 }
+
+namespace {
 
 int CameraIndex(const Calibration& c, const json& v, const std::string& where) {
   if (!v.contains("camera") || c.cameras.size() == 1) return 0;

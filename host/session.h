@@ -31,6 +31,9 @@ struct Session {
   std::filesystem::path truth_mesh;  // empty unless the virtual rig wrote one
 };
 
+// A JSON file; InputError naming it when it is missing or not JSON.
+nlohmann::json ReadJsonFile(const std::filesystem::path& file);
+
 // Reads session.json and calibration.json. Throws InputError naming the file and the
 // entry at fault. A session that stopped early is read as far as it got.
 Session ReadSession(const std::filesystem::path& dir);

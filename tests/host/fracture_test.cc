@@ -82,7 +82,7 @@ TEST(Fracture, WritesPiecesUnderRandomPosesWithTheirTruth) {
   o.pieces = 3;
   const json truth = WriteFractureSet("builtin:sherd", dir, o);
   ASSERT_EQ(truth["fragments"].size(), 3u);
-  const TriangleMesh solid = ReadMesh(dir / "original.ply");
+  const TriangleMesh solid = ReadMesh(dir / "truth" / "original.ply");
   const MeshDistance original(solid);
   for (const auto& f : truth["fragments"]) {
     const TriangleMesh m = ReadMesh(dir / f["file"].get<std::string>());
