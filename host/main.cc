@@ -12,7 +12,9 @@
 #include "common/obj.h"
 #include "common/ply.h"
 #include "host/align.h"
+#include "host/evaluate.h"
 #include "host/fracture.h"
+#include "host/splice.h"
 #include "host/register.h"
 #include "host/decode.h"
 #include "host/info.h"
@@ -104,7 +106,7 @@ int Run(int argc, char** argv) {
   std::string fr_source, fr_out;
   sherd::FractureOptions fr;
   frac->add_option("SOURCE", fr_source, "closed mesh (PLY or OBJ) or builtin:amphora | builtin:sherd")->required();
-  frac->add_option("--out", fr_out, "directory for fragment_NN.ply, original.ply and truth.json")->required();
+  frac->add_option("--out", fr_out, "directory for fragment_NN.ply, truth.json and truth/original.ply")->required();
   frac->add_option("--pieces", fr.pieces, "number of fragments")->capture_default_str();
   frac->add_option("--seed", fr.seed, "random seed (cells, roughness, poses)")->capture_default_str();
   frac->add_option("--voxel", fr.voxel_mm, "grid step, mm")->capture_default_str();
@@ -117,6 +119,34 @@ int Run(int argc, char** argv) {
   frac->add_option("--views", fr.views, "--points: directions the pieces are seen from (partial coverage)")
       ->capture_default_str();
   frac->add_option("--noise", fr.noise_mm, "--points: noise along the normal, mm")->capture_default_str();
+
+  auto* splice = app.add_subcommand("splice", "reassemble the fragments of a broken object");
+  std::vector<std::string> sp_in;
+  std::string sp_out, sp_kind = "ppf";
+  sherd::SpliceOptions sp;
+  splice->add_option("FRAGMENT", sp_in, "fragment files (PLY or OBJ meshes or point clouds), or directories of them")
+      ->required();
+  splice->add_option("--out", sp_out, "directory for assembly.json, assembled.ply and report.html")->required();
+  splice->add_option("--spacing", sp.spacing_mm, "sample spacing, mm (0: about --points per fragment)")->capture_default_str();
+  splice->add_option("--points", sp.points_per_fragment, "sample points per fragment, on average")->capture_default_str();
+  splice->add_option("--kind", sp_kind, "match kind: ppf (point pair features) | fpfh | curvature (paper 000's principal curvatures)")
+      ->check(CLI::IsMember({"ppf", "fpfh", "curvature"}))
+      ->capture_default_str();
+  splice->add_option("--min-contact", sp.match.min_contact_share,
+                     "a credible match touches over this share of the smaller fracture area")
+      ->capture_default_str();
+  splice->add_flag("!--no-report", sp.report, "do not write report.html");
+
+  auto* eval = app.add_subcommand("evaluate", "compare an assembly with the truth of a fracture set");
+  std::string ev_assembly, ev_truth;
+  sherd::EvaluateOptions ev;
+  bool ev_json = false;
+  eval->add_option("ASSEMBLY", ev_assembly, "assembly.json written by sherd splice")->required()->check(CLI::ExistingFile);
+  eval->add_option("--truth", ev_truth, "truth.json written by sherd fracture")->required()->check(CLI::ExistingFile);
+  eval->add_option("--part-threshold", ev.part_threshold_mm,
+                   "part accuracy's chamfer threshold, mm (0: 1 % of the object's diagonal)")
+      ->capture_default_str();
+  eval->add_flag("--json", ev_json, "print JSON instead of text");
 
   try {
     app.parse(argc, argv);
@@ -176,6 +206,41 @@ int Run(int argc, char** argv) {
       if (!truth["dropped"].empty()) std::cerr << "  dropped: " << truth["dropped"].dump() << "\n";
       for (const auto& f : truth["intruders"]) std::cerr << "  intruder " << f["name"].get<std::string>() << " (" << f["source"].get<std::string>() << ")";
       std::cerr << "\n";
+    }
+    return 0;
+  }
+  if (*splice) {
+    sp.match.kind = sherd::ParseMatchKind(sp_kind);
+    sp.quiet = quiet;
+    const auto r = sherd::Splice(sherd::ExpandFragmentPaths(sp_in), sp);
+    const auto doc = sherd::WriteSplice(r, sp_out, sp);
+    if (!quiet) {
+      int placed = 0;
+      for (int c : r.assembly.component) placed += c >= 0;
+      std::cerr << "wrote " << sp_out << ": " << placed << " of " << r.fragments.size() << " fragments placed in "
+                << r.assembly.components << " component(s)";
+      if (!doc["excluded"].empty()) std::cerr << "; excluded: " << doc["excluded"].dump();
+      std::cerr << " (" << r.seconds_analysis + r.seconds_matching + r.seconds_assembly << " s)\n";
+    }
+    return 0;
+  }
+  if (*eval) {
+    const auto e = sherd::EvaluateAssembly(ev_assembly, ev_truth, ev);
+    if (ev_json) {
+      std::cout << e.dump(2) << "\n";
+    } else {
+      std::printf("placed %d of %d fragments\n", e["placed"].get<int>(), e["fragments"].get<int>());
+      std::printf("rotation RMSE      %.4f deg\ntranslation RMSE   %.4f mm\n", e["rotation_rmse_deg"].get<double>(),
+                  e["translation_rmse_mm"].get<double>());
+      std::printf("part accuracy      %.1f %% (chamfer < %.3f mm)\n", 100 * e["part_accuracy"].get<double>(),
+                  e["part_threshold_mm"].get<double>());
+      std::printf("shape chamfer      %.4f mm\nsplicing error     %.4f mm (mean, points on the breaks)\n",
+                  e["shape_chamfer_mm"].get<double>(), e["splicing_error_mm"].get<double>());
+      std::printf("adjacency          precision %.3f, recall %.3f; retrieval mAP %.3f\n",
+                  e["adjacency_precision"].get<double>(), e["adjacency_recall"].get<double>(),
+                  e["retrieval_map"].get<double>());
+      std::printf("intruders          %d of %d excluded; true fragments excluded: %d\n",
+                  e["intruders_excluded"].get<int>(), e["intruders"].get<int>(), e["true_fragments_excluded"].get<int>());
     }
     return 0;
   }

@@ -1,0 +1,212 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "host/assembly.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "common/error.h"
+#include "common/icp.h"
+
+namespace sherd {
+
+void AssemblyOptions::Check() const {
+  SHERD_CHECK_INPUT(loop_rotation_deg > 0 && loop_translation > 0, "assembly: loop tolerances must be positive");
+  SHERD_CHECK_INPUT(collision_share >= 0, "assembly: collision share must be >= 0");
+  SHERD_CHECK_INPUT(refine_rounds >= 0 && contact > 0, "assembly: bad refinement settings");
+}
+
+const char* ToString(EdgeUse u) {
+  switch (u) {
+    case EdgeUse::kTree: return "tree";
+    case EdgeUse::kLoop: return "loop";
+    case EdgeUse::kInconsistent: return "inconsistent";
+    case EdgeUse::kCollision: return "collision";
+    case EdgeUse::kNotCredible: return "not credible";
+  }
+  return "?";
+}
+
+namespace {
+
+struct Sphere {
+  Eigen::Vector3d centre;
+  double radius;
+};
+
+Sphere Bound(const AnalysedFragment& f) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& p : f.sample.positions) c += p.cast<double>();
+  c /= double(f.sample.size());
+  double r = 0;
+  for (const auto& p : f.sample.positions) r = std::max(r, (p.cast<double>() - c).norm());
+  return {c, r};
+}
+
+bool Near(const Sphere& a, const Rigid3d& world_from_a, const Sphere& b, const Rigid3d& world_from_b, double margin) {
+  return (world_from_a * a.centre - world_from_b * b.centre).norm() < a.radius + b.radius + margin;
+}
+
+}  // namespace
+
+Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<FragmentFeatures>& feat,
+                  const std::vector<PairMatch>& matches, const AssemblyOptions& o) {
+  o.Check();
+  const int n = int(f.size());
+  SHERD_CHECK_INPUT(int(feat.size()) == n, "assembly: ", feat.size(), " feature sets for ", n, " fragments");
+  Assembly out;
+  out.assembly_from_fragment.assign(std::size_t(n), Rigid3d::Identity());
+  out.edge_use.assign(matches.size(), EdgeUse::kNotCredible);
+  std::vector<Sphere> sphere;
+  for (const auto& x : f) sphere.push_back(Bound(x));
+  double s = 0;
+  for (const auto& x : f) s = std::max(s, x.spacing_mm);
+
+  // Groups: members and group_from_fragment (kept in assembly_from_fragment).
+  std::vector<int> group(f.size());
+  std::iota(group.begin(), group.end(), 0);
+  std::vector<std::vector<int>> members(f.size());
+  for (int i = 0; i < n; ++i) members[std::size_t(i)] = {i};
+  auto& pose = out.assembly_from_fragment;
+
+  auto collides = [&](int m, const Rigid3d& world_from_m, int k) {
+    const Rigid3d& world_from_k = pose[std::size_t(k)];
+    if (!Near(sphere[std::size_t(m)], world_from_m, sphere[std::size_t(k)], world_from_k, 3 * s)) return false;
+    const Contact c = MeasureContact(f[std::size_t(m)], feat[std::size_t(m)], f[std::size_t(k)], feat[std::size_t(k)],
+                                     world_from_k.inverse() * world_from_m, o.contact * s);
+    const double smaller = std::min(f[std::size_t(m)].area_mm2, f[std::size_t(k)].area_mm2);
+    return c.penetration_mm2 > o.collision_share * smaller + 0.15 * c.contact_mm2;
+  };
+
+  std::vector<std::size_t> order(matches.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return matches[x].score > matches[y].score; });
+  for (std::size_t e : order) {
+    const PairMatch& m = matches[e];
+    if (!m.credible) continue;
+    const int ga = group[std::size_t(m.a)], gb = group[std::size_t(m.b)];
+    if (ga == gb) {
+      // Loop: does the measured b_from_a agree with the group's poses?
+      const Rigid3d predicted = pose[std::size_t(m.b)].inverse() * pose[std::size_t(m.a)];
+      const Rigid3d err = predicted.inverse() * m.b_from_a;
+      const double moved = (err * sphere[std::size_t(m.a)].centre - sphere[std::size_t(m.a)].centre).norm();
+      const bool agrees = RotationAngle(err) * 180 / M_PI <= o.loop_rotation_deg && moved <= o.loop_translation * s;
+      out.edge_use[e] = agrees ? EdgeUse::kLoop : EdgeUse::kInconsistent;
+      continue;
+    }
+    // Join the smaller group to the larger, through this edge.
+    const bool keep_b = members[std::size_t(gb)].size() >= members[std::size_t(ga)].size();
+    const int keep = keep_b ? gb : ga, moved_group = keep_b ? ga : gb;
+    const Rigid3d keep_from_moved =
+        keep_b ? Rigid3d(pose[std::size_t(m.b)] * m.b_from_a * pose[std::size_t(m.a)].inverse())
+               : Rigid3d(pose[std::size_t(m.a)] * m.b_from_a.inverse() * pose[std::size_t(m.b)].inverse());
+    bool clash = false;
+    for (int x : members[std::size_t(moved_group)]) {
+      for (int k : members[std::size_t(keep)])
+        if ((clash = collides(x, keep_from_moved * pose[std::size_t(x)], k))) break;
+      if (clash) break;
+    }
+    if (clash) {
+      out.edge_use[e] = EdgeUse::kCollision;
+      continue;
+    }
+    for (int x : members[std::size_t(moved_group)]) {
+      pose[std::size_t(x)] = keep_from_moved * pose[std::size_t(x)];
+      group[std::size_t(x)] = keep;
+      members[std::size_t(keep)].push_back(x);
+    }
+    members[std::size_t(moved_group)].clear();
+    out.edge_use[e] = EdgeUse::kTree;
+  }
+
+  // Components: groups of two or more, largest first; singletons are not placed.
+  std::vector<int> groups;
+  for (int g = 0; g < n; ++g)
+    if (members[std::size_t(g)].size() >= 2) groups.push_back(g);
+  std::sort(groups.begin(), groups.end(), [&](int x, int y) {
+    return members[std::size_t(x)].size() != members[std::size_t(y)].size() ? members[std::size_t(x)].size() > members[std::size_t(y)].size()
+                                                                            : x < y;
+  });
+  out.component.assign(std::size_t(n), -1);
+  out.components = int(groups.size());
+  for (int c = 0; c < out.components; ++c)
+    for (int x : members[std::size_t(groups[std::size_t(c)])]) out.component[std::size_t(x)] = c;
+
+  // Simultaneous refinement: every touching pair of a component (not only the tree's
+  // edges) gives an ICP contact; a pose graph balances them all.
+  if (o.refine)
+    for (int c = 0; c < out.components; ++c) {
+      const std::vector<int>& mem = members[std::size_t(groups[std::size_t(c)])];
+      PoseGraphReport report;
+      for (int round = 0; round < o.refine_rounds; ++round) {
+        std::vector<Rigid3d> nodes;
+        for (int x : mem) nodes.push_back(pose[std::size_t(x)]);
+        std::vector<PoseGraphEdge> edges;
+        for (std::size_t i = 0; i < mem.size(); ++i)
+          for (std::size_t j = 0; j < mem.size(); ++j) {
+            if (i == j) continue;
+            const int a = mem[i], b = mem[j];
+            if (!Near(sphere[std::size_t(a)], pose[std::size_t(a)], sphere[std::size_t(b)], pose[std::size_t(b)], 3 * s)) continue;
+            const FragmentFeatures& fa = feat[std::size_t(a)];
+            const FragmentFeatures& fb = feat[std::size_t(b)];
+            if (fa.fracture().size() < 30 || !fb.dense_index) continue;
+            const Rigid3d init = pose[std::size_t(b)].inverse() * pose[std::size_t(a)];
+            // Only pieces that really meet, and only break against break: a neighbour's
+            // intact wall a few millimetres off would pull the piece sideways.
+            const Contact meet = MeasureContact(f[std::size_t(a)], fa, f[std::size_t(b)], fb, init, o.contact * s);
+            if (meet.contact_mm2 < std::max(50 * s * s, o.min_contact_share * std::min(f[std::size_t(a)].fracture_area_mm2,
+                                                                                  f[std::size_t(b)].fracture_area_mm2)))
+              continue;
+            IcpOptions icp;
+            icp.max_correspondence_mm = s;
+            icp.kernel_scale_mm = 0.3 * s;
+            icp.max_iterations = 15;
+            icp.max_normal_angle_deg = 60;
+            IcpResult r;
+            try {
+              r = AlignPointToPlane(fa.fracture(), fb.dense(), *fb.dense_index, init, icp);
+            } catch (const Error&) {
+              continue;
+            }
+            if (r.correspondences < 50) continue;
+            PoseGraphEdge edge;
+            edge.i = int(j), edge.j = int(i);
+            edge.i_from_j = r.target_from_source;
+            edge.information = IcpInformation(fa.fracture(), fb.dense(), *fb.dense_index, r.target_from_source,
+                                              icp.max_correspondence_mm, icp);
+            edges.push_back(edge);
+          }
+        if (edges.empty()) break;
+        PoseGraphOptions pg;
+        pg.fixed_node = 0;
+        report = OptimisePoseGraph(&nodes, edges, pg);
+        for (std::size_t i = 0; i < mem.size(); ++i) pose[std::size_t(mem[i])] = nodes[i];
+        if (round + 1 == o.refine_rounds) out.contacts += int(edges.size());
+      }
+      out.refinement.push_back(report);
+    }
+
+  // The assembly frame is the largest component's first piece's own frame; other
+  // components are set beside it so that none overlaps another in the picture.
+  double offset = 0;
+  for (int c = 0; c < out.components; ++c) {
+    const std::vector<int>& mem = members[std::size_t(groups[std::size_t(c)])];
+    const Rigid3d to_anchor = pose[std::size_t(mem[0])].inverse();
+    BoundingBox box;
+    for (int x : mem) {
+      pose[std::size_t(x)] = to_anchor * pose[std::size_t(x)];
+      for (const auto& p : f[std::size_t(x)].sample.positions) box.Extend(pose[std::size_t(x)] * p.cast<double>());
+    }
+    if (c > 0) {
+      Rigid3d shift = Rigid3d::Identity();
+      shift.translation().x() = offset - box.min.x() + 20;
+      for (int x : mem) pose[std::size_t(x)] = shift * pose[std::size_t(x)];
+      offset += box.Size().x() + 20;
+    } else {
+      offset = box.max.x();
+    }
+  }
+  return out;
+}
+
+}  // namespace sherd

@@ -1,0 +1,53 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// Global assembly from pairwise matches. The papers take a maximum spanning tree over the
+// match scores; here the tree is grown the same way (Kruskal, best score first) but every
+// edge is checked before it joins two groups: the pieces it would bring together must not
+// collide (a wrong match that scores well locally usually pushes a third piece into a
+// second). Edges between pieces already in one group must agree with the poses the group
+// has (loop consistency); those that do are kept as extra constraints. Pieces with no
+// credible match stay out (intruders, or pieces whose neighbours are missing), and groups
+// that a missing piece keeps apart are reported as separate components. Finally every
+// placed piece is refined against all the pieces it touches at once: ICP on each contact,
+// then a pose graph over all of them (host/pose_graph).
+
+#include <string>
+#include <vector>
+
+#include "common/transform.h"
+#include "host/fragment_analysis.h"
+#include "host/pose_graph.h"
+#include "host/splice_match.h"
+
+namespace sherd {
+
+struct AssemblyOptions {
+  double loop_rotation_deg = 3;     // a loop edge agrees with the group within this
+  double loop_translation = 4;      // ... and this, in spacings
+  // Two pieces collide when one pokes into the other over more than this share of the
+  // smaller one's area (and more than the contact they legitimately share allows).
+  double collision_share = 0.03;
+  bool refine = true;
+  int refine_rounds = 2;
+  double contact = 0.3;             // spacings, as MatchOptions::contact
+  double min_contact_share = 0.05;  // pieces meeting over less (MatchOptions's share) are not refined together
+  void Check() const;
+};
+
+enum class EdgeUse { kTree, kLoop, kInconsistent, kCollision, kNotCredible };
+const char* ToString(EdgeUse u);
+
+struct Assembly {
+  std::vector<Rigid3d> assembly_from_fragment;
+  std::vector<int> component;       // -1: not placed
+  int components = 0;               // component 0 is the largest
+  std::vector<EdgeUse> edge_use;    // per match, in the order given
+  std::vector<PoseGraphReport> refinement;  // per component
+  int contacts = 0;                 // contacts used by the refinement
+};
+
+// `matches` as MatchPair gives them (b_from_a maps a's file frame into b's).
+Assembly Assemble(const std::vector<AnalysedFragment>& fragments, const std::vector<FragmentFeatures>& features,
+                  const std::vector<PairMatch>& matches, const AssemblyOptions& options = {});
+
+}  // namespace sherd

@@ -1,0 +1,77 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// Fragment analysis for splicing: a fragment file (mesh or point cloud, with or without
+// normals) becomes an evenly spaced sample with outward normals, principal curvatures at
+// several scales (paper 000's multi-scale "visual curvature"), and a segmentation into
+// intact surface and fracture faces, with the feature lines where they meet.
+//
+// Why roughness separates them: an intact surface (glazed, wheel-thrown, weathered smooth)
+// is nearly a plane at a few millimetres, a fresh break is not. The surface variation
+// lambda_min / (lambda_0 + lambda_1 + lambda_2) of the neighbourhood's covariance (Pauly et
+// al. 2002) measures exactly that and, averaged over scales, is robust to scanner noise;
+// Otsu's threshold (paper 000's own tool, eqs. 17-19) splits its histogram in two, and a
+// majority vote over neighbours cleans the labels up (region growing's effect, without
+// its seeds).
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "common/geometry.h"
+#include "common/knn.h"
+
+namespace sherd {
+
+struct AnalysisOptions {
+  double spacing_mm = 1.0;               // the sample's point spacing
+  std::vector<double> scales = {3, 6};   // neighbourhood radii, in spacings
+  double max_turn_deg = 12;              // faces grow to neighbours whose normals turn less than this
+  // A face is rough (fracture) when its median roughness -- the quadric fit's RMS residual
+  // over the neighbourhood's radius, a pure number -- is above this; 0: split the
+  // fragment's roughness by k-means instead.
+  double rough_cut = 0.05;
+  double crease_variation = 0.02;         // points above this surface variation stop a face's growth
+  int min_region_points = 150;           // regions this large, and
+  double min_region_share = 0.1;         // this share of the fragment, and smooth, are intact surface;
+  double min_width_share = 0.5;          // so are smaller faces as wide as this share of the widest
+  int smoothing_passes = 2;              // majority votes over the labels
+  // A fragment whose fracture share comes out outside these bounds is not segmented (all of
+  // it may take part in matching): the histogram had no second mode.
+  double min_fracture_share = 0.02, max_fracture_share = 0.95;
+  void Check() const;
+};
+
+struct AnalysedFragment {
+  std::string name;                   // the file's stem
+  std::filesystem::path file;
+  TriangleMesh mesh;                  // as read, in the file's frame (empty for a point cloud)
+  PointCloud input;                   // every input point (or vertex), in the file's frame
+  PointCloud sample;                  // evenly spaced, outward unit normals
+  std::vector<float> k1, k2;          // principal curvatures (1/mm) at the first scale, k1 >= k2
+  std::vector<float> roughness;       // surface variation averaged over the scales
+  std::vector<std::uint8_t> fracture; // 1 = on a fracture face
+  std::vector<std::uint8_t> feature_line;  // fracture points next to intact surface
+  int fracture_faces = 0;             // connected fracture regions
+  double threshold = 0;               // Otsu's cut on roughness
+  bool segmented = true;              // false: no split found, `fracture` is all ones
+  double spacing_mm = 0;
+  double area_mm2 = 0;                // sample points x spacing^2
+  double fracture_area_mm2 = 0;
+};
+
+// Reads a fragment file (PLY or OBJ; a mesh, or a cloud with or without normals).
+// Throws InputError naming the file when it cannot be read or holds too few points.
+AnalysedFragment ReadFragment(const std::filesystem::path& file);
+
+// Samples, orients, measures curvature and segments `f` in place.
+void AnalyseFragment(AnalysedFragment* f, const AnalysisOptions& options = {});
+
+// Points evenly spread over a mesh's surface, about `spacing_mm` apart, with the
+// triangles' (outward) normals. Deterministic.
+PointCloud SampleSurface(const TriangleMesh& mesh, double spacing_mm);
+
+// A spacing that gives about `points_per_fragment` sample points per fragment on average.
+double AutoSpacing(const std::vector<AnalysedFragment>& fragments, int points_per_fragment);
+
+}  // namespace sherd

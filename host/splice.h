@@ -1,0 +1,47 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// `sherd splice FRAGMENT... --out DIR`: analyse every fragment (host/fragment_analysis),
+// match every pair (host/splice_match), assemble (host/assembly) and write DIR/assembly.json,
+// DIR/assembled.ply and DIR/report.html (DESIGN.md).
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "host/assembly.h"
+#include "host/fragment_analysis.h"
+#include "host/splice_match.h"
+
+namespace sherd {
+
+struct SpliceOptions {
+  // The sample's spacing. 1 mm resolves the breaks of pottery and terracotta (walls of
+  // 3 mm and more); 0: chosen for about points_per_fragment sample points instead.
+  double spacing_mm = 1.0;
+  int points_per_fragment = 12000;
+  AnalysisOptions analysis;      // its spacing is set from the above
+  MatchOptions match;
+  AssemblyOptions assembly;
+  bool report = true;            // write report.html (with its pictures)
+  bool quiet = true;
+  void Check() const;
+};
+
+struct SpliceResult {
+  std::vector<AnalysedFragment> fragments;
+  std::vector<FragmentFeatures> features;
+  std::vector<PairMatch> matches;  // every pair, a < b
+  Assembly assembly;
+  double seconds_analysis = 0, seconds_matching = 0, seconds_assembly = 0;
+};
+
+// Files, or directories whose PLY and OBJ files (not recursive) are taken in name order.
+std::vector<std::filesystem::path> ExpandFragmentPaths(const std::vector<std::string>& args);
+
+SpliceResult Splice(const std::vector<std::filesystem::path>& files, const SpliceOptions& options = {});
+
+// Writes assembly.json, assembled.ply (and report.html) into `out`; returns assembly.json.
+nlohmann::json WriteSplice(const SpliceResult& result, const std::filesystem::path& out, const SpliceOptions& options = {});
+
+}  // namespace sherd

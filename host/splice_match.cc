@@ -1,0 +1,327 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "host/splice_match.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/features2d.hpp>
+#include <random>
+
+#include "common/error.h"
+#include "common/icp.h"
+#include "host/multiview.h"
+
+namespace sherd {
+
+const char* ToString(MatchKind k) { return k == MatchKind::kPpf ? "ppf" : k == MatchKind::kFpfh ? "fpfh" : "curvature"; }
+
+MatchKind ParseMatchKind(const std::string& s) {
+  if (s == "ppf") return MatchKind::kPpf;
+  if (s == "fpfh") return MatchKind::kFpfh;
+  if (s == "curvature") return MatchKind::kCurvature;
+  throw InputError("unknown match kind '" + s + "' (ppf | fpfh | curvature)");
+}
+
+void MatchOptions::Check() const {
+  SHERD_CHECK_INPUT(key_spacing >= 1 && feature_radius > key_spacing, "matching: need 1 <= key spacing < feature radius");
+  SHERD_CHECK_INPUT(inlier > 0 && contact > 0, "matching: inlier and contact distances must be positive");
+  SHERD_CHECK_INPUT(max_iterations >= 1 && hypotheses >= 1, "matching: iterations and hypotheses must be >= 1");
+  SHERD_CHECK_INPUT(normal_opposition_deg > 0 && normal_opposition_deg <= 90, "matching: normal opposition in (0, 90]");
+  SHERD_CHECK_INPUT(min_contact_share >= 0 && min_contact_share <= 1, "matching: min contact share in [0, 1]");
+  SHERD_CHECK_INPUT(max_penetration_share >= 0, "matching: max penetration share must be >= 0");
+}
+
+namespace {
+
+PointCloud Flipped(const PointCloud& c) {
+  PointCloud f = c;
+  for (auto& n : f.normals) n = -n;
+  return f;
+}
+
+std::vector<std::vector<float>> FpfhRows(const PointCloud& keys, const KnnIndex& index, double radius) {
+  const std::vector<Fpfh> h = ComputeFpfh(keys, index, radius);
+  std::vector<std::vector<float>> rows;
+  rows.reserve(h.size());
+  for (const auto& x : h) rows.emplace_back(x.begin(), x.end());
+  return rows;
+}
+
+// (k1, k2) at the point and averaged over the feature radius, in units of 1 / spacing.
+// Turning the normal over turns (k1, k2) into (-k2, -k1).
+std::vector<std::vector<float>> CurvatureRows(const AnalysedFragment& f, const PointCloud& keys, const KnnIndex& sample_index,
+                                              double radius, bool flip) {
+  std::vector<std::vector<float>> rows(keys.size());
+  std::vector<std::uint32_t> nb;
+  std::vector<float> d2;
+  const float s = float(f.spacing_mm) * 10;
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    const std::uint32_t c = sample_index.Nearest(keys.positions[i]);
+    sample_index.Radius(keys.positions[i], float(radius), &nb, &d2);
+    float m1 = 0, m2 = 0;
+    for (auto j : nb) m1 += f.k1[j], m2 += f.k2[j];
+    m1 /= float(std::max<std::size_t>(1, nb.size())), m2 /= float(std::max<std::size_t>(1, nb.size()));
+    float a = f.k1[c], b = f.k2[c];
+    if (flip) std::swap(a, b), a = -a, b = -b, std::swap(m1, m2), m1 = -m1, m2 = -m2;
+    rows[i] = {a * s, b * s, m1 * s, m2 * s};
+  }
+  return rows;
+}
+
+cv::Mat AsMat(const std::vector<std::vector<float>>& rows) {
+  cv::Mat m(int(rows.size()), rows.empty() ? 1 : int(rows[0].size()), CV_32F);
+  for (std::size_t i = 0; i < rows.size(); ++i) std::copy(rows[i].begin(), rows[i].end(), m.ptr<float>(int(i)));
+  return m;
+}
+
+struct Tally {
+  long contact = 0, inside = 0;
+  double sq = 0;
+};
+
+// `from` points moved by b_from_a against `to`'s sample: which touch it facing it (only
+// those flagged in `touching`, or all), which lie inside it.
+// Touching: a fracture point within `near_mm` of a fracture point of the other and within `tolerance_mm` of its
+// tangent plane (a point-to-point test would mostly measure the samples' spacing), facing
+// the other way. Inside: more than `inside_mm` behind the nearest point's tangent plane.
+Tally Meet(const PointCloud& from, const std::vector<std::uint8_t>* touching, const PointCloud& to,
+           const std::vector<std::uint8_t>& to_fracture, const KnnIndex& to_index,
+           const Rigid3d& to_from_from, double tolerance_mm, double near_mm, double inside_mm, double reach_mm) {
+  const float reach2 = float(reach_mm * reach_mm), near2 = float(near_mm * near_mm);
+  const Eigen::Matrix3f r = to_from_from.linear().cast<float>();
+  const Eigen::Vector3f t = to_from_from.translation().cast<float>();
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, from.size(), 1024), Tally{},
+      [&](const tbb::blocked_range<std::size_t>& range, Tally s) {
+        for (std::size_t i = range.begin(); i < range.end(); ++i) {
+          const Eigen::Vector3f p = r * from.positions[i] + t;
+          float d2 = 0;
+          const std::uint32_t j = to_index.Nearest(p, &d2);
+          if (d2 > reach2) continue;
+          const float depth = -(p - to.positions[j]).dot(to.normals[j]);
+          // Behind the tangent plane, and mostly straight behind it: beyond the edge of a
+          // curved wall, its continuation dips behind the edge's tangent plane sideways.
+          if (depth > float(inside_mm) && depth * depth > 0.5f * d2) ++s.inside;
+          if ((!touching || (*touching)[i]) && to_fracture[j] && d2 <= near2 && std::abs(depth) <= float(tolerance_mm) &&
+              (r * from.normals[i]).dot(to.normals[j]) < -0.5f) {
+            ++s.contact;
+            s.sq += double(depth) * depth;
+          }
+        }
+        return s;
+      },
+      [](Tally x, const Tally& y) {
+        x.contact += y.contact, x.inside += y.inside, x.sq += y.sq;
+        return x;
+      });
+}
+
+PpfOptions PpfFor(const MatchOptions& o, double spacing) {
+  PpfOptions p;
+  p.distance_step_mm = o.key_spacing * spacing;
+  p.max_distance_mm = o.ppf_reach * spacing;
+  p.poses = o.hypotheses;
+  p.cluster_translation_mm = 2 * o.inlier * spacing;
+  return p;
+}
+
+double Score(const Contact& c) { return c.contact_mm2 - 2 * c.penetration_mm2; }
+
+struct Hypothesis {
+  long inliers;
+  Rigid3d t;
+};
+
+std::vector<Hypothesis> RansacHypotheses(const FragmentFeatures& fa, const FragmentFeatures& fb, const MatchOptions& o,
+                                         double s, unsigned salt, long* correspondences) {
+  // Correspondences both ways: each of A's keys to its nearest flipped descriptor of B,
+  // and each of B's flipped keys to its nearest of A.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> corr;
+  {
+    const cv::Mat da = AsMat(fa.descriptor), db = AsMat(fb.flipped);
+    std::vector<cv::DMatch> ab, ba;
+    cv::BFMatcher matcher(cv::NORM_L2, false);
+    matcher.match(da, db, ab);
+    matcher.match(db, da, ba);
+    for (const auto& x : ab) corr.emplace_back(std::uint32_t(x.queryIdx), std::uint32_t(x.trainIdx));
+    for (const auto& x : ba) corr.emplace_back(std::uint32_t(x.trainIdx), std::uint32_t(x.queryIdx));
+  }
+  *correspondences = long(corr.size());
+  const auto& pa = fa.keys.positions;
+  const auto& na = fa.keys.normals;
+  const auto& pb = fb.keys.positions;
+  const auto& nb = fb.keys.normals;
+  const float inlier2 = float(o.inlier * o.inlier * s * s);
+  const float oppose = float(std::cos(o.normal_opposition_deg * M_PI / 180));
+  auto count = [&](const Rigid3d& t) {
+    const Eigen::Matrix3f r = t.linear().cast<float>();
+    const Eigen::Vector3f tr = t.translation().cast<float>();
+    long c = 0;
+    for (const auto& [i, j] : corr) c += (r * pa[i] + tr - pb[j]).squaredNorm() <= inlier2 && (r * na[i]).dot(nb[j]) < -oppose;
+    return c;
+  };
+
+  // RANSAC, keeping the best few distinct poses: a break between two faces of similar
+  // shape can have a runner-up that only the contact test tells apart.
+  std::vector<Hypothesis> best;
+  Eigen::Vector3f centre = Eigen::Vector3f::Zero();
+  for (const auto& p : pa) centre += p;
+  centre /= float(pa.size());
+  auto distinct = [&](const Rigid3d& x, const Rigid3d& y) {
+    return RotationAngle(x.inverse() * y) > 5 * M_PI / 180 ||
+           (x * centre.cast<double>() - y * centre.cast<double>()).norm() > 3 * o.inlier * s;
+  };
+  auto offer = [&](long inliers, const Rigid3d& t) {
+    for (auto& h : best)
+      if (!distinct(h.t, t)) {
+        if (inliers > h.inliers) h = {inliers, t};
+        return;
+      }
+    best.push_back({inliers, t});
+    std::sort(best.begin(), best.end(), [](const Hypothesis& x, const Hypothesis& y) { return x.inliers > y.inliers; });
+    if (int(best.size()) > o.hypotheses) best.pop_back();
+  };
+  std::mt19937 rng(o.seed + salt);
+  std::uniform_int_distribution<std::size_t> pick(0, corr.size() - 1);
+  const double min_edge = 3 * o.key_spacing * s;
+  for (int it = 0; it < o.max_iterations; ++it) {
+    const std::size_t k[3] = {pick(rng), pick(rng), pick(rng)};
+    bool ok = true;
+    for (int u = 0; ok && u < 3; ++u) {
+      const auto [i0, j0] = corr[k[u]];
+      const auto [i1, j1] = corr[k[(u + 1) % 3]];
+      const float la = (pa[i0] - pa[i1]).norm(), lb = (pb[j0] - pb[j1]).norm();
+      ok = la >= min_edge && lb >= min_edge && std::min(la, lb) >= 0.9f * std::max(la, lb);
+    }
+    if (!ok) continue;
+    std::vector<Eigen::Vector3f> from, to;
+    for (auto x : k) from.push_back(pa[corr[x].first]), to.push_back(pb[corr[x].second]);
+    const Rigid3d t = FitRigid(from, to);
+    const Eigen::Matrix3f r = t.linear().cast<float>();
+    for (auto x : k) ok = ok && (r * na[corr[x].first]).dot(nb[corr[x].second]) < -oppose;
+    if (!ok) continue;
+    const long c = count(t);
+    if (c >= 4) offer(c, t);
+  }
+  return best;
+}
+
+}  // namespace
+
+FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions& o) {
+  o.Check();
+  FragmentFeatures out;
+  const double s = f.spacing_mm;
+  for (std::size_t i = 0; i < f.sample.size(); ++i)
+    if (f.fracture[i]) out.fracture_points->positions.push_back(f.sample.positions[i]), out.fracture_points->normals.push_back(f.sample.normals[i]);
+  out.sample_index = std::make_unique<KnnIndex>(f.sample.positions);
+  if (!out.fracture().empty()) out.fracture_index = std::make_unique<KnnIndex>(out.fracture_points->positions);
+  {
+    // Dense fracture points: each input point takes the label of its nearest sample point,
+    // and its normal from the mesh, or from that sample point.
+    TriangleMesh mesh = f.mesh;
+    if (!mesh.empty()) mesh.ComputeVertexNormals();
+    const std::vector<Eigen::Vector3f>& pos = mesh.empty() ? f.input.positions : mesh.vertices;
+    for (std::size_t i = 0; i < pos.size(); ++i) {
+      const std::uint32_t j = out.sample_index->Nearest(pos[i]);
+      if (!f.fracture[j]) continue;
+      Eigen::Vector3f n = mesh.empty() ? f.sample.normals[j] : mesh.normals[i];
+      if (n.dot(f.sample.normals[j]) < 0) n = -n;
+      out.dense_points->positions.push_back(pos[i]);
+      out.dense_points->normals.push_back(n.normalized());
+    }
+    if (!out.dense().empty()) out.dense_index = std::make_unique<KnnIndex>(out.dense_points->positions);
+  }
+  out.keys = SampleOnePerCell(out.fracture(), o.key_spacing * s);
+  if (out.keys.size() < 10) return out;  // nothing to match with
+  if (o.kind == MatchKind::kPpf) {
+    out.ppf = std::make_unique<PpfModel>(out.keys, PpfFor(o, s));
+  } else if (o.kind == MatchKind::kFpfh) {
+    const KnnIndex ki(out.keys.positions);
+    out.descriptor = FpfhRows(out.keys, ki, o.feature_radius * s);
+    out.flipped = FpfhRows(Flipped(out.keys), ki, o.feature_radius * s);
+  } else {
+    out.descriptor = CurvatureRows(f, out.keys, *out.sample_index, o.feature_radius * s, false);
+    out.flipped = CurvatureRows(f, out.keys, *out.sample_index, o.feature_radius * s, true);
+  }
+  return out;
+}
+
+Contact MeasureContact(const AnalysedFragment& a, const FragmentFeatures& fa, const AnalysedFragment& b,
+                       const FragmentFeatures& fb, const Rigid3d& b_from_a, double contact_mm) {
+  const double s = std::max(a.spacing_mm, b.spacing_mm);
+  const Tally ab = Meet(a.sample, &a.fracture, b.sample, b.fracture, *fb.sample_index, b_from_a, contact_mm, 1.5 * s, s, 4 * s);
+  const Tally ba = Meet(b.sample, &b.fracture, a.sample, a.fracture, *fa.sample_index, b_from_a.inverse(), contact_mm, 1.5 * s, s, 4 * s);
+  Contact c;
+  const double cell_a = a.spacing_mm * a.spacing_mm, cell_b = b.spacing_mm * b.spacing_mm;
+  // Both sides of the contact counted, halved: the area does not depend on which is A.
+  c.contact_mm2 = 0.5 * (double(ab.contact) * cell_a + double(ba.contact) * cell_b);
+  c.penetration_mm2 = double(ab.inside) * cell_a + double(ba.inside) * cell_b;
+  const long n = ab.contact + ba.contact;
+  c.rms_mm = n ? std::sqrt((ab.sq + ba.sq) / double(n)) : 0;
+  return c;
+}
+
+PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const AnalysedFragment& b,
+                    const FragmentFeatures& fb, const MatchOptions& o) {
+  o.Check();
+  PairMatch m;
+  m.kind = o.kind;
+  if (fa.keys.size() < 10 || fb.keys.size() < 10) return m;
+  const double s = std::max(a.spacing_mm, b.spacing_mm);
+  std::vector<Hypothesis> best;
+  if (o.kind == MatchKind::kPpf) {
+    for (const auto& v : fa.ppf->Match(Flipped(fb.keys))) best.push_back({long(v.votes), v.scene_from_model});
+  } else {
+    best = RansacHypotheses(fa, fb, o, s, unsigned(a.sample.size()) * 7919u + unsigned(b.sample.size()), &m.correspondences);
+  }
+  if (best.empty()) return m;
+
+  // Each pose: ICP of A's fracture keys onto B's surface, then a coarse contact test; the
+  // winner is refined on every fracture point and measured in full.
+  IcpOptions icp;
+  icp.kernel_scale_mm = s;
+  icp.max_iterations = 25;
+  icp.max_normal_angle_deg = 60;
+  double best_score = -1e300;
+  Rigid3d chosen = Rigid3d::Identity();
+  long chosen_inliers = 0;
+  for (const auto& h : best) {
+    Rigid3d t = h.t;
+    try {
+      icp.max_correspondence_mm = 2 * o.inlier * s;
+      t = AlignPointToPlane(fa.keys, fb.fracture(), *fb.fracture_index, t, icp).target_from_source;
+      icp.max_correspondence_mm = o.inlier * s;
+      t = AlignPointToPlane(fa.keys, fb.fracture(), *fb.fracture_index, t, icp).target_from_source;
+    } catch (const Error&) {
+      continue;  // the pose lost touch with B
+    }
+    const Tally ab = Meet(fa.keys, nullptr, b.sample, b.fracture, *fb.sample_index, t, o.contact * s, 1.5 * s, s, 4 * s);
+    const double cell = o.key_spacing * o.key_spacing * s * s;
+    const double score = double(ab.contact) * cell - 2 * double(ab.inside) * cell;
+    if (score > best_score) best_score = score, chosen = t, chosen_inliers = h.inliers;
+  }
+  if (best_score == -1e300) return m;
+  try {
+    // Then tighter: the two sides of a break are one surface, so the last pairs are close.
+    icp.max_correspondence_mm = 1.5 * s;
+    icp.max_iterations = 30;
+    chosen = AlignPointToPlane(fa.fracture(), fb.fracture(), *fb.fracture_index, chosen, icp).target_from_source;
+    icp.max_correspondence_mm = s;
+    icp.kernel_scale_mm = 0.3 * s;
+    if (fb.dense_index) chosen = AlignPointToPlane(fa.fracture(), fb.dense(), *fb.dense_index, chosen, icp).target_from_source;
+  } catch (const Error&) {
+  }
+  m.b_from_a = chosen;
+  m.inliers = chosen_inliers;
+  m.contact = MeasureContact(a, fa, b, fb, chosen, o.contact * s);
+  m.score = Score(m.contact);
+  const double smaller = std::min(a.fracture_area_mm2, b.fracture_area_mm2);
+  m.credible = m.contact.contact_mm2 >= o.min_contact_share * smaller &&
+               m.contact.penetration_mm2 <= o.max_penetration_share * m.contact.contact_mm2 && m.score > 0;
+  return m;
+}
+
+}  // namespace sherd
