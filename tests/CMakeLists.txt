@@ -61,3 +61,8 @@ sherd_test(poisson_mesh_test host/poisson_mesh_test.cc LIBS sherd_host LABELS un
 sherd_test(surface_nets_test host/surface_nets_test.cc LIBS sherd_host LABELS unit)
 sherd_test(fracture_test host/fracture_test.cc LIBS sherd_host LABELS "unit;cli")
 add_dependencies(fracture_test sherd)
+sherd_test(evaluate_test host/evaluate_test.cc LIBS sherd_host LABELS unit)
+sherd_test(fragment_analysis_test host/fragment_analysis_test.cc LIBS sherd_host LABELS unit)
+sherd_test(ppf_test host/ppf_test.cc LIBS sherd_host LABELS unit)
+sherd_test(splice_test host/splice_test.cc LIBS sherd_host LABELS "integration;cli")
+add_dependencies(splice_test sherd)

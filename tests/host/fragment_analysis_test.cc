@@ -1,0 +1,118 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "host/fragment_analysis.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "../cli_util.h"
+#include "common/builtin_objects.h"
+#include "common/error.h"
+#include "common/file_util.h"
+#include "common/mesh_distance.h"
+#include "common/ply.h"
+#include "host/fracture.h"
+
+namespace sherd {
+namespace {
+
+namespace fs = std::filesystem;
+
+AnalysedFragment FromMesh(const TriangleMesh& m) {
+  AnalysedFragment f;
+  f.name = "piece";
+  f.mesh = m;
+  f.input = m.ToPointCloud();
+  return f;
+}
+
+// The amphora (a 5 mm wall) broken in four: each piece's sample points are on a break
+// when they are off the original surface.
+TEST(FragmentAnalysis, FindsTheBreaksOfAVesselWall) {
+  const TriangleMesh solid = MakeAmphora();
+  FractureOptions o;
+  o.pieces = 4;
+  o.voxel_mm = 0.6;
+  const auto pieces = FractureMesh(solid, o);
+  const MeshDistance original(solid);
+  for (std::size_t p = 0; p < pieces.size(); ++p) {
+    AnalysedFragment f = FromMesh(pieces[p].mesh);
+    AnalyseFragment(&f);
+    const auto d = original.Distances(f.sample.positions);
+    long tp = 0, fp = 0, fn = 0;
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      const bool on_break = d[i] > 0.3;
+      tp += on_break && f.fracture[i], fp += !on_break && f.fracture[i], fn += on_break && !f.fracture[i];
+    }
+    const double recall = double(tp) / double(tp + fn), precision = double(tp) / double(tp + fp);
+    std::printf("piece %zu: %zu points, fracture recall %.3f, precision %.3f, %d fracture faces\n", p, f.sample.size(),
+                recall, precision, f.fracture_faces);
+    EXPECT_TRUE(f.segmented) << p;
+    // Every break is found: matching needs them all. Some intact surface comes along (the
+    // lip, the foot ring, creases' edges), which matching tolerates.
+    EXPECT_GT(recall, 0.95) << p;
+    EXPECT_GT(precision, 0.2) << p;
+    EXPECT_GE(f.fracture_faces, 1) << p;
+    long lines = 0;
+    for (auto x : f.feature_line) lines += x;
+    EXPECT_GT(lines, 50) << p;
+  }
+}
+
+TEST(FragmentAnalysis, CurvatureOfASphereAndNormalsForABareCloud) {
+  // A sphere of radius 20 mm as a bare cloud (no normals): normals come out pointing
+  // away from the centre, principal curvatures near 1/20 each; it is one smooth face with
+  // no break at all, which the analysis reports as not segmented (all of it may match).
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0, 1);
+  AnalysedFragment f;
+  f.name = "ball";
+  for (int i = 0; i < 40000; ++i) {
+    const Eigen::Vector3d u = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+    f.input.positions.push_back((20 * u + Eigen::Vector3d(5, -3, 40)).cast<float>());
+  }
+  AnalyseFragment(&f);
+  long outward = 0;
+  double k1 = 0, k2 = 0;
+  for (std::size_t i = 0; i < f.sample.size(); ++i) {
+    const Eigen::Vector3f radial = (f.sample.positions[i] - Eigen::Vector3f(5, -3, 40)).normalized();
+    outward += f.sample.normals[i].dot(radial) > 0.95f;
+    k1 += f.k1[i], k2 += f.k2[i];
+  }
+  const double n = double(f.sample.size());
+  EXPECT_GT(outward / n, 0.99);
+  EXPECT_NEAR(k1 / n, 1.0 / 20, 0.01);
+  EXPECT_NEAR(k2 / n, 1.0 / 20, 0.01);
+  EXPECT_FALSE(f.segmented);
+  EXPECT_EQ(f.fracture_faces, 1);
+}
+
+TEST(FragmentAnalysis, SampleSurfaceIsEvenAndBadFilesAreNamed) {
+  TriangleMesh square;
+  square.vertices = {{0, 0, 0}, {30, 0, 0}, {30, 30, 0}, {0, 30, 0}};
+  square.triangles = {{0, 1, 2}, {0, 2, 3}};
+  const PointCloud s = SampleSurface(square, 1.0);
+  EXPECT_NEAR(double(s.size()), 900, 120);  // one per 1 mm cell
+  for (const auto& nrm : s.normals) EXPECT_GT(nrm.z(), 0.999f);
+
+  const fs::path dir = sherd::testing::ScratchDir("sherd_fragment_analysis_test");
+  fs::create_directories(dir);
+  PointCloud few;
+  for (int i = 0; i < 20; ++i) few.positions.push_back({float(i), 0, 0});
+  WritePly(dir / "few.ply", few);
+  try {
+    ReadFragment(dir / "few.ply");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("few.ply"), std::string::npos) << e.what();
+  }
+  WriteFileAtomically(dir / "broken.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 1000\nproperty float x\n");
+  EXPECT_THROW(ReadFragment(dir / "broken.ply"), InputError);
+  AnalysisOptions bad;
+  bad.spacing_mm = 0;
+  EXPECT_THROW(bad.Check(), InputError);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace sherd

@@ -1,0 +1,114 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "host/splice.h"
+
+#include <gtest/gtest.h>
+
+#include "../cli_util.h"
+#include "common/error.h"
+#include "common/file_util.h"
+#include "common/ply.h"
+#include "host/evaluate.h"
+#include "host/fracture.h"
+#include "host/session.h"
+
+namespace sherd {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct Case {
+  const char* source;
+  int pieces;
+  unsigned seed;
+};
+
+json SpliceAndEvaluate(const Case& c, const fs::path& dir) {
+  fs::remove_all(dir);
+  FractureOptions fo;
+  fo.pieces = c.pieces;
+  fo.seed = c.seed;
+  WriteFractureSet(c.source, dir / "set", fo);
+  const SpliceResult r = Splice(ExpandFragmentPaths({(dir / "set").string()}));
+  WriteSplice(r, dir / "out");
+  json e = EvaluateAssembly(dir / "out" / "assembly.json", dir / "set" / "truth.json");
+  std::printf("%s, %d pieces (seed %u): %d placed, part accuracy %.3f, rotation RMSE %.4f deg, translation RMSE %.4f mm, "
+              "splicing error %.4f mm, adjacency precision %.2f recall %.2f, mAP %.3f (%.1f s)\n",
+              c.source, c.pieces, c.seed, e["placed"].get<int>(), e["part_accuracy"].get<double>(),
+              e["rotation_rmse_deg"].get<double>(), e["translation_rmse_mm"].get<double>(),
+              e["splicing_error_mm"].get<double>(), e["adjacency_precision"].get<double>(),
+              e["adjacency_recall"].get<double>(), e["retrieval_map"].get<double>(),
+              r.seconds_analysis + r.seconds_matching + r.seconds_assembly);
+  return e;
+}
+
+void ExpectSolved(const json& e, int pieces) {
+  EXPECT_EQ(e["placed"], pieces);
+  EXPECT_DOUBLE_EQ(e["part_accuracy"].get<double>(), 1.0);
+  EXPECT_LT(e["splicing_error_mm"].get<double>(), 0.2);  // paper 000: 1.72 mm
+  EXPECT_LT(e["rotation_rmse_deg"].get<double>(), 0.2);
+  EXPECT_DOUBLE_EQ(e["adjacency_precision"].get<double>(), 1.0);
+}
+
+TEST(Splice, ReassemblesTheAmphoraInFourPieces) {
+  const fs::path dir = sherd::testing::ScratchDir("sherd_splice_amphora4");
+  ExpectSolved(SpliceAndEvaluate({"builtin:amphora", 4, 1}, dir), 4);
+  // The outputs: an assembly that names every file, a coloured PLY, a report with pictures.
+  const json a = ReadJsonFile(dir / "out" / "assembly.json");
+  EXPECT_EQ(a["format"], "sherd-assembly/1");
+  EXPECT_EQ(a["fragments"].size(), 4u);
+  EXPECT_TRUE(a["excluded"].empty());
+  const PlyData ply = ReadPly(dir / "out" / "assembled.ply");
+  EXPECT_TRUE(ply.cloud.HasColors());
+  EXPECT_FALSE(ply.triangles.empty());
+  const auto html = ReadFileBytes(dir / "out" / "report.html");
+  const std::string text(html.begin(), html.end());
+  EXPECT_NE(text.find("<svg"), std::string::npos);
+  EXPECT_NE(text.find("report/component0_view0.png"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir / "out" / "report" / "component0_view0.png"));
+  fs::remove_all(dir);
+}
+
+TEST(Splice, ReassemblesTheAmphoraInSevenPieces) {
+  const fs::path dir = sherd::testing::ScratchDir("sherd_splice_amphora7");
+  ExpectSolved(SpliceAndEvaluate({"builtin:amphora", 7, 2}, dir), 7);
+  fs::remove_all(dir);
+}
+
+TEST(Splice, ReassemblesAThickSherdInFourPieces) {
+  const fs::path dir = sherd::testing::ScratchDir("sherd_splice_sherd4");
+  ExpectSolved(SpliceAndEvaluate({"builtin:sherd", 4, 3}, dir), 4);
+  fs::remove_all(dir);
+}
+
+TEST(Splice, CommandLineAndBadInput) {
+  const fs::path dir = sherd::testing::ScratchDir("sherd_splice_cli");
+  fs::remove_all(dir);
+  const std::string exe = SHERD_SHERD_EXE;
+  auto r = sherd::testing::RunCommand(exe + " fracture builtin:sherd --pieces 3 --seed 4 --voxel 0.8 --out " + (dir / "set").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = sherd::testing::RunCommand(exe + " splice " + (dir / "set").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("fragments placed"), std::string::npos) << r.output;
+  r = sherd::testing::RunCommand(exe + " evaluate " + (dir / "out" / "assembly.json").string() + " --truth " +
+                                 (dir / "set" / "truth.json").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("part accuracy"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("splicing error"), std::string::npos) << r.output;
+
+  // A corrupt fragment among good ones: refused, naming it.
+  fs::copy(dir / "set", dir / "bad", fs::copy_options::recursive);
+  WriteFileAtomically(dir / "bad" / "fragment_01.ply", "ply\nformat ascii 1.0\nelement vertex 500\nproperty float x\nend_header\n1\n2\n");
+  r = sherd::testing::RunCommand(exe + " splice " + (dir / "bad").string() + " --out " + (dir / "bad_out").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("fragment_01.ply"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "bad_out" / "assembly.json"));
+  // One fragment is no puzzle.
+  r = sherd::testing::RunCommand(exe + " splice " + (dir / "set" / "fragment_00.ply").string() + " --out " + (dir / "x").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("two or more"), std::string::npos) << r.output;
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace sherd
