@@ -117,6 +117,8 @@ json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions
                        {"rms_mm", m.contact.rms_mm},
                        {"contact_mm2", m.contact.contact_mm2},
                        {"penetration_mm2", m.contact.penetration_mm2},
+                       {"continuous_mm2", m.contact.continuous_mm2},
+                       {"reversed_mm2", m.contact.reversed_mm2},
                        {"credible", m.credible},
                        {"use", ToString(as.edge_use[e])},
                        {"b_from_a", TransformToJson(m.b_from_a)}});

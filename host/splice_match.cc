@@ -77,7 +77,7 @@ cv::Mat AsMat(const std::vector<std::vector<float>>& rows) {
 }
 
 struct Tally {
-  long contact = 0, inside = 0;
+  long contact = 0, inside = 0, continuous = 0, reversed = 0;
   double sq = 0;
 };
 
@@ -114,6 +114,7 @@ Tally Meet(const PointCloud& from, const std::vector<std::uint8_t>* touching, co
       },
       [](Tally x, const Tally& y) {
         x.contact += y.contact, x.inside += y.inside, x.sq += y.sq;
+        x.continuous += y.continuous, x.reversed += y.reversed;
         return x;
       });
 }
@@ -125,6 +126,24 @@ PpfOptions PpfFor(const MatchOptions& o, double spacing) {
   p.poses = o.hypotheses;
   p.cluster_translation_mm = 2 * o.inlier * spacing;
   return p;
+}
+
+// Where an intact surface comes near the other's intact surface along the break, it should
+// carry on the same way (outer wall into outer wall); a break matched the wrong way round
+// -- a wall's strip turned over -- joins an outer wall to an inner one.
+void Continuity(const PointCloud& from_intact, const PointCloud& to_intact, const KnnIndex* to_index,
+                const Rigid3d& to_from_from, double radius_mm, Tally* t) {
+  if (!to_index || from_intact.empty()) return;
+  const Eigen::Matrix3f r = to_from_from.linear().cast<float>();
+  const Eigen::Vector3f tr = to_from_from.translation().cast<float>();
+  const float r2 = float(radius_mm * radius_mm);
+  for (std::size_t i = 0; i < from_intact.size(); ++i) {
+    float d2 = 0;
+    const std::uint32_t j = to_index->Nearest(r * from_intact.positions[i] + tr, &d2);
+    if (d2 > r2) continue;
+    const float along = (r * from_intact.normals[i]).dot(to_intact.normals[j]);
+    t->continuous += along > 0.5f, t->reversed += along < -0.5f;
+  }
 }
 
 double Score(const Contact& c) { return c.contact_mm2 - 2 * c.penetration_mm2; }
@@ -218,6 +237,9 @@ FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions&
     if (f.fracture[i]) out.fracture_points->positions.push_back(f.sample.positions[i]), out.fracture_points->normals.push_back(f.sample.normals[i]);
   out.sample_index = std::make_unique<KnnIndex>(f.sample.positions);
   if (!out.fracture().empty()) out.fracture_index = std::make_unique<KnnIndex>(out.fracture_points->positions);
+  for (std::size_t i = 0; i < f.sample.size(); ++i)
+    if (!f.fracture[i]) out.intact_points->positions.push_back(f.sample.positions[i]), out.intact_points->normals.push_back(f.sample.normals[i]);
+  if (!out.intact().empty()) out.intact_index = std::make_unique<KnnIndex>(out.intact_points->positions);
   {
     // Dense fracture points: each input point takes the label of its nearest sample point,
     // and its normal from the mesh, or from that sample point.
@@ -252,13 +274,17 @@ FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions&
 Contact MeasureContact(const AnalysedFragment& a, const FragmentFeatures& fa, const AnalysedFragment& b,
                        const FragmentFeatures& fb, const Rigid3d& b_from_a, double contact_mm) {
   const double s = std::max(a.spacing_mm, b.spacing_mm);
-  const Tally ab = Meet(a.sample, &a.fracture, b.sample, b.fracture, *fb.sample_index, b_from_a, contact_mm, 1.5 * s, s, 4 * s);
-  const Tally ba = Meet(b.sample, &b.fracture, a.sample, a.fracture, *fa.sample_index, b_from_a.inverse(), contact_mm, 1.5 * s, s, 4 * s);
+  Tally ab = Meet(a.sample, &a.fracture, b.sample, b.fracture, *fb.sample_index, b_from_a, contact_mm, 1.5 * s, s, 4 * s);
+  Tally ba = Meet(b.sample, &b.fracture, a.sample, a.fracture, *fa.sample_index, b_from_a.inverse(), contact_mm, 1.5 * s, s, 4 * s);
+  Continuity(fa.intact(), fb.intact(), fb.intact_index.get(), b_from_a, 6 * s, &ab);
+  Continuity(fb.intact(), fa.intact(), fa.intact_index.get(), b_from_a.inverse(), 6 * s, &ba);
   Contact c;
   const double cell_a = a.spacing_mm * a.spacing_mm, cell_b = b.spacing_mm * b.spacing_mm;
   // Both sides of the contact counted, halved: the area does not depend on which is A.
   c.contact_mm2 = 0.5 * (double(ab.contact) * cell_a + double(ba.contact) * cell_b);
   c.penetration_mm2 = double(ab.inside) * cell_a + double(ba.inside) * cell_b;
+  c.continuous_mm2 = 0.5 * (double(ab.continuous) * cell_a + double(ba.continuous) * cell_b);
+  c.reversed_mm2 = 0.5 * (double(ab.reversed) * cell_a + double(ba.reversed) * cell_b);
   const long n = ab.contact + ba.contact;
   c.rms_mm = n ? std::sqrt((ab.sq + ba.sq) / double(n)) : 0;
   return c;
@@ -273,7 +299,10 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
   const double s = std::max(a.spacing_mm, b.spacing_mm);
   std::vector<Hypothesis> best;
   if (o.kind == MatchKind::kPpf) {
+    // Both ways round (A as the model in B, and B in A): the votes depend on which side's
+    // points are the references, and a break one way misses is often found the other.
     for (const auto& v : fa.ppf->Match(Flipped(fb.keys))) best.push_back({long(v.votes), v.scene_from_model});
+    for (const auto& v : fb.ppf->Match(Flipped(fa.keys))) best.push_back({long(v.votes), v.scene_from_model.inverse()});
   } else {
     best = RansacHypotheses(fa, fb, o, s, unsigned(a.sample.size()) * 7919u + unsigned(b.sample.size()), &m.correspondences);
   }
@@ -319,7 +348,11 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
   m.contact = MeasureContact(a, fa, b, fb, chosen, o.contact * s);
   m.score = Score(m.contact);
   const double smaller = std::min(a.fracture_area_mm2, b.fracture_area_mm2);
-  m.credible = m.contact.contact_mm2 >= o.min_contact_share * smaller &&
+  // A true break closes to within the surfaces' own noise, so its contact residual is well
+  // under that of a pose that merely grazes, whose residuals fill the tolerance evenly
+  // (RMS = tolerance / sqrt 3).
+  const bool closes = m.contact.rms_mm <= o.max_rms_share * o.contact * s / std::sqrt(3.0);
+  m.credible = closes && m.contact.contact_mm2 >= o.min_contact_share * smaller && m.contact.reversed_mm2 <= m.contact.continuous_mm2 + 10 * s * s &&
                m.contact.penetration_mm2 <= o.max_penetration_share * m.contact.contact_mm2 && m.score > 0;
   return m;
 }

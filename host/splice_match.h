@@ -47,6 +47,7 @@ struct MatchOptions {
   // and neither fragment into the other by more than this share of the contact.
   double min_contact_share = 0.05;
   double max_penetration_share = 0.15;
+  double max_rms_share = 0.6;   // ... and a contact RMS under this share of an evenly filled tolerance's
   unsigned seed = 1;
   void Check() const;
 };
@@ -61,6 +62,9 @@ struct FragmentFeatures {
   const PointCloud& fracture() const { return *fracture_points; }
   std::unique_ptr<KnnIndex> sample_index;            // over the fragment's sample
   std::unique_ptr<KnnIndex> fracture_index;          // over `fracture`
+  std::unique_ptr<PointCloud> intact_points = std::make_unique<PointCloud>();  // the rest
+  std::unique_ptr<KnnIndex> intact_index;
+  const PointCloud& intact() const { return *intact_points; }
   // The input's own points (a mesh's vertices) on the fracture faces, with normals: the
   // final refinements aim at these, so that the sample's spacing does not limit them.
   std::unique_ptr<PointCloud> dense_points = std::make_unique<PointCloud>();
@@ -76,6 +80,9 @@ struct Contact {
   double contact_mm2 = 0;      // A's fracture points touching B's surface, facing it
   double penetration_mm2 = 0;  // A's points inside B plus B's inside A
   double rms_mm = 0;           // over the contact points
+  // Intact surface meeting intact surface at the break's edges: carrying on the same way,
+  // or turned against it (a break matched the wrong way round).
+  double continuous_mm2 = 0, reversed_mm2 = 0;
 };
 Contact MeasureContact(const AnalysedFragment& a, const FragmentFeatures& fa, const AnalysedFragment& b,
                        const FragmentFeatures& fb, const Rigid3d& b_from_a, double contact_mm);

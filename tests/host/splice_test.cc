@@ -21,6 +21,7 @@ struct Case {
   const char* source;
   int pieces;
   unsigned seed;
+  int intruders = 0;
 };
 
 json SpliceAndEvaluate(const Case& c, const fs::path& dir) {
@@ -28,6 +29,7 @@ json SpliceAndEvaluate(const Case& c, const fs::path& dir) {
   FractureOptions fo;
   fo.pieces = c.pieces;
   fo.seed = c.seed;
+  fo.intruders = c.intruders;
   WriteFractureSet(c.source, dir / "set", fo);
   const SpliceResult r = Splice(ExpandFragmentPaths({(dir / "set").string()}));
   WriteSplice(r, dir / "out");
@@ -72,6 +74,17 @@ TEST(Splice, ReassemblesTheAmphoraInFourPieces) {
 TEST(Splice, ReassemblesTheAmphoraInSevenPieces) {
   const fs::path dir = sherd::testing::ScratchDir("sherd_splice_amphora7");
   ExpectSolved(SpliceAndEvaluate({"builtin:amphora", 7, 2}, dir), 7);
+  fs::remove_all(dir);
+}
+
+TEST(Splice, LeavesOutPiecesOfAnotherObject) {
+  // The seven pieces above with two pieces of a sherd among them: both stay out, and the
+  // seven are placed as well as without them.
+  const fs::path dir = sherd::testing::ScratchDir("sherd_splice_intruders");
+  const json e = SpliceAndEvaluate({"builtin:amphora", 7, 2, 2}, dir);
+  ExpectSolved(e, 7);
+  EXPECT_EQ(e["intruders"], 2);
+  EXPECT_EQ(e["intruders_excluded"], 2);
   fs::remove_all(dir);
 }
 
