@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <queue>
 #include <opencv2/core.hpp>
 #include <random>
 
@@ -98,23 +99,44 @@ double AutoSpacing(const std::vector<AnalysedFragment>& fragments, int points_pe
 
 namespace {
 
-// Outward normals for a cloud that has none: principal axes, turned away from the
-// centroid, then made consistent with their neighbours (a few sweeps of majority flips).
+// Outward normals for a cloud that has none (Hoppe et al. 1992): principal axes of 16
+// neighbours, then one orientation carried over a maximum spanning tree of the
+// neighbour graph weighted by |n_i . n_j|, so that it turns with the surface rather than
+// jumping across a thin wall, from a seed whose normal must point out: the point
+// farthest along +x, whose normal has a positive x. Each connected part gets its own seed.
 void OrientOutward(PointCloud* cloud, const KnnIndex& index) {
-  Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  for (const auto& p : cloud->positions) c += p.cast<double>();
-  c /= double(cloud->size());
-  EstimateNormals(cloud, index, 16, c.cast<float>());
-  for (auto& n : cloud->normals) n = -n;
-  std::vector<std::uint32_t> idx;
-  std::vector<float> d2;
-  for (int sweep = 0; sweep < 3; ++sweep)
-    for (std::size_t i = 0; i < cloud->size(); ++i) {
-      index.Knn(cloud->positions[i], 12, &idx, &d2);
-      float agree = 0;
-      for (auto j : idx) agree += cloud->normals[i].dot(cloud->normals[j]);
-      if (agree < 0) cloud->normals[i] = -cloud->normals[i];
+  EstimateNormals(cloud, index, 16);
+  const std::size_t n = cloud->size();
+  std::vector<std::vector<std::uint32_t>> nbs(n);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
+    std::vector<float> d2;
+    index.Knn(cloud->positions[i], 10, &nbs[i], &d2);
+  });
+  std::vector<std::uint8_t> done(n, 0);
+  std::vector<std::uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(),
+            [&](std::uint32_t a, std::uint32_t b) { return cloud->positions[a].x() > cloud->positions[b].x(); });
+  using Item = std::pair<float, std::pair<std::uint32_t, std::uint32_t>>;  // weight, (from, to)
+  for (std::uint32_t seed : order) {
+    if (done[seed]) continue;
+    if (cloud->normals[seed].x() < 0) cloud->normals[seed] = -cloud->normals[seed];
+    done[seed] = 1;
+    std::priority_queue<Item> heap;
+    auto push = [&](std::uint32_t i) {
+      for (auto j : nbs[i])
+        if (!done[j]) heap.push({std::abs(cloud->normals[i].dot(cloud->normals[j])), {i, j}});
+    };
+    push(seed);
+    while (!heap.empty()) {
+      const auto [from, to] = heap.top().second;
+      heap.pop();
+      if (done[to]) continue;
+      if (cloud->normals[to].dot(cloud->normals[from]) < 0) cloud->normals[to] = -cloud->normals[to];
+      done[to] = 1;
+      push(to);
     }
+  }
 }
 
 struct LocalShape {
