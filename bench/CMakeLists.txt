@@ -32,3 +32,5 @@ if(PCL_FOUND)
   # GCC 12 sees out-of-bounds SSE loads in PCL's own inlined templates.
   target_compile_options(register_bench PRIVATE -Wno-array-bounds)
 endif()
+add_executable(splice_bench splice_bench.cc)
+target_link_libraries(splice_bench PRIVATE sherd_host sherd_warnings)

@@ -73,7 +73,7 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
     const Rigid3d& world_from_k = pose[std::size_t(k)];
     if (!Near(sphere[std::size_t(m)], world_from_m, sphere[std::size_t(k)], world_from_k, 3 * s)) return false;
     const Contact c = MeasureContact(f[std::size_t(m)], feat[std::size_t(m)], f[std::size_t(k)], feat[std::size_t(k)],
-                                     world_from_k.inverse() * world_from_m, o.contact * s);
+                                     world_from_k.inverse() * world_from_m, o.contact * s, 4);
     const double smaller = std::min(f[std::size_t(m)].area_mm2, f[std::size_t(k)].area_mm2);
     return c.penetration_mm2 > o.collision_share * smaller + 0.15 * c.contact_mm2;
   };
@@ -153,7 +153,7 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
             const Rigid3d init = pose[std::size_t(b)].inverse() * pose[std::size_t(a)];
             // Only pieces that really meet, and only break against break: a neighbour's
             // intact wall a few millimetres off would pull the piece sideways.
-            const Contact meet = MeasureContact(f[std::size_t(a)], fa, f[std::size_t(b)], fb, init, o.contact * s);
+            const Contact meet = MeasureContact(f[std::size_t(a)], fa, f[std::size_t(b)], fb, init, o.contact * s, 4);
             if (meet.contact_mm2 < std::max(50 * s * s, o.min_contact_share * std::min(f[std::size_t(a)].fracture_area_mm2,
                                                                                   f[std::size_t(b)].fracture_area_mm2)))
               continue;

@@ -59,11 +59,17 @@ SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) 
   auto seconds = [](Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); };
   SpliceResult r;
   auto t0 = Clock::now();
-  for (const auto& f : files) r.fragments.push_back(ReadFragment(f));
+  // Fragments are independent until matching: read and analyse them side by side (much
+  // of each one's work is serial).
+  r.fragments.resize(files.size());
+  tbb::parallel_for(std::size_t(0), files.size(), [&](std::size_t k) { r.fragments[k] = ReadFragment(files[k]); });
   AnalysisOptions ao = o.analysis;
   ao.spacing_mm = o.spacing_mm > 0 ? o.spacing_mm : AutoSpacing(r.fragments, o.points_per_fragment);
-  for (auto& f : r.fragments) AnalyseFragment(&f, ao);
-  for (const auto& f : r.fragments) r.features.push_back(DescribeFragment(f, o.match));
+  r.features.resize(files.size());
+  tbb::parallel_for(std::size_t(0), files.size(), [&](std::size_t k) {
+    AnalyseFragment(&r.fragments[k], ao);
+    r.features[k] = DescribeFragment(r.fragments[k], o.match);
+  });
   r.seconds_analysis = seconds(t0);
 
   t0 = Clock::now();

@@ -88,14 +88,15 @@ struct Tally {
 // the other way. Inside: more than `inside_mm` behind the nearest point's tangent plane.
 Tally Meet(const PointCloud& from, const std::vector<std::uint8_t>* touching, const PointCloud& to,
            const std::vector<std::uint8_t>& to_fracture, const KnnIndex& to_index,
-           const Rigid3d& to_from_from, double tolerance_mm, double near_mm, double inside_mm, double reach_mm) {
+           const Rigid3d& to_from_from, double tolerance_mm, double near_mm, double inside_mm, double reach_mm,
+           std::size_t stride = 1) {
   const float reach2 = float(reach_mm * reach_mm), near2 = float(near_mm * near_mm);
   const Eigen::Matrix3f r = to_from_from.linear().cast<float>();
   const Eigen::Vector3f t = to_from_from.translation().cast<float>();
   return tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, from.size(), 1024), Tally{},
+      tbb::blocked_range<std::size_t>(0, (from.size() + stride - 1) / stride, 1024), Tally{},
       [&](const tbb::blocked_range<std::size_t>& range, Tally s) {
-        for (std::size_t i = range.begin(); i < range.end(); ++i) {
+        for (std::size_t i = range.begin() * stride; i < std::min(from.size(), range.end() * stride); i += stride) {
           const Eigen::Vector3f p = r * from.positions[i] + t;
           float d2 = 0;
           const std::uint32_t j = to_index.Nearest(p, &d2);
@@ -132,12 +133,12 @@ PpfOptions PpfFor(const MatchOptions& o, double spacing) {
 // carry on the same way (outer wall into outer wall); a break matched the wrong way round
 // -- a wall's strip turned over -- joins an outer wall to an inner one.
 void Continuity(const PointCloud& from_intact, const PointCloud& to_intact, const KnnIndex* to_index,
-                const Rigid3d& to_from_from, double radius_mm, Tally* t) {
+                const Rigid3d& to_from_from, double radius_mm, Tally* t, std::size_t stride) {
   if (!to_index || from_intact.empty()) return;
   const Eigen::Matrix3f r = to_from_from.linear().cast<float>();
   const Eigen::Vector3f tr = to_from_from.translation().cast<float>();
   const float r2 = float(radius_mm * radius_mm);
-  for (std::size_t i = 0; i < from_intact.size(); ++i) {
+  for (std::size_t i = 0; i < from_intact.size(); i += stride) {
     float d2 = 0;
     const std::uint32_t j = to_index->Nearest(r * from_intact.positions[i] + tr, &d2);
     if (d2 > r2) continue;
@@ -272,14 +273,16 @@ FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions&
 }
 
 Contact MeasureContact(const AnalysedFragment& a, const FragmentFeatures& fa, const AnalysedFragment& b,
-                       const FragmentFeatures& fb, const Rigid3d& b_from_a, double contact_mm) {
+                       const FragmentFeatures& fb, const Rigid3d& b_from_a, double contact_mm, int stride) {
   const double s = std::max(a.spacing_mm, b.spacing_mm);
-  Tally ab = Meet(a.sample, &a.fracture, b.sample, b.fracture, *fb.sample_index, b_from_a, contact_mm, 1.5 * s, s, 4 * s);
-  Tally ba = Meet(b.sample, &b.fracture, a.sample, a.fracture, *fa.sample_index, b_from_a.inverse(), contact_mm, 1.5 * s, s, 4 * s);
-  Continuity(fa.intact(), fb.intact(), fb.intact_index.get(), b_from_a, 6 * s, &ab);
-  Continuity(fb.intact(), fa.intact(), fa.intact_index.get(), b_from_a.inverse(), 6 * s, &ba);
+  const std::size_t k = std::size_t(std::max(1, stride));
+  Tally ab = Meet(a.sample, &a.fracture, b.sample, b.fracture, *fb.sample_index, b_from_a, contact_mm, 1.5 * s, s, 4 * s, k);
+  Tally ba = Meet(b.sample, &b.fracture, a.sample, a.fracture, *fa.sample_index, b_from_a.inverse(), contact_mm, 1.5 * s, s, 4 * s, k);
+  Continuity(fa.intact(), fb.intact(), fb.intact_index.get(), b_from_a, 6 * s, &ab, k);
+  Continuity(fb.intact(), fa.intact(), fa.intact_index.get(), b_from_a.inverse(), 6 * s, &ba, k);
   Contact c;
-  const double cell_a = a.spacing_mm * a.spacing_mm, cell_b = b.spacing_mm * b.spacing_mm;
+  // Each point stands for stride cells of the sample.
+  const double cell_a = double(k) * a.spacing_mm * a.spacing_mm, cell_b = double(k) * b.spacing_mm * b.spacing_mm;
   // Both sides of the contact counted, halved: the area does not depend on which is A.
   c.contact_mm2 = 0.5 * (double(ab.contact) * cell_a + double(ba.contact) * cell_b);
   c.penetration_mm2 = double(ab.inside) * cell_a + double(ba.inside) * cell_b;
@@ -303,6 +306,8 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
     // points are the references, and a break one way misses is often found the other.
     for (const auto& v : fa.ppf->Match(Flipped(fb.keys))) best.push_back({long(v.votes), v.scene_from_model});
     for (const auto& v : fb.ppf->Match(Flipped(fa.keys))) best.push_back({long(v.votes), v.scene_from_model.inverse()});
+    std::sort(best.begin(), best.end(), [](const Hypothesis& x, const Hypothesis& y) { return x.inliers > y.inliers; });
+    if (best.size() > std::size_t(o.hypotheses) + 2) best.resize(std::size_t(o.hypotheses) + 2);
   } else {
     best = RansacHypotheses(fa, fb, o, s, unsigned(a.sample.size()) * 7919u + unsigned(b.sample.size()), &m.correspondences);
   }

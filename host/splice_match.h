@@ -75,7 +75,8 @@ struct FragmentFeatures {
 
 FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions& options);
 
-// How two fragments meet at a relative pose, both ways.
+// How two fragments meet at a relative pose, both ways; with stride k, every k-th point
+// (a quicker estimate, for the assembly's checks).
 struct Contact {
   double contact_mm2 = 0;      // A's fracture points touching B's surface, facing it
   double penetration_mm2 = 0;  // A's points inside B plus B's inside A
@@ -85,7 +86,7 @@ struct Contact {
   double continuous_mm2 = 0, reversed_mm2 = 0;
 };
 Contact MeasureContact(const AnalysedFragment& a, const FragmentFeatures& fa, const AnalysedFragment& b,
-                       const FragmentFeatures& fb, const Rigid3d& b_from_a, double contact_mm);
+                       const FragmentFeatures& fb, const Rigid3d& b_from_a, double contact_mm, int stride = 1);
 
 struct PairMatch {
   int a = 0, b = 0;

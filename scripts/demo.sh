@@ -2,8 +2,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # The main job on the virtual rig, from a fresh Debian 12 machine: install, build, capture
 # one view of the built-in amphora with its raw images and ground truth (demo/session), and
-# scan it all round in 24 views (demo/scan), and register and fuse the scan into one model
-# (demo/model/amphora.ply).
+# scan it all round in 24 views (demo/scan), register and fuse the scan into one model
+# (demo/model/amphora.ply), then break the amphora into seven pieces (demo/broken), splice
+# them back together (demo/spliced, with report.html) and score that against the truth.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -12,7 +13,7 @@ cmake --preset release -DSHERD_BUILD_TESTS=OFF -DSHERD_BUILD_BENCH=OFF >/dev/nul
 cmake --build --preset release --target sherd-scan sherd
 
 out=demo/session
-rm -rf "$out" demo/scan demo/model
+rm -rf "$out" demo/scan demo/model demo/broken demo/spliced
 mkdir -p demo
 ./build/release/device/sherd-scan capture --rig sim --object builtin:amphora --save-raw --out "$out"
 ./build/release/host/sherd info "$out/views/000.ply"
@@ -22,3 +23,8 @@ echo "truth/ (true point map and mesh), calibration.json"
 echo "24-view scan written to demo/scan: views/000.ply ... views/023.ply, journal.jsonl, session.json"
 ./build/release/host/sherd register demo/scan --out demo/model/amphora.ply --mesh demo/model/amphora_mesh.ply
 echo "model written to demo/model/amphora.ply (object frame, with normals) with a watertight mesh (amphora_mesh.ply); the registration's record in demo/model/amphora.json"
+./build/release/host/sherd fracture builtin:amphora --pieces 7 --seed 2 --out demo/broken
+./build/release/host/sherd splice demo/broken --out demo/spliced
+./build/release/host/sherd evaluate demo/spliced/assembly.json --truth demo/broken/truth.json
+echo "seven pieces under random poses in demo/broken (truth.json: where they belong), put back together in"
+echo "demo/spliced: assembly.json, assembled.ply (a colour per piece) and report.html (pictures, match graph)"
