@@ -223,24 +223,38 @@ json EvaluateAssembly(const fs::path& assembly_file, const fs::path& truth_file,
   }
   long hit = 0;
   for (const auto& k : used_pairs) hit += true_pairs.count(k);
-  // Retrieval: each true fragment ranks every other file by match score.
+  // Retrieval: each true fragment ranks every other file by a score; mean average precision
+  // against its true neighbours.
   std::vector<std::string> names;
   for (const auto& [name, p] : placed) names.push_back(name);
-  double ap_sum = 0;
-  int ap_n = 0;
-  for (const auto& t : frags) {
-    std::vector<std::pair<double, std::string>> ranked;
-    for (const auto& other : names)
-      if (other != t.name) ranked.emplace_back(score.count(key(t.name, other)) ? score[key(t.name, other)] : -1e300, other);
-    std::sort(ranked.begin(), ranked.end(), [](const auto& x, const auto& y) { return x.first > y.first; });
-    int relevant = 0, seen = 0;
-    double ap = 0;
-    for (const auto& [s, other] : ranked) {
-      ++seen;
-      if (true_pairs.count(key(t.name, other))) ap += double(++relevant) / seen;
+  auto mean_ap = [&](const std::map<std::string, double>& by_pair) {
+    double ap_sum = 0;
+    int ap_n = 0;
+    for (const auto& t : frags) {
+      std::vector<std::pair<double, std::string>> ranked;
+      for (const auto& other : names) {
+        if (other == t.name) continue;
+        const auto it = by_pair.find(key(t.name, other));
+        ranked.emplace_back(it == by_pair.end() ? -1e300 : it->second, other);
+      }
+      // Ties ranked pessimistically (true neighbours last), so that no score is no help.
+      std::sort(ranked.begin(), ranked.end(), [&](const auto& x, const auto& y) {
+        if (x.first != y.first) return x.first > y.first;
+        return true_pairs.count(key(t.name, x.second)) < true_pairs.count(key(t.name, y.second));
+      });
+      int relevant = 0, seen = 0;
+      double ap = 0;
+      for (const auto& [s, other] : ranked) {
+        ++seen;
+        if (true_pairs.count(key(t.name, other))) ap += double(++relevant) / seen;
+      }
+      if (relevant > 0) ap_sum += ap / relevant, ++ap_n;
     }
-    if (relevant > 0) ap_sum += ap / relevant, ++ap_n;
-  }
+    return ap_n ? ap_sum / ap_n : 0.0;
+  };
+  std::map<std::string, double> baseline;
+  for (const auto& m : as.value("retrieval_baseline", json::array()))
+    baseline[key(m.at("a").get<std::string>(), m.at("b").get<std::string>())] = m.at("score").get<double>();
   int intruders_excluded = 0, true_excluded = 0;
   for (const auto& [name, p] : placed) {
     if (intruders.count(name)) intruders_excluded += !p.placed;
@@ -257,7 +271,8 @@ json EvaluateAssembly(const fs::path& assembly_file, const fs::path& truth_file,
           {"splicing_error_mm", splice_n ? splice_sum / double(splice_n) : 0.0},
           {"adjacency_precision", used_pairs.empty() ? 0.0 : double(hit) / double(used_pairs.size())},
           {"adjacency_recall", true_pairs.empty() ? 1.0 : double(hit) / double(true_pairs.size())},
-          {"retrieval_map", ap_n ? ap_sum / ap_n : 0.0},
+          {"retrieval_map", mean_ap(score)},
+          {"retrieval_map_kmeans", baseline.empty() ? 0.0 : mean_ap(baseline)},
           {"intruders", intruders.size()},
           {"intruders_excluded", intruders_excluded},
           {"true_fragments_excluded", true_excluded},

@@ -236,9 +236,10 @@ int Run(int argc, char** argv) {
                   e["part_threshold_mm"].get<double>());
       std::printf("shape chamfer      %.4f mm\nsplicing error     %.4f mm (mean, points on the breaks)\n",
                   e["shape_chamfer_mm"].get<double>(), e["splicing_error_mm"].get<double>());
-      std::printf("adjacency          precision %.3f, recall %.3f; retrieval mAP %.3f\n",
-                  e["adjacency_precision"].get<double>(), e["adjacency_recall"].get<double>(),
-                  e["retrieval_map"].get<double>());
+      std::printf("adjacency          precision %.3f, recall %.3f\n", e["adjacency_precision"].get<double>(),
+                  e["adjacency_recall"].get<double>());
+      std::printf("retrieval mAP      %.3f (k-means curvature words: %.3f)\n", e["retrieval_map"].get<double>(),
+                  e["retrieval_map_kmeans"].get<double>());
       std::printf("intruders          %d of %d excluded; true fragments excluded: %d\n",
                   e["intruders_excluded"].get<int>(), e["intruders"].get<int>(), e["true_fragments_excluded"].get<int>());
     }

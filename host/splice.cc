@@ -84,6 +84,7 @@ SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) 
     m.a = a, m.b = b;
     r.matches[k] = m;
   });
+  r.baseline = KMeansRetrievalScores(r.fragments);
   r.seconds_matching = seconds(t0);
 
   t0 = Clock::now();
@@ -114,6 +115,11 @@ json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions
                          {"segmented", f.segmented}});
     if (!placed) excluded.push_back(f.name);
   }
+  json baseline = json::array();
+  const std::size_t n = r.fragments.size();
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = a + 1; b < n && r.baseline.size() == n * n; ++b)
+      baseline.push_back({{"a", r.fragments[a].name}, {"b", r.fragments[b].name}, {"score", r.baseline[a * n + b]}});
   for (std::size_t e = 0; e < r.matches.size(); ++e) {
     const PairMatch& m = r.matches[e];
     matches.push_back({{"a", r.fragments[std::size_t(m.a)].name},
@@ -137,7 +143,8 @@ json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions
                     {"seconds", {{"analysis", r.seconds_analysis}, {"matching", r.seconds_matching}, {"assembly", r.seconds_assembly}}},
                     {"fragments", fragments},
                     {"matches", matches},
-                    {"excluded", excluded}};
+                    {"excluded", excluded},
+                    {"retrieval_baseline", baseline}};
   WriteFileAtomically(out / "assembly.json", doc.dump(2) + "\n");
 
   // assembled.ply: a mesh when every placed fragment is one, points otherwise.

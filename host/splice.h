@@ -32,6 +32,7 @@ struct SpliceResult {
   std::vector<AnalysedFragment> fragments;
   std::vector<FragmentFeatures> features;
   std::vector<PairMatch> matches;  // every pair, a < b
+  std::vector<double> baseline;    // KMeansRetrievalScores, n x n
   Assembly assembly;
   double seconds_analysis = 0, seconds_matching = 0, seconds_assembly = 0;
 };

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
 #include <random>
 
@@ -229,6 +230,50 @@ std::vector<Hypothesis> RansacHypotheses(const FragmentFeatures& fa, const Fragm
 }
 
 }  // namespace
+
+std::vector<double> KMeansRetrievalScores(const std::vector<AnalysedFragment>& fragments, int words) {
+  const std::size_t n = fragments.size();
+  std::vector<double> scores(n * n, 0);
+  std::vector<cv::Vec2f> all;
+  for (const auto& f : fragments)
+    for (std::size_t i = 0; i < f.sample.size(); i += 4)
+      if (f.fracture[i]) all.emplace_back(f.k1[i] * float(f.spacing_mm), f.k2[i] * float(f.spacing_mm));
+  if (int(all.size()) < 4 * words) return scores;
+  cv::Mat data(int(all.size()), 2, CV_32F, all.data()), labels, centres;
+  cv::setRNGSeed(1);
+  cv::kmeans(data, words, labels, cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4), 2,
+             cv::KMEANS_PP_CENTERS, centres);
+  auto word = [&](float a, float b) {
+    int best = 0;
+    float bd = 1e30f;
+    for (int w = 0; w < words; ++w) {
+      const float d = (centres.at<float>(w, 0) - a) * (centres.at<float>(w, 0) - a) + (centres.at<float>(w, 1) - b) * (centres.at<float>(w, 1) - b);
+      if (d < bd) bd = d, best = w;
+    }
+    return best;
+  };
+  std::vector<std::vector<double>> hist(n, std::vector<double>(std::size_t(words), 0)), flipped = hist;
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto& f = fragments[k];
+    double total = 0;
+    for (std::size_t i = 0; i < f.sample.size(); ++i) {
+      if (!f.fracture[i]) continue;
+      const float a = f.k1[i] * float(f.spacing_mm), b = f.k2[i] * float(f.spacing_mm);
+      hist[k][std::size_t(word(a, b))] += 1, flipped[k][std::size_t(word(-b, -a))] += 1, total += 1;
+    }
+    for (int w = 0; w < words && total > 0; ++w) hist[k][std::size_t(w)] /= total, flipped[k][std::size_t(w)] /= total;
+  }
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = 0; b < n; ++b) {
+      if (a == b) continue;
+      double s = 0;
+      for (int w = 0; w < words; ++w) s += std::min(hist[a][std::size_t(w)], flipped[b][std::size_t(w)]);
+      scores[a * n + b] = s;
+    }
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = a + 1; b < n; ++b) scores[a * n + b] = scores[b * n + a] = 0.5 * (scores[a * n + b] + scores[b * n + a]);
+  return scores;
+}
 
 FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions& o) {
   o.Check();

@@ -98,6 +98,13 @@ struct PairMatch {
   MatchKind kind = MatchKind::kPpf;
 };
 
+// A k-means baseline for candidate retrieval (as paper 000 compares against): the fracture
+// points' principal curvatures (k1, k2), in units of the spacing, quantised into `words`
+// clusters by k-means over all fragments; each fragment a histogram of its words, the
+// other's taken with normals turned over ((k1, k2) -> (-k2, -k1)); the score of a pair the
+// histograms' intersection. Row-major n x n, symmetric.
+std::vector<double> KMeansRetrievalScores(const std::vector<AnalysedFragment>& fragments, int words = 16);
+
 // Never throws for want of a match: a pair with nothing in common comes back with
 // score 0 and credible false.
 PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const AnalysedFragment& b,
