@@ -206,11 +206,9 @@ double RoughnessCut(const std::vector<float>& values) {
 // roughness is under the cut: a median over hundreds of points separates the two kinds
 // far better than any single point. Small faces are what a rough break crumbles into.
 // Returns 1 for fracture.
-std::vector<std::uint8_t> LabelFaces(const AnalysedFragment& f, const KnnIndex& index,
+std::vector<std::uint8_t> LabelFaces(const AnalysedFragment& f,
                                      const std::vector<std::vector<std::uint32_t>>& nbs, const AnalysisOptions& o) {
   const std::size_t n = f.sample.size();
-  const PointCloud& smooth = f.sample;
-  (void)index;
   const float min_cos = float(std::cos(o.max_turn_deg * M_PI / 180));
   std::vector<std::uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0u);
@@ -221,11 +219,11 @@ std::vector<std::uint8_t> LabelFaces(const AnalysedFragment& f, const KnnIndex& 
   std::vector<float> variation(n);
   tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (auto j : nbs[i]) mean += smooth.positions[j].cast<double>();
+    for (auto j : nbs[i]) mean += f.sample.positions[j].cast<double>();
     mean /= double(nbs[i].size());
     Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
     for (auto j : nbs[i]) {
-      const Eigen::Vector3d d = smooth.positions[j].cast<double>() - mean;
+      const Eigen::Vector3d d = f.sample.positions[j].cast<double>() - mean;
       cov += d * d.transpose();
     }
     const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov, Eigen::EigenvaluesOnly).eigenvalues();
@@ -242,7 +240,7 @@ std::vector<std::uint8_t> LabelFaces(const AnalysedFragment& f, const KnnIndex& 
       const std::uint32_t i = face[q];
       if (q > 0 && variation[i] > o.crease_variation) continue;
       for (auto j : nbs[i])
-        if (region[j] < 0 && std::abs(smooth.normals[i].dot(smooth.normals[j])) >= min_cos)
+        if (region[j] < 0 && std::abs(f.sample.normals[i].dot(f.sample.normals[j])) >= min_cos)
           region[j] = id, face.push_back(j);
     }
     faces.push_back(std::move(face));
@@ -331,7 +329,7 @@ void AnalyseFragment(AnalysedFragment* f, const AnalysisOptions& o) {
     std::vector<float> d2;
     index.Knn(f->sample.positions[i], 12, &nbs[i], &d2);
   });
-  std::vector<std::uint8_t> label = LabelFaces(*f, index, nbs, o);
+  std::vector<std::uint8_t> label = LabelFaces(*f, nbs, o);
   for (int pass = 0; pass < o.smoothing_passes; ++pass) {
     std::vector<std::uint8_t> next(n);
     for (std::size_t i = 0; i < n; ++i) {

@@ -5,13 +5,13 @@
 // several scales (paper 000's multi-scale "visual curvature"), and a segmentation into
 // intact surface and fracture faces, with the feature lines where they meet.
 //
-// Why roughness separates them: an intact surface (glazed, wheel-thrown, weathered smooth)
-// is nearly a plane at a few millimetres, a fresh break is not. The surface variation
-// lambda_min / (lambda_0 + lambda_1 + lambda_2) of the neighbourhood's covariance (Pauly et
-// al. 2002) measures exactly that and, averaged over scales, is robust to scanner noise;
-// Otsu's threshold (paper 000's own tool, eqs. 17-19) splits its histogram in two, and a
-// majority vote over neighbours cleans the labels up (region growing's effect, without
-// its seeds).
+// How (docs/splicing.md): at each point a quadric is fitted over neighbours that face the
+// same way, at each scale; its second fundamental form gives k1, k2, its residual over the
+// radius the roughness. Faces grow over the neighbour graph where normals turn little and
+// stop at creases (high surface variation); a face large or wide enough and smooth enough
+// (median roughness under a cut) is intact, every other point fracture (after Huang et
+// al., SIGGRAPH 2006: a break's faces are bounded by sharp creases). A majority vote over
+// neighbours then cleans the labels up.
 
 #include <cstdint>
 #include <filesystem>

@@ -211,7 +211,6 @@ int Run(int argc, char** argv) {
   }
   if (*splice) {
     sp.match.kind = sherd::ParseMatchKind(sp_kind);
-    sp.quiet = quiet;
     const auto r = sherd::Splice(sherd::ExpandFragmentPaths(sp_in), sp);
     const auto doc = sherd::WriteSplice(r, sp_out, sp);
     if (!quiet) {

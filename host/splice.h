@@ -24,7 +24,6 @@ struct SpliceOptions {
   MatchOptions match;
   AssemblyOptions assembly;
   bool report = true;            // write report.html (with its pictures)
-  bool quiet = true;
   void Check() const;
 };
 

@@ -279,12 +279,13 @@ FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions&
   o.Check();
   FragmentFeatures out;
   const double s = f.spacing_mm;
-  for (std::size_t i = 0; i < f.sample.size(); ++i)
-    if (f.fracture[i]) out.fracture_points->positions.push_back(f.sample.positions[i]), out.fracture_points->normals.push_back(f.sample.normals[i]);
+  for (std::size_t i = 0; i < f.sample.size(); ++i) {
+    PointCloud& part = f.fracture[i] ? *out.fracture_points : *out.intact_points;
+    part.positions.push_back(f.sample.positions[i]);
+    part.normals.push_back(f.sample.normals[i]);
+  }
   out.sample_index = std::make_unique<KnnIndex>(f.sample.positions);
   if (!out.fracture().empty()) out.fracture_index = std::make_unique<KnnIndex>(out.fracture_points->positions);
-  for (std::size_t i = 0; i < f.sample.size(); ++i)
-    if (!f.fracture[i]) out.intact_points->positions.push_back(f.sample.positions[i]), out.intact_points->normals.push_back(f.sample.normals[i]);
   if (!out.intact().empty()) out.intact_index = std::make_unique<KnnIndex>(out.intact_points->positions);
   {
     // Dense fracture points: each input point takes the label of its nearest sample point,
@@ -303,13 +304,14 @@ FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions&
     if (!out.dense().empty()) out.dense_index = std::make_unique<KnnIndex>(out.dense_points->positions);
   }
   out.keys = SampleOnePerCell(out.fracture(), o.key_spacing * s);
+  out.flipped_keys = Flipped(out.keys);
   if (out.keys.size() < 10) return out;  // nothing to match with
   if (o.kind == MatchKind::kPpf) {
     out.ppf = std::make_unique<PpfModel>(out.keys, PpfFor(o, s));
   } else if (o.kind == MatchKind::kFpfh) {
     const KnnIndex ki(out.keys.positions);
     out.descriptor = FpfhRows(out.keys, ki, o.feature_radius * s);
-    out.flipped = FpfhRows(Flipped(out.keys), ki, o.feature_radius * s);
+    out.flipped = FpfhRows(out.flipped_keys, ki, o.feature_radius * s);
   } else {
     out.descriptor = CurvatureRows(f, out.keys, *out.sample_index, o.feature_radius * s, false);
     out.flipped = CurvatureRows(f, out.keys, *out.sample_index, o.feature_radius * s, true);
@@ -349,8 +351,8 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
   if (o.kind == MatchKind::kPpf) {
     // Both ways round (A as the model in B, and B in A): the votes depend on which side's
     // points are the references, and a break one way misses is often found the other.
-    for (const auto& v : fa.ppf->Match(Flipped(fb.keys))) best.push_back({long(v.votes), v.scene_from_model});
-    for (const auto& v : fb.ppf->Match(Flipped(fa.keys))) best.push_back({long(v.votes), v.scene_from_model.inverse()});
+    for (const auto& v : fa.ppf->Match(fb.flipped_keys)) best.push_back({long(v.votes), v.scene_from_model});
+    for (const auto& v : fb.ppf->Match(fa.flipped_keys)) best.push_back({long(v.votes), v.scene_from_model.inverse()});
     std::sort(best.begin(), best.end(), [](const Hypothesis& x, const Hypothesis& y) { return x.inliers > y.inliers; });
     if (best.size() > std::size_t(o.hypotheses) + 2) best.resize(std::size_t(o.hypotheses) + 2);
   } else {

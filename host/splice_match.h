@@ -55,6 +55,7 @@ struct MatchOptions {
 // What matching needs of one analysed fragment, computed once.
 struct FragmentFeatures {
   PointCloud keys;                                   // fracture points, one per key cell
+  PointCloud flipped_keys;                           // the same with normals turned over
   std::vector<std::vector<float>> descriptor, flipped;  // per key
   // Every fracture sample point. Held by pointer, as the indices are: an index refers to
   // its points, which must not move when the features do.
