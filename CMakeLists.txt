@@ -28,6 +28,7 @@ if(SHERD_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+find_package(PkgConfig REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d)
 find_package(embree 3 REQUIRED)

@@ -31,7 +31,7 @@ int Run(int argc, char** argv) {
 
   auto* devices = app.add_subcommand("devices", "list the backends and the devices they find");
   std::string devices_rig = "sim";
-  devices->add_option("--rig", devices_rig, "backend to probe (sim)");
+  devices->add_option("--rig", devices_rig, "sim also lists the virtual rig's devices; real hardware is always listed");
 
   auto* config = app.add_subcommand("config", "print the default rig configuration (the virtual rig), to edit");
 
@@ -97,9 +97,8 @@ int Run(int argc, char** argv) {
       std::cout << "projector " << proj->Id() << ": " << pi.width << "x" << pi.height << ", up to " << pi.max_rate_hz
                 << " patterns/s, " << (pi.hardware_trigger ? "hardware trigger" : "no trigger") << '\n';
       std::cout << "turntable sim0: stepper, simulated\n";
-    } else {
-      throw sherd::InputError(sherd::Cat("--rig ", devices_rig, ": no such backend is built yet"));
     }
+    std::cout << sherd::DescribeHardware();
     return 0;
   }
   if (*capture) {

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "device/rig_config.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <set>
@@ -23,7 +24,9 @@ name = "virtual rig"
 # calibration = "calibration.json"   # relative to this file; the virtual rig knows its own
 
 [camera]
-backend = "sim"        # sim
+backend = "sim"        # sim | v4l2
+# device = "/dev/video0"   # v4l2: the capture node (`sherd-scan devices` lists them)
+# pixel_format = "GREY"    # v4l2: empty picks the best of Y16 GREY YUYV UYVY RGB3 BGR3 MJPG
 fps = 60
 exposure_us = 16000    # per pattern; at most 1e6 / fps
 gain = 1.0
@@ -32,12 +35,13 @@ gain = 1.0
 backend = "sim"        # sim
 
 [turntable]
-backend = "sim"        # sim
+backend = "sim"        # sim | gpio
 gpio_chip = "gpiochip0"
 step_line = -1         # GPIO lines of the stepper driver and the home switch (-1: not wired)
 dir_line = -1
 enable_line = -1
 home_line = -1
+# microstep_lines = [5, 6, 7]   # MS1..MS3, set for `microstepping` on `driver` (a4988 | drv8825 | tmc2208)
 steps_per_rev = 200    # full steps per motor turn
 microstepping = 16
 gear_ratio = 9.0       # motor turns per platter turn
@@ -128,6 +132,8 @@ class Section {
       ok = v.is_number_integer();
     else if constexpr (std::is_floating_point_v<T>)
       ok = v.is_number();
+    else if constexpr (std::is_same_v<T, std::vector<int>>)
+      ok = v.is_array() && std::all_of(v.begin(), v.end(), [](const json& e) { return e.is_number_integer(); });
     else
       ok = v.is_string();
     if (!ok) throw ConfigKeyError(Key(key), Cat(Key(key), ": expected ", Expected<T>(), ", got ", v.dump()));
@@ -162,6 +168,7 @@ class Section {
     if constexpr (std::is_same_v<T, bool>) return "true or false";
     if constexpr (std::is_integral_v<T>) return "an integer";
     if constexpr (std::is_floating_point_v<T>) return "a number";
+    if constexpr (std::is_same_v<T, std::vector<int>>) return "a list of integers";
     return "a string";
   }
   static inline const json empty_ = json::object();
@@ -186,14 +193,42 @@ void TurntableSettings::Check() const {
   SHERD_CHECK_INPUT(speed_deg_s > 0 && accel_deg_s2 > 0, "speed and acceleration must be positive");
   SHERD_CHECK_INPUT(settle_ms >= 0 && home_timeout_s > 0, "settle time must be >= 0 and the home timeout positive");
   std::set<int> used;
-  for (int l : {step_line, dir_line, enable_line, home_line}) {
+  SHERD_CHECK_INPUT(microstep_lines.size() <= 3, "at most 3 microstep lines (MS1..MS3)");
+  SHERD_CHECK_INPUT(home_speed_deg_s > 0, "home_speed_deg_s must be positive");
+  std::vector<int> lines = {step_line, dir_line, enable_line, home_line};
+  lines.insert(lines.end(), microstep_lines.begin(), microstep_lines.end());
+  for (int l : lines) {
     SHERD_CHECK_INPUT(l >= -1, "GPIO line ", l, " is not a line number (-1: not wired)");
     if (l >= 0) SHERD_CHECK_INPUT(used.insert(l).second, "GPIO line ", l, " is wired twice");
   }
 }
 
 json RigConfig::BackendParams() const {
-  if (!IsVirtual()) return json::object();
+  if (!IsVirtual()) {
+    const auto& t = turntable;
+    return {{"camera",
+             {{"device", camera_device.device},
+              {"pixel_format", camera_device.pixel_format},
+              {"buffers", camera_device.buffers},
+              {"strict_controls", camera_device.strict_controls}}},
+            {"turntable",
+             {{"gpio_chip", t.gpio_chip},
+              {"step_line", t.step_line},
+              {"dir_line", t.dir_line},
+              {"enable_line", t.enable_line},
+              {"home_line", t.home_line},
+              {"microstep_lines", t.microstep_lines},
+              {"driver", t.driver},
+              {"microstepping", t.microstepping},
+              {"steps_per_turn", t.StepsPerTurn()},
+              {"speed_deg_s", t.speed_deg_s},
+              {"accel_deg_s2", t.accel_deg_s2},
+              {"home_speed_deg_s", t.home_speed_deg_s},
+              {"settle_ms", t.settle_ms},
+              {"enable_active_low", t.enable_active_low},
+              {"home_active_low", t.home_active_low},
+              {"dir_invert", t.dir_invert}}}};
+  }
   json p = sim;
   json& t = p["turntable"];
   if (!t.is_object()) t = json::object();
@@ -237,6 +272,10 @@ RigConfig RigConfigFromJson(const json& j) {
   cam.Get("gain", &c.camera.gain);
   cam.Get("width", &c.camera.width);
   cam.Get("height", &c.camera.height);
+  cam.Get("device", &c.camera_device.device);
+  cam.Get("pixel_format", &c.camera_device.pixel_format);
+  cam.Get("buffers", &c.camera_device.buffers);
+  cam.Get("strict_controls", &c.camera_device.strict_controls);
   cam.Done();
   cam.Check("", [&] {
     c.camera.Check();
@@ -259,6 +298,12 @@ RigConfig RigConfigFromJson(const json& j) {
   tt.Get("dir_line", &t.dir_line);
   tt.Get("enable_line", &t.enable_line);
   tt.Get("home_line", &t.home_line);
+  tt.Get("microstep_lines", &t.microstep_lines);
+  tt.Get("driver", &t.driver);
+  tt.Get("enable_active_low", &t.enable_active_low);
+  tt.Get("home_active_low", &t.home_active_low);
+  tt.Get("dir_invert", &t.dir_invert);
+  tt.Get("home_speed_deg_s", &t.home_speed_deg_s);
   tt.Get("steps_per_rev", &t.steps_per_rev);
   tt.Get("microstepping", &t.microstepping);
   tt.Get("gear_ratio", &t.gear_ratio);

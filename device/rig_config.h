@@ -23,6 +23,10 @@ struct TurntableSettings {
   // GPIO wiring of the stepper driver (STEP/DIR/ENABLE) and the home switch; -1: not wired.
   std::string gpio_chip = "gpiochip0";
   int step_line = -1, dir_line = -1, enable_line = -1, home_line = -1;
+  std::vector<int> microstep_lines;  // MS1..MS3 when the board does not set them by switches
+  std::string driver = "a4988";      // stepper driver chip: a4988 | drv8825 | tmc2208
+  bool enable_active_low = true, home_active_low = true, dir_invert = false;
+  double home_speed_deg_s = 15;
   int steps_per_rev = 200;  // a 1.8 degree motor
   int microstepping = 16;
   double gear_ratio = 9;    // motor turns per platter turn
@@ -36,11 +40,20 @@ struct TurntableSettings {
   void Check() const;
 };
 
+// A real camera's node and how to stream from it (the v4l2 backend).
+struct CameraDevice {
+  std::string device = "/dev/video0";
+  std::string pixel_format;  // empty: the best grey-convertible format offered
+  int buffers = 4;
+  bool strict_controls = false;  // a missing exposure/gain control fails instead of warning
+};
+
 struct RigConfig {
   std::string name = "virtual rig";
   std::filesystem::path file;  // where it was read from; empty for the embedded default
   std::string camera_backend = "sim", projector_backend = "sim", turntable_backend = "sim";
   CameraConfig camera;
+  CameraDevice camera_device;
   TurntableSettings turntable;
   std::filesystem::path calibration;  // empty: the virtual rig's own (real backends need one)
   PatternOptions patterns;
@@ -56,7 +69,7 @@ struct RigConfig {
   // The projector's pattern timing: one camera frame per pattern, exposed for exposure_us.
   SequenceTiming Timing() const { return {camera.exposure_us, 1e6 / camera.fps, true}; }
   // What the driver factories get: for the virtual rig the world's config, its
-  // turntable filled from `turntable`.
+  // turntable filled from `turntable`; for real ones {"camera": ..., "turntable": ...}.
   nlohmann::json BackendParams() const;
   void Check() const;
 };

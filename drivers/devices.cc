@@ -3,8 +3,11 @@
 
 #include <cmath>
 #include <mutex>
+#include <sstream>
 
+#include "drivers/gpio/gpio_turntable.h"
 #include "drivers/sim/sim_rig.h"
+#include "drivers/v4l2/v4l2_camera.h"
 
 namespace sherd {
 
@@ -47,7 +50,11 @@ Registry<Device>& Get() {
 // objects in a static library are dropped by the linker when nothing refers to them.
 void RegisterBuiltins() {
   static std::once_flag once;
-  std::call_once(once, [] { sim::RegisterBackends(); });
+  std::call_once(once, [] {
+    sim::RegisterBackends();
+    v4l2::RegisterBackend();
+    gpio::RegisterBackend();
+  });
 }
 
 template <typename Device>
@@ -99,6 +106,35 @@ std::unique_ptr<Projector> MakeProjector(const std::string& b, const nlohmann::j
 std::unique_ptr<Turntable> MakeTurntable(const std::string& b, const nlohmann::json& p, BackendContext& c) {
   return Make<Turntable>("turntable", b, p, c);
 }
+std::string DescribeHardware() {
+  std::ostringstream out;
+  const auto cams = v4l2::ListDevices();
+  out << "V4L2 cameras:" << (cams.empty() ? " none under /dev" : "") << '\n';
+  for (const auto& d : cams) {
+    out << "  " << d.path << ": " << d.card;
+    if (!d.driver.empty()) out << " (" << d.driver << ", " << d.bus << ")";
+    if (!d.capture) {
+      out << ", not a streaming capture node\n";
+      continue;
+    }
+    out << '\n';
+    for (const auto& m : d.modes)
+      out << "    " << m.pixel_format << ' ' << m.width << 'x' << m.height << " up to " << m.max_fps << " fps\n";
+    out << "    controls:";
+    for (const auto& c : d.controls) out << " [" << c << ']';
+    out << '\n';
+  }
+  const auto chips = gpio::ListChips();
+  out << "GPIO chips:" << (chips.empty() ? " none" : "") << '\n';
+  for (const auto& c : chips) {
+    out << "  " << c.name << " (" << c.label << "), " << c.line_names.size() << " lines:";
+    for (std::size_t i = 0; i < c.line_names.size(); ++i)
+      if (!c.line_names[i].empty()) out << ' ' << i << '=' << c.line_names[i];
+    out << '\n';
+  }
+  return out.str();
+}
+
 std::vector<std::string> CameraBackends() { return Names<Camera>(); }
 std::vector<std::string> ProjectorBackends() { return Names<Projector>(); }
 std::vector<std::string> TurntableBackends() { return Names<Turntable>(); }

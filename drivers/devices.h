@@ -75,6 +75,9 @@ class Camera {
   virtual void Stop() = 0;
   // The next frame. Throws DeviceFault (kTimeout, kDisconnected, kCorruptFrame, ...).
   virtual CameraFrame Capture(std::chrono::milliseconds timeout) = 0;
+  // What Configure could not do as asked (a control the camera lacks, a rate it rounded),
+  // and frames lost while streaming, for the session record; empty when all went as asked.
+  virtual std::vector<std::string> Warnings() const { return {}; }
 };
 
 // ---- projectors -----------------------------------------------------------------------
@@ -155,6 +158,10 @@ void RegisterTurntableBackend(const std::string& name, BackendFactory<Turntable>
 std::unique_ptr<Camera> MakeCamera(const std::string& backend, const nlohmann::json& params, BackendContext& ctx);
 std::unique_ptr<Projector> MakeProjector(const std::string& backend, const nlohmann::json& params, BackendContext& ctx);
 std::unique_ptr<Turntable> MakeTurntable(const std::string& backend, const nlohmann::json& params, BackendContext& ctx);
+// What real hardware this machine has, for `sherd-scan devices`: V4L2 capture nodes with
+// their formats and controls, GPIO chips with their line names.
+std::string DescribeHardware();
+
 std::vector<std::string> CameraBackends();
 std::vector<std::string> ProjectorBackends();
 std::vector<std::string> TurntableBackends();

@@ -12,6 +12,8 @@ PACKAGES=(
   nlohmann-json3-dev libcli11-dev libtoml11-dev
   libcgal-dev                                  # the host's Poisson surface reconstruction (header-only, GPL-3+)
   libgtest-dev libgmock-dev libbenchmark-dev
+  libgpiod-dev                                 # the GPIO turntable (libgpiod 1.6)
+  qemu-system-x86 busybox-static cpio kmod     # the hardware backends' tests in a real kernel (tests/kernel)
 )
 
 SUDO=""

@@ -33,6 +33,26 @@ sherd_test(scene_test common/scene_test.cc LIBS sherd_common LABELS unit)
 sherd_test(render_test common/render_test.cc LIBS sherd_common LABELS unit)
 sherd_test(builtin_objects_test common/builtin_objects_test.cc LIBS sherd_common LABELS unit)
 sherd_test(sim_rig_test drivers/sim_rig_test.cc LIBS sherd_drivers LABELS "unit;virtual-rig")
+sherd_test(pixel_format_test drivers/pixel_format_test.cc LIBS sherd_drivers LABELS unit)
+sherd_test(stepper_profile_test drivers/stepper_profile_test.cc LIBS sherd_drivers LABELS unit)
+# Tests against real kernel subsystems: built here, run inside the test kernel by the
+# `kernel_subsystems` test below (tests/kernel/run.sh), not on the host directly.
+function(sherd_guest_test name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE sherd_drivers GTest::gtest GTest::gtest_main sherd_warnings ${ARGN})
+  list(APPEND SHERD_GUEST_TESTS $<TARGET_FILE:${name}>)
+  set(SHERD_GUEST_TESTS "${SHERD_GUEST_TESTS}" PARENT_SCOPE)
+endfunction()
+set(SHERD_GUEST_TESTS "")
+sherd_guest_test(v4l2_camera_test drivers/v4l2_camera_test.cc)
+sherd_guest_test(gpio_turntable_test drivers/gpio_turntable_test.cc PkgConfig::GPIOD)
+set(SHERD_TEST_KERNEL "${PROJECT_SOURCE_DIR}/build/test-kernel" CACHE PATH
+    "Where scripts/test-kernel.sh put the kernel the hardware backends are tested in")
+add_test(NAME kernel_subsystems
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernel/run.sh --kernel ${SHERD_TEST_KERNEL}
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/kernel-guest ${SHERD_GUEST_TESTS})
+# 77: the kernel or qemu is missing (outside CI only; run.sh fails instead under CI=true).
+set_tests_properties(kernel_subsystems PROPERTIES LABELS "kernel;integration" SKIP_RETURN_CODE 77 TIMEOUT 900)
 sherd_test(capture_test device/capture_test.cc LIBS sherd_device LABELS "integration;virtual-rig")
 sherd_test(info_test host/info_test.cc LIBS sherd_host LABELS "integration;cli")
 add_dependencies(info_test sherd)

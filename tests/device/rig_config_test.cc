@@ -110,9 +110,16 @@ TEST(RigConfig, ErrorsNameTheLineAndTheKey) {
             std::string::npos);
   EXPECT_NE(ErrorOf("[scan]\nstep_deg = 7.0\n").find("does not divide the turn"), std::string::npos);
   EXPECT_NE(ErrorOf("[scan]\nviews = 0\n").find("rig.toml:2: scan.views: must be 1..3600"), std::string::npos);
-  EXPECT_NE(ErrorOf("[camera]\nbackend = \"v4l2\"\n").find("rig.toml:2: camera.backend: 'v4l2' is not built"),
+  EXPECT_NE(ErrorOf("[camera]\nbackend = \"firewire\"\n").find("rig.toml:2: camera.backend: 'firewire' is not built"),
             std::string::npos)
-      << ErrorOf("[camera]\nbackend = \"v4l2\"\n");
+      << ErrorOf("[camera]\nbackend = \"firewire\"\n");
+  EXPECT_NE(ErrorOf("[camera]\nbackend = \"v4l2\"\n").find("cannot be mixed with real ones"), std::string::npos);
+  EXPECT_NE(ErrorOf("[turntable]\nmicrostep_lines = [1, \"two\"]\n")
+                .find("rig.toml:2: turntable.microstep_lines: expected a list of integers"),
+            std::string::npos)
+      << ErrorOf("[turntable]\nmicrostep_lines = [1, \"two\"]\n");
+  EXPECT_NE(ErrorOf("[turntable]\nstep_line = 4\nmicrostep_lines = [5, 4]\n").find("GPIO line 4 is wired twice"),
+            std::string::npos);
   EXPECT_NE(ErrorOf("[camera]\nfps = 100\nexposure_us = 20000\n").find("does not fit in a frame"), std::string::npos);
   EXPECT_NE(ErrorOf("[[denoise]]\nmethod = \"median\"\n").find("rig.toml:2: denoise[0].method: unknown denoising method"),
             std::string::npos)
@@ -152,3 +159,22 @@ TEST(RigConfig, LoadsAFileAndItsCalibrationBesideIt) {
 
 }  // namespace
 }  // namespace sherd
+
+TEST(RigConfig, RealBackendsGetTheirDeviceAndWiring) {
+  sherd::RigConfig c;
+  c.camera_backend = "v4l2";
+  c.turntable_backend = "gpio";
+  c.camera_device.device = "/dev/video3";
+  c.camera_device.pixel_format = "YUYV";
+  c.turntable.gpio_chip = "gpiochip2";
+  c.turntable.step_line = 1;
+  c.turntable.microstep_lines = {4, 5, 6};
+  const auto p = c.BackendParams();
+  EXPECT_EQ(p["camera"]["device"], "/dev/video3");
+  EXPECT_EQ(p["camera"]["pixel_format"], "YUYV");
+  EXPECT_EQ(p["turntable"]["gpio_chip"], "gpiochip2");
+  EXPECT_EQ(p["turntable"]["step_line"], 1);
+  EXPECT_EQ(p["turntable"]["microstep_lines"], nlohmann::json::array({4, 5, 6}));
+  EXPECT_EQ(p["turntable"]["steps_per_turn"], 200 * 16 * 9);
+  EXPECT_FALSE(p.contains("object"));
+}
