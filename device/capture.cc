@@ -10,6 +10,7 @@
 #include "common/file_util.h"
 #include "common/image_io.h"
 #include "common/ply.h"
+#include "device/pattern_capture.h"
 #include "device/rig.h"
 
 namespace sherd {
@@ -116,21 +117,20 @@ json CaptureView(const CaptureOptions& o) {
   projector->Upload(patterns);
   camera->Configure(o.rig.camera);
   camera->Start();
-  projector->StartSequence(o.rig.Timing());
+  PatternCaptureOptions pc;
+  pc.timing = o.rig.Timing();
+  pc.progress = o.progress;
+  std::vector<CameraFrame> captured = CapturePatterns(*camera, *projector, int(patterns.size()), pc);
   std::vector<cv::Mat> frames;
   std::vector<std::string> files;
   json frame_log = json::array();
-  for (std::size_t k = 0; k < patterns.size(); ++k) {
-    CameraFrame f = camera->Capture(std::chrono::milliseconds(1000));
-    if (f.pattern_index != static_cast<int>(k))
-      throw DeviceFault("camera " + camera->Id(), FaultKind::kDroppedFrame,
-                        Cat("view 0: frame ", f.sequence, " shows pattern ", f.pattern_index, ", expected ", k));
+  for (std::size_t k = 0; k < captured.size(); ++k) {
+    CameraFrame& f = captured[k];
     const std::string file = Cat(k < 10 ? "0" : "", k, ".png");
     if (save_raw) WriteImage(o.out / "raw" / "000" / file, f.image);
     files.push_back(file);
     frame_log.push_back({{"file", file}, {"pattern", k}, {"timestamp_ns", f.timestamp_ns}, {"sequence", f.sequence}});
     frames.push_back(std::move(f.image));
-    if (o.progress) o.progress(static_cast<int>(k + 1), static_cast<int>(patterns.size()));
   }
   camera->Stop();
   projector->Stop();

@@ -32,7 +32,8 @@ exposure_us = 16000    # per pattern; at most 1e6 / fps
 gain = 1.0
 
 [projector]
-backend = "sim"        # sim
+backend = "sim"        # sim | kms (an HDMI projector on the board's display output)
+# connector = "HDMI-A-1"   # kms: the output (`sherd-scan devices` lists them); card, width, height too
 
 [turntable]
 backend = "sim"        # sim | gpio
@@ -211,6 +212,11 @@ json RigConfig::BackendParams() const {
               {"pixel_format", camera_device.pixel_format},
               {"buffers", camera_device.buffers},
               {"strict_controls", camera_device.strict_controls}}},
+            {"projector",
+             {{"card", projector_device.card},
+              {"connector", projector_device.connector},
+              {"width", projector_device.width},
+              {"height", projector_device.height}}},
             {"turntable",
              {{"gpio_chip", t.gpio_chip},
               {"step_line", t.step_line},
@@ -288,7 +294,16 @@ RigConfig RigConfigFromJson(const json& j) {
 
   Section proj(j, "projector");
   proj.Get("backend", &c.projector_backend);
+  proj.Get("card", &c.projector_device.card);
+  proj.Get("connector", &c.projector_device.connector);
+  proj.Get("width", &c.projector_device.width);
+  proj.Get("height", &c.projector_device.height);
   proj.Done();
+  proj.Check("", [&] {
+    const auto& d = c.projector_device;
+    SHERD_CHECK_INPUT(d.width >= 0 && d.height >= 0 && (d.width == 0) == (d.height == 0),
+                      "width and height: both 0 (the preferred mode) or both set");
+  });
 
   Section tt(j, "turntable");
   auto& t = c.turntable;

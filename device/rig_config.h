@@ -48,12 +48,20 @@ struct CameraDevice {
   bool strict_controls = false;  // a missing exposure/gain control fails instead of warning
 };
 
+// A real projector's output (the kms backend).
+struct ProjectorDevice {
+  std::string card;       // "/dev/dri/card0"; empty: the first card with a connected output
+  std::string connector;  // "HDMI-A-1"; empty: the first connected
+  int width = 0, height = 0;  // 0: the output's preferred mode
+};
+
 struct RigConfig {
   std::string name = "virtual rig";
   std::filesystem::path file;  // where it was read from; empty for the embedded default
   std::string camera_backend = "sim", projector_backend = "sim", turntable_backend = "sim";
   CameraConfig camera;
   CameraDevice camera_device;
+  ProjectorDevice projector_device;
   TurntableSettings turntable;
   std::filesystem::path calibration;  // empty: the virtual rig's own (real backends need one)
   PatternOptions patterns;

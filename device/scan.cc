@@ -22,6 +22,7 @@
 #include "common/file_util.h"
 #include "common/ply.h"
 #include "common/denoise_pipeline.h"
+#include "device/pattern_capture.h"
 #include "device/rig.h"
 
 namespace sherd {
@@ -131,7 +132,9 @@ json RunScan(const ScanOptions& o, Rig& rig, json session, std::map<int, json> d
   const int n = session["plan"]["views"].get<int>();
   const double start = session["plan"]["start_deg"].get<double>(), step = 360.0 / n;
 
+  std::mutex session_mutex;  // the processing thread writes it after each view
   auto write_session = [&](const std::string& status, const std::string& message) {
+    std::lock_guard lock(session_mutex);
     json views = json::array(), truth = json::array();
     for (const auto& [k, entry] : done) {
       views.push_back({{"index", k},
@@ -210,10 +213,19 @@ json RunScan(const ScanOptions& o, Rig& rig, json session, std::map<int, json> d
     }
   });
 
+  PatternCaptureOptions pattern_capture;
+  pattern_capture.timing = config.Timing();
   try {
     turntable->Home(home_timeout);
     projector->Upload(RenderPatterns(set));
     camera->Configure(config.camera);
+    {
+      // What the camera could not do as configured (a missing exposure control, a rate it
+      // rounded) stays with the session, where whoever looks at the scan will see it.
+      std::lock_guard lock(session_mutex);
+      session["rig"]["camera_warnings"] = camera->Warnings();
+    }
+    for (const std::string& w : camera->Warnings()) std::fprintf(stderr, "sherd-scan: %s: %s\n", camera->Id().c_str(), w.c_str());
     camera->Start();
     for (int k = 0; k < n; ++k) {
       if (initially_done.count(k)) continue;
@@ -226,15 +238,9 @@ json RunScan(const ScanOptions& o, Rig& rig, json session, std::map<int, json> d
       for (int attempt = 0;; ++attempt) {
         try {
           turntable->MoveTo(angle * std::numbers::pi / 180);
-          projector->StartSequence(config.Timing());
           v.frames.clear();
-          for (std::size_t p = 0; p < set.frames.size(); ++p) {
-            CameraFrame f = camera->Capture(std::chrono::milliseconds(1000));
-            if (f.pattern_index != int(p))
-              throw DeviceFault("camera " + camera->Id(), FaultKind::kDroppedFrame,
-                                Cat("frame ", f.sequence, " shows pattern ", f.pattern_index, ", expected ", p));
+          for (CameraFrame& f : CapturePatterns(*camera, *projector, int(set.frames.size()), pattern_capture))
             v.frames.push_back(std::move(f.image));
-          }
           break;
         } catch (const DeviceFault& e) {
           projector->Stop();

@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-# The V4L2 camera needs only the kernel's uapi headers; the GPIO turntable needs libgpiod 1.6.
+# The V4L2 camera needs only the kernel's uapi headers; the GPIO turntable needs libgpiod 1.6,
+# the KMS projector libdrm.
 pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET GLOBAL libgpiod>=1.6)
+pkg_check_modules(DRM REQUIRED IMPORTED_TARGET GLOBAL libdrm)
 add_library(sherd_drivers devices.cc sim/sim_rig.cc v4l2/pixel_format.cc v4l2/v4l2_camera.cc
-  gpio/stepper_profile.cc gpio/gpio_turntable.cc)
-target_link_libraries(sherd_drivers PUBLIC sherd_common PRIVATE sherd_warnings PkgConfig::GPIOD)
+  gpio/stepper_profile.cc gpio/gpio_turntable.cc kms/kms_projector.cc)
+target_link_libraries(sherd_drivers PUBLIC sherd_common PRIVATE sherd_warnings PkgConfig::GPIOD PkgConfig::DRM)

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "drivers/gpio/gpio_turntable.h"
+#include "drivers/kms/kms_projector.h"
 #include "drivers/sim/sim_rig.h"
 #include "drivers/v4l2/v4l2_camera.h"
 
@@ -54,6 +55,7 @@ void RegisterBuiltins() {
     sim::RegisterBackends();
     v4l2::RegisterBackend();
     gpio::RegisterBackend();
+    kms::RegisterBackend();
   });
 }
 
@@ -124,6 +126,9 @@ std::string DescribeHardware() {
     for (const auto& c : d.controls) out << " [" << c << ']';
     out << '\n';
   }
+  const auto outputs = kms::ListOutputs();
+  out << "DRM outputs (kms projector):" << (outputs.empty() ? " none" : "") << '\n';
+  for (const auto& o : outputs) out << "  " << o << '\n';
   const auto chips = gpio::ListChips();
   out << "GPIO chips:" << (chips.empty() ? " none" : "") << '\n';
   for (const auto& c : chips) {

@@ -104,6 +104,9 @@ class Projector {
   virtual int PatternCount() const = 0;
   // Shows pattern k until told otherwise; returns once it is on screen. -1 shows black.
   virtual void Show(int k) = 0;
+  // When the last Show reached the screen (CLOCK_MONOTONIC ns, as camera timestamps), or
+  // -1 when the device cannot say: a frame exposed after it sees that pattern.
+  virtual std::int64_t ShownAtNs() const { return -1; }
   // Runs the uploaded sequence once, pattern k during camera frame k when triggering.
   virtual void StartSequence(const SequenceTiming& timing) = 0;
   virtual void Stop() = 0;

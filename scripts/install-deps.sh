@@ -13,6 +13,7 @@ PACKAGES=(
   libcgal-dev                                  # the host's Poisson surface reconstruction (header-only, GPL-3+)
   libgtest-dev libgmock-dev libbenchmark-dev
   libgpiod-dev                                 # the GPIO turntable (libgpiod 1.6)
+  libdrm-dev                                   # the KMS projector
   qemu-system-x86 busybox-static cpio kmod     # the hardware backends' tests in a real kernel (tests/kernel)
 )
 

@@ -46,13 +46,18 @@ endfunction()
 set(SHERD_GUEST_TESTS "")
 sherd_guest_test(v4l2_camera_test drivers/v4l2_camera_test.cc)
 sherd_guest_test(gpio_turntable_test drivers/gpio_turntable_test.cc PkgConfig::GPIOD)
+sherd_guest_test(kms_projector_test drivers/kms_projector_test.cc)
+sherd_guest_test(guest_scan_test device/guest_scan_test.cc sherd_device)
 set(SHERD_TEST_KERNEL "${PROJECT_SOURCE_DIR}/build/test-kernel" CACHE PATH
     "Where scripts/test-kernel.sh put the kernel the hardware backends are tested in")
 add_test(NAME kernel_subsystems
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernel/run.sh --kernel ${SHERD_TEST_KERNEL}
                  --work ${CMAKE_CURRENT_BINARY_DIR}/kernel-guest ${SHERD_GUEST_TESTS})
 # 77: the kernel or qemu is missing (outside CI only; run.sh fails instead under CI=true).
-set_tests_properties(kernel_subsystems PROPERTIES LABELS "kernel;integration" SKIP_RETURN_CODE 77 TIMEOUT 900)
+# Alone: the guest's emulated CPU must not wait behind other tests for the host's cores, or
+# its timers jump and a test's view of the GPIO pulses with them.
+set_tests_properties(kernel_subsystems PROPERTIES LABELS "kernel;integration" SKIP_RETURN_CODE 77 TIMEOUT 900
+                     RUN_SERIAL TRUE)
 sherd_test(capture_test device/capture_test.cc LIBS sherd_device LABELS "integration;virtual-rig")
 sherd_test(info_test host/info_test.cc LIBS sherd_host LABELS "integration;cli")
 add_dependencies(info_test sherd)

@@ -166,12 +166,15 @@ TEST(RigConfig, RealBackendsGetTheirDeviceAndWiring) {
   c.turntable_backend = "gpio";
   c.camera_device.device = "/dev/video3";
   c.camera_device.pixel_format = "YUYV";
+  c.projector_backend = "kms";
+  c.projector_device.connector = "HDMI-A-2";
   c.turntable.gpio_chip = "gpiochip2";
   c.turntable.step_line = 1;
   c.turntable.microstep_lines = {4, 5, 6};
   const auto p = c.BackendParams();
   EXPECT_EQ(p["camera"]["device"], "/dev/video3");
   EXPECT_EQ(p["camera"]["pixel_format"], "YUYV");
+  EXPECT_EQ(p["projector"]["connector"], "HDMI-A-2");
   EXPECT_EQ(p["turntable"]["gpio_chip"], "gpiochip2");
   EXPECT_EQ(p["turntable"]["step_line"], 1);
   EXPECT_EQ(p["turntable"]["microstep_lines"], nlohmann::json::array({4, 5, 6}));

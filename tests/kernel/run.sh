@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Runs test programs inside Debian's kernel under qemu-system-x86_64 (software emulation:
-# no KVM needed), against real kernel subsystems: vivid (V4L2 capture) and gpio-sim (GPIO
-# chips, built by scripts/test-kernel.sh). The guest is a busybox initramfs holding the
-# programs and the libraries they load; its init loads the modules, runs every program and
-# powers off. A program that fails, skips a test or never reports fails the run.
+# no KVM needed), against real kernel subsystems: vivid (V4L2 capture), gpio-sim (GPIO
+# chips, built by scripts/test-kernel.sh) and bochs (KMS on qemu's standard VGA). The
+# guest is a busybox initramfs holding the programs and the libraries they load; its init
+# loads the modules, runs every program and powers off. A program that fails, skips a test or never reports fails the run.
 #
 #   run.sh --kernel DIR --work DIR PROGRAM...
 # Exit status: 0 all passed, 1 a failure, 77 the kernel is not fetched (CI=true: 1).
@@ -39,7 +39,8 @@ cp "$(command -v busybox)" "$root/bin/busybox"
 
 # Modules with everything they depend on, from the image's own modules.dep.
 mods="$kernel/image/lib/modules/$abi"
-need=(kernel/drivers/media/test-drivers/vivid/vivid.ko kernel/fs/configfs/configfs.ko)
+need=(kernel/drivers/media/test-drivers/vivid/vivid.ko kernel/fs/configfs/configfs.ko
+      kernel/drivers/gpu/drm/tiny/bochs.ko)
 declare -A seen=()
 while [ ${#need[@]} -gt 0 ]; do
   m=${need[0]}; need=("${need[@]:1}")
@@ -72,6 +73,7 @@ mount -t tmpfs tmp /tmp
 modprobe configfs && mount -t configfs none /sys/kernel/config
 modprobe vivid n_devs=1 node_types=0x1 || echo "SHERD-GUEST: modprobe vivid failed"
 modprobe gpio-sim || echo "SHERD-GUEST: modprobe gpio-sim failed"
+modprobe bochs || echo "SHERD-GUEST: modprobe bochs failed"
 cd /tmp
 echo
 for t in /t/*; do
@@ -87,7 +89,7 @@ chmod +x "$root/init"
 
 log="$work/guest.log"
 echo "booting $abi with $# test programs ($(du -h "$work/initrd.gz" | cut -f1) initramfs); log: $log"
-timeout 900 qemu-system-x86_64 -accel tcg -cpu max -smp 2 -m 2048 -nographic -no-reboot \
+timeout 900 qemu-system-x86_64 -accel tcg -cpu max -smp 1 -m 2048 -nographic -no-reboot \
   -kernel "$kernel/vmlinuz" -initrd "$work/initrd.gz" \
   -append "console=ttyS0 quiet loglevel=3 panic=-1 rdinit=/init" </dev/null >"$log" 2>&1 || true
 tr -d '\r' <"$log" >"$log.txt"
