@@ -32,7 +32,7 @@ exposure_us = 16000    # per pattern; at most 1e6 / fps
 gain = 1.0
 
 [projector]
-backend = "sim"        # sim | kms (an HDMI projector on the board's display output)
+backend = "sim"        # sim | kms (an HDMI projector on the board's display output) | dlpc350
 # connector = "HDMI-A-1"   # kms: the output (`sherd-scan devices` lists them); card, width, height too
 
 [turntable]

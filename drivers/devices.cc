@@ -5,6 +5,7 @@
 #include <mutex>
 #include <sstream>
 
+#include "drivers/dlpc350/dlpc350_projector.h"
 #include "drivers/gpio/gpio_turntable.h"
 #include "drivers/kms/kms_projector.h"
 #include "drivers/sim/sim_rig.h"
@@ -56,6 +57,7 @@ void RegisterBuiltins() {
     v4l2::RegisterBackend();
     gpio::RegisterBackend();
     kms::RegisterBackend();
+    dlpc350::RegisterBackend();
   });
 }
 
@@ -129,6 +131,9 @@ std::string DescribeHardware() {
   const auto outputs = kms::ListOutputs();
   out << "DRM outputs (kms projector):" << (outputs.empty() ? " none" : "") << '\n';
   for (const auto& o : outputs) out << "  " << o << '\n';
+  const auto units = dlpc350::ListUnits();
+  out << "DLPC350 units (USB 0451:6401):" << (units.empty() ? " none" : "") << '\n';
+  for (const auto& u : units) out << "  " << u << '\n';
   const auto chips = gpio::ListChips();
   out << "GPIO chips:" << (chips.empty() ? " none" : "") << '\n';
   for (const auto& c : chips) {

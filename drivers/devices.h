@@ -150,6 +150,12 @@ class BackendContext {
   std::map<std::string, std::shared_ptr<void>> shared_;
 };
 
+// A real backend's own block of the parameters ("camera", "projector", "turntable"), or
+// the whole of them when they are that block already.
+inline const nlohmann::json& BackendSection(const nlohmann::json& params, const char* device) {
+  return params.contains(device) ? params[device] : params;
+}
+
 template <typename Device>
 using BackendFactory = std::function<std::unique_ptr<Device>(const nlohmann::json& params, BackendContext& ctx)>;
 

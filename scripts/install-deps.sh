@@ -14,6 +14,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libgpiod-dev                                 # the GPIO turntable (libgpiod 1.6)
   libdrm-dev                                   # the KMS projector
+  libusb-1.0-0-dev                             # the DLPC350 projector
   qemu-system-x86 busybox-static cpio kmod     # the hardware backends' tests in a real kernel (tests/kernel)
 )
 

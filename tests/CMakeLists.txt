@@ -35,6 +35,7 @@ sherd_test(builtin_objects_test common/builtin_objects_test.cc LIBS sherd_common
 sherd_test(sim_rig_test drivers/sim_rig_test.cc LIBS sherd_drivers LABELS "unit;virtual-rig")
 sherd_test(pixel_format_test drivers/pixel_format_test.cc LIBS sherd_drivers LABELS unit)
 sherd_test(stepper_profile_test drivers/stepper_profile_test.cc LIBS sherd_drivers LABELS unit)
+sherd_test(dlpc350_protocol_test drivers/dlpc350_protocol_test.cc LIBS sherd_drivers LABELS unit)
 # Tests against real kernel subsystems: built here, run inside the test kernel by the
 # `kernel_subsystems` test below (tests/kernel/run.sh), not on the host directly.
 function(sherd_guest_test name source)
@@ -47,6 +48,7 @@ set(SHERD_GUEST_TESTS "")
 sherd_guest_test(v4l2_camera_test drivers/v4l2_camera_test.cc)
 sherd_guest_test(gpio_turntable_test drivers/gpio_turntable_test.cc PkgConfig::GPIOD)
 sherd_guest_test(kms_projector_test drivers/kms_projector_test.cc)
+sherd_guest_test(dlpc350_projector_test drivers/dlpc350_projector_test.cc)
 sherd_guest_test(guest_scan_test device/guest_scan_test.cc sherd_device)
 set(SHERD_TEST_KERNEL "${PROJECT_SOURCE_DIR}/build/test-kernel" CACHE PATH
     "Where scripts/test-kernel.sh put the kernel the hardware backends are tested in")

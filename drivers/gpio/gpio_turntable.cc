@@ -375,7 +375,7 @@ std::unique_ptr<GpioTurntable> OpenTurntable(const GpioTurntableParams& params) 
 
 void RegisterBackend() {
   RegisterTurntableBackend("gpio", [](const nlohmann::json& p, BackendContext&) -> std::unique_ptr<sherd::Turntable> {
-    return OpenTurntable(GpioTurntableParams::FromJson(p.contains("turntable") ? p["turntable"] : p));
+    return OpenTurntable(GpioTurntableParams::FromJson(BackendSection(p, "turntable")));
   });
 }
 

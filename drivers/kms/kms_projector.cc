@@ -308,7 +308,7 @@ std::unique_ptr<KmsProjector> OpenProjector(const KmsParams& params) { return st
 
 void RegisterBackend() {
   RegisterProjectorBackend("kms", [](const nlohmann::json& p, BackendContext&) -> std::unique_ptr<sherd::Projector> {
-    return OpenProjector(KmsParams::FromJson(p.contains("projector") ? p["projector"] : p));
+    return OpenProjector(KmsParams::FromJson(BackendSection(p, "projector")));
   });
 }
 

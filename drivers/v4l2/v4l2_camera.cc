@@ -428,7 +428,7 @@ std::unique_ptr<Camera> OpenCamera(const V4l2Params& params) {
 
 void RegisterBackend() {
   RegisterCameraBackend("v4l2", [](const nlohmann::json& p, BackendContext&) -> std::unique_ptr<Camera> {
-    return OpenCamera(V4l2Params::FromJson(p.contains("camera") ? p["camera"] : p));
+    return OpenCamera(V4l2Params::FromJson(BackendSection(p, "camera")));
   });
 }
 

@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Runs test programs inside Debian's kernel under qemu-system-x86_64 (software emulation:
 # no KVM needed), against real kernel subsystems: vivid (V4L2 capture), gpio-sim (GPIO
-# chips, built by scripts/test-kernel.sh) and bochs (KMS on qemu's standard VGA). The
+# chips, built by scripts/test-kernel.sh), bochs (KMS on qemu's standard VGA) and a USB
+# HID gadget on dummy_hcd (the DLPC350). The
 # guest is a busybox initramfs holding the programs and the libraries they load; its init
 # loads the modules, runs every program and powers off. A program that fails, skips a test or never reports fails the run.
 #
@@ -40,7 +41,8 @@ cp "$(command -v busybox)" "$root/bin/busybox"
 # Modules with everything they depend on, from the image's own modules.dep.
 mods="$kernel/image/lib/modules/$abi"
 need=(kernel/drivers/media/test-drivers/vivid/vivid.ko kernel/fs/configfs/configfs.ko
-      kernel/drivers/gpu/drm/tiny/bochs.ko)
+      kernel/drivers/gpu/drm/tiny/bochs.ko kernel/drivers/usb/gadget/udc/dummy_hcd.ko
+      kernel/drivers/usb/gadget/function/usb_f_hid.ko)
 declare -A seen=()
 while [ ${#need[@]} -gt 0 ]; do
   m=${need[0]}; need=("${need[@]:1}")
@@ -74,6 +76,7 @@ modprobe configfs && mount -t configfs none /sys/kernel/config
 modprobe vivid n_devs=1 node_types=0x1 || echo "SHERD-GUEST: modprobe vivid failed"
 modprobe gpio-sim || echo "SHERD-GUEST: modprobe gpio-sim failed"
 modprobe bochs || echo "SHERD-GUEST: modprobe bochs failed"
+modprobe dummy_hcd && modprobe usb_f_hid || echo "SHERD-GUEST: USB gadget modules failed"
 cd /tmp
 echo
 for t in /t/*; do
