@@ -1,18 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "device/pattern_capture.h"
 
-#include <time.h>
-
 #include "common/error.h"
 
 namespace sherd {
 namespace {
-
-std::int64_t MonotonicNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return std::int64_t(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
 
 std::vector<CameraFrame> Triggered(Camera& camera, Projector& projector, int count, const PatternCaptureOptions& o) {
   projector.StartSequence(o.timing);

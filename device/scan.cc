@@ -219,13 +219,14 @@ json RunScan(const ScanOptions& o, Rig& rig, json session, std::map<int, json> d
     turntable->Home(home_timeout);
     projector->Upload(RenderPatterns(set));
     camera->Configure(config.camera);
+    // What the camera could not do as configured (a missing exposure control, a rate it
+    // rounded) stays with the session, where whoever looks at the scan will see it.
+    const std::vector<std::string> warnings = camera->Warnings();
     {
-      // What the camera could not do as configured (a missing exposure control, a rate it
-      // rounded) stays with the session, where whoever looks at the scan will see it.
       std::lock_guard lock(session_mutex);
-      session["rig"]["camera_warnings"] = camera->Warnings();
+      session["rig"]["camera_warnings"] = warnings;
     }
-    for (const std::string& w : camera->Warnings()) std::fprintf(stderr, "sherd-scan: %s: %s\n", camera->Id().c_str(), w.c_str());
+    for (const std::string& w : warnings) std::fprintf(stderr, "sherd-scan: %s: %s\n", camera->Id().c_str(), w.c_str());
     camera->Start();
     for (int k = 0; k < n; ++k) {
       if (initially_done.count(k)) continue;

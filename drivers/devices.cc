@@ -4,6 +4,7 @@
 #include <cmath>
 #include <mutex>
 #include <sstream>
+#include <time.h>
 
 #include "drivers/dlpc350/dlpc350_projector.h"
 #include "drivers/gpio/gpio_turntable.h"
@@ -110,6 +111,12 @@ std::unique_ptr<Projector> MakeProjector(const std::string& b, const nlohmann::j
 std::unique_ptr<Turntable> MakeTurntable(const std::string& b, const nlohmann::json& p, BackendContext& c) {
   return Make<Turntable>("turntable", b, p, c);
 }
+std::int64_t MonotonicNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return std::int64_t(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+}
+
 std::string DescribeHardware() {
   std::ostringstream out;
   const auto cams = v4l2::ListDevices();

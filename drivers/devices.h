@@ -167,6 +167,9 @@ void RegisterTurntableBackend(const std::string& name, BackendFactory<Turntable>
 std::unique_ptr<Camera> MakeCamera(const std::string& backend, const nlohmann::json& params, BackendContext& ctx);
 std::unique_ptr<Projector> MakeProjector(const std::string& backend, const nlohmann::json& params, BackendContext& ctx);
 std::unique_ptr<Turntable> MakeTurntable(const std::string& backend, const nlohmann::json& params, BackendContext& ctx);
+// CLOCK_MONOTONIC in ns: the clock camera timestamps, vblank stamps and step times share.
+std::int64_t MonotonicNs();
+
 // What real hardware this machine has, for `sherd-scan devices`: V4L2 capture nodes with
 // their formats and controls, GPIO chips with their line names.
 std::string DescribeHardware();

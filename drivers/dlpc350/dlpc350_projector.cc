@@ -18,6 +18,17 @@ std::string Hex(std::uint16_t code) {
   return s.str();
 }
 
+// A LightCrafter 4500's controller, by its USB IDs.
+bool IsUnit(libusb_device* dev) {
+  libusb_device_descriptor d{};
+  return libusb_get_device_descriptor(dev, &d) == 0 && d.idVendor == kVendor && d.idProduct == kProduct;
+}
+
+FaultKind KindOf(int libusb_error) {
+  if (libusb_error == LIBUSB_ERROR_NO_DEVICE) return FaultKind::kDisconnected;
+  return libusb_error == LIBUSB_ERROR_TIMEOUT ? FaultKind::kTimeout : FaultKind::kIo;
+}
+
 std::vector<std::uint8_t> U32(std::uint32_t a, std::uint32_t b) {
   std::vector<std::uint8_t> v;
   for (std::uint32_t x : {a, b})
@@ -116,8 +127,7 @@ class Projector final : public Dlpc350Projector {
     const ssize_t n = libusb_get_device_list(ctx_, &list);
     libusb_device* found = nullptr;
     for (ssize_t i = 0; i < n && !found; ++i) {
-      libusb_device_descriptor d{};
-      if (libusb_get_device_descriptor(list[i], &d) != 0 || d.idVendor != kVendor || d.idProduct != kProduct) continue;
+      if (!IsUnit(list[i])) continue;
       const int b = libusb_get_bus_number(list[i]), a = libusb_get_device_address(list[i]);
       if ((p_.bus < 0 || p_.bus == b) && (p_.address < 0 || p_.address == a)) found = list[i], bus_ = b, address_ = a;
     }
@@ -165,8 +175,7 @@ class Projector final : public Dlpc350Projector {
     Report copy = r;
     const int e = libusb_interrupt_transfer(handle_, out_, copy.data(), int(copy.size()), &done, p_.timeout_ms);
     if (e != 0 || done != int(copy.size()))
-      throw Fault(e == LIBUSB_ERROR_NO_DEVICE ? FaultKind::kDisconnected : e == LIBUSB_ERROR_TIMEOUT ? FaultKind::kTimeout : FaultKind::kIo,
-                  Cat(c.name, " (", Hex(c.Code()), "): sending: ", libusb_error_name(e)));
+      throw Fault(KindOf(e), Cat(c.name, " (", Hex(c.Code()), "): sending: ", libusb_error_name(e)));
   }
 
   // The reply to message `seq`; replies to earlier messages (one that timed out and
@@ -177,8 +186,7 @@ class Projector final : public Dlpc350Projector {
       int done = 0;
       const int e = libusb_interrupt_transfer(handle_, in_, r.data(), int(r.size()), &done, p_.timeout_ms);
       if (e != 0)
-        throw Fault(e == LIBUSB_ERROR_NO_DEVICE ? FaultKind::kDisconnected : e == LIBUSB_ERROR_TIMEOUT ? FaultKind::kTimeout : FaultKind::kIo,
-                    Cat(c.name, " (", Hex(c.Code()), "): no reply: ", libusb_error_name(e)));
+        throw Fault(KindOf(e), Cat(c.name, " (", Hex(c.Code()), "): no reply: ", libusb_error_name(e)));
       Message m = DecodeReply(r);
       if (m.sequence != seq) {
         if (stale < 4) continue;
@@ -237,8 +245,7 @@ std::vector<std::string> ListUnits() {
   libusb_device** list = nullptr;
   const ssize_t n = libusb_get_device_list(ctx, &list);
   for (ssize_t i = 0; i < n; ++i) {
-    libusb_device_descriptor d{};
-    if (libusb_get_device_descriptor(list[i], &d) == 0 && d.idVendor == kVendor && d.idProduct == kProduct)
+    if (IsUnit(list[i]))
       out.push_back(Cat("bus ", int(libusb_get_bus_number(list[i])), " address ", int(libusb_get_device_address(list[i]))));
   }
   if (n >= 0) libusb_free_device_list(list, 1);

@@ -21,12 +21,6 @@ namespace {
 
 constexpr const char* kConsumer = "sherd-scan";
 
-std::int64_t NowNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return std::int64_t(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
-
 void SleepUntilNs(std::int64_t t) {
   timespec ts{time_t(t / 1000000000), long(t % 1000000000)};
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
@@ -61,7 +55,7 @@ class Turntable final : public GpioTurntable {
     try {
       step_ = Output(p_.step_line, "STEP", 0);
       dir_ = Output(p_.dir_line, "DIR", 0);
-      if (p_.enable_line >= 0) enable_ = Output(p_.enable_line, "ENABLE", p_.enable_active_low ? 1 : 0);
+      if (p_.enable_line >= 0) enable_ = Output(p_.enable_line, "ENABLE", EnableLevel(false));
       if (!p_.microstep_lines.empty()) {
         const auto levels = MicrostepLevels(p_.driver, p_.microstepping);
         for (std::size_t i = 0; i < p_.microstep_lines.size(); ++i)
@@ -78,7 +72,7 @@ class Turntable final : public GpioTurntable {
     }
   }
   ~Turntable() override {
-    if (enable_) gpiod_line_set_value(enable_, p_.enable_active_low ? 1 : 0);
+    if (enable_) gpiod_line_set_value(enable_, EnableLevel(false));  // motor off; no throwing here
     gpiod_chip_close(chip_);
   }
 
@@ -87,7 +81,7 @@ class Turntable final : public GpioTurntable {
   void Home(std::chrono::milliseconds timeout) override {
     homed_ = false;
     Enable(true);
-    const std::int64_t deadline = NowNs() + std::int64_t(timeout.count()) * 1000000;
+    const std::int64_t deadline = MonotonicNs() + std::int64_t(timeout.count()) * 1000000;
     const double speed = p_.home_speed_deg_s / 360 * double(p_.steps_per_turn);
     Drain();
     // Sitting on the switch: step off it first so its edge can be found from one side.
@@ -100,7 +94,7 @@ class Turntable final : public GpioTurntable {
     const long walked = Walk(+1, speed, limit, deadline, /*until_active=*/true, &found);
     if (!found)
       throw Fault(FaultKind::kHomeNotFound,
-                  Cat(NowNs() >= deadline ? Cat("no home switch within ", timeout.count(), " ms")
+                  Cat(MonotonicNs() >= deadline ? Cat("no home switch within ", timeout.count(), " ms")
                                           : Cat("no home switch in ", walked, " steps (1.1 turns)"),
                       " on line ", p_.home_line));
     position_ = 0;
@@ -160,11 +154,12 @@ class Turntable final : public GpioTurntable {
   }
   static FaultKind KindOfErrno() { return errno == ENODEV ? FaultKind::kDisconnected : FaultKind::kIo; }
 
+  int EnableLevel(bool on) const { return on != p_.enable_active_low ? 1 : 0; }
   void Enable(bool on) {
-    if (enable_) Set(enable_, on != p_.enable_active_low ? 1 : 0, "ENABLE");
+    if (enable_) Set(enable_, EnableLevel(on), "ENABLE");
   }
 
-  void Settle() { SleepUntilNs(NowNs() + std::int64_t(p_.settle_ms * 1e6)); }
+  void Settle() { SleepUntilNs(MonotonicNs() + std::int64_t(p_.settle_ms * 1e6)); }
 
   // Reads pending edges; the kernel's timestamp of the switch closing (going active), if
   // it did. Events can reach us a step or more after the edge (they go through an IRQ
@@ -208,19 +203,19 @@ class Turntable final : public GpioTurntable {
   void Pulse(std::int64_t due, std::int64_t high_ns, Pulses* p) {
     SleepUntilNs(std::max(due, last_fall_ns_ + last_high_ns_ / 2));
     // Stamped before the edge: the switch's event, caused by this step, can never precede it.
-    const std::int64_t now = NowNs();
+    const std::int64_t now = MonotonicNs();
     Set(step_, 1, "STEP");
     p->sent_ns.push_back(now);
     p->late_us.push_back(double(now - due) / 1000.0);
     SleepUntilNs(now + high_ns);
     Set(step_, 0, "STEP");
-    last_fall_ns_ = NowNs();
+    last_fall_ns_ = MonotonicNs();
     last_high_ns_ = high_ns;
   }
 
   void Direction(int sign) {
     Set(dir_, (sign > 0) != p_.dir_invert ? 1 : 0, "DIR");
-    SleepUntilNs(NowNs() + 20000);  // DIR setup before the next STEP edge (200 ns on A4988; margin)
+    SleepUntilNs(MonotonicNs() + 20000);  // DIR setup before the next STEP edge (200 ns on A4988; margin)
   }
 
   void Record(const Pulses& p, bool rt) {
@@ -247,10 +242,10 @@ class Turntable final : public GpioTurntable {
     Direction(sign);
     Pulses pulses;
     const double interval = 1.0 / speed;
-    const std::int64_t t0 = NowNs() + 100000;
+    const std::int64_t t0 = MonotonicNs() + 100000;
     std::optional<std::int64_t> closed;
     long i = 0;
-    while (i < limit && NowNs() < deadline) {
+    while (i < limit && MonotonicNs() < deadline) {
       Pulse(t0 + std::int64_t(double(i) * interval * 1e9), HighNs(interval), &pulses);
       ++i;
       closed = Drain();
@@ -263,7 +258,7 @@ class Turntable final : public GpioTurntable {
       if (over > 0) {
         Direction(-sign);
         Pulses back;
-        const std::int64_t t1 = NowNs() + 100000;
+        const std::int64_t t1 = MonotonicNs() + 100000;
         for (long k = 0; k < over; ++k) Pulse(t1 + std::int64_t(double(k) * interval * 1e9), HighNs(interval), &back);
         Drain();
       }
@@ -291,7 +286,7 @@ class Turntable final : public GpioTurntable {
     pulses.late_us.reserve(times.size());
     const long start = position_, tol = Tolerance();
     bool crossed = false, seen = FromHome(position_) <= tol && home_active_;
-    const std::int64_t t0 = NowNs() + 100000;
+    const std::int64_t t0 = MonotonicNs() + 100000;
     for (std::size_t i = 0; i < times.size(); ++i) {
       const double next = i + 1 < times.size() ? times[i + 1] - times[i] : times[i] - (i ? times[i - 1] : 0);
       Pulse(t0 + std::int64_t(times[i] * 1e9), HighNs(next), &pulses);

@@ -187,7 +187,7 @@ class Projector final : public KmsProjector {
       if (r <= 0) throw DeviceFault(Id(), FaultKind::kTimeout, Cat("pattern ", k, ": the page flip did not complete in 1 s"));
       if (drmHandleEvent(fd_, &ev) != 0) throw DeviceFault(Id(), FaultKind::kIo, Cat("DRM events: ", std::strerror(errno)));
     }
-    if (!monotonic_) shown_at_ns_ = NowNs();  // a clock we cannot compare: the moment we saw it
+    if (!monotonic_) shown_at_ns_ = MonotonicNs();  // a clock we cannot compare: the moment we saw it
   }
 
   std::int64_t ShownAtNs() const override { return shown_at_ns_; }
@@ -230,11 +230,6 @@ class Projector final : public KmsProjector {
   }
 
  private:
-  static std::int64_t NowNs() {
-    timespec ts{};
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return std::int64_t(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-  }
   static void OnFlip(int, unsigned, unsigned sec, unsigned usec, void* data) {
     auto* self = static_cast<Projector*>(data);
     self->shown_at_ns_ = std::int64_t(sec) * 1000000000 + std::int64_t(usec) * 1000;

@@ -135,7 +135,6 @@ class V4l2Camera final : public Camera {
     c.Check();
     if (streaming_) throw DeviceFault(Id(), FaultKind::kNotConfigured, "Configure while streaming");
     warnings_.clear();
-    config_ = c;
     SetFormat(c);
     SetFrameRate(c.fps);
     SetExposure(c.exposure_us);
@@ -218,7 +217,7 @@ class V4l2Camera final : public Camera {
   DeviceFault Fail(const char* call) {
     const int err = errno;
     if (KindOf(err) == FaultKind::kDisconnected) gone_ = true;
-    return Fault(p_.device + " (" + info_.card + ")", call, err);
+    return DeviceFault(Id(), KindOf(err), Cat(call, ": ", std::strerror(err)));
   }
 
   static v4l2_buffer Buffer(std::uint32_t i) {
@@ -361,7 +360,6 @@ class V4l2Camera final : public Camera {
   V4l2Params p_;
   Fd fd_;
   DeviceInfo info_;
-  CameraConfig config_;
   bool configured_ = false, streaming_ = false, gone_ = false;
   std::vector<Map> maps_;
   std::vector<std::string> warnings_;
