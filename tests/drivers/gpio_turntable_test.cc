@@ -81,9 +81,14 @@ TEST(GpioTurntable, HomesAndMovesByCountedSteps) {
   const auto e = platter.Edges();
   ASSERT_EQ(e.size(), 100u);
   auto gap = [&](std::size_t i) { return std::chrono::duration<double>(e[i + 1] - e[i]).count(); };
-  EXPECT_GT(gap(0), 3 * gap(50));
-  EXPECT_GT(gap(98), 3 * gap(50));
-  EXPECT_NEAR(gap(50), 0.020, 0.008);
+  // One pulse made late by a busy host lengthens one gap, so the cruise is read as a median.
+  std::vector<double> cruise;
+  for (std::size_t i = 40; i < 60; ++i) cruise.push_back(gap(i));
+  std::nth_element(cruise.begin(), cruise.begin() + 10, cruise.end());
+  const double mid = cruise[10];
+  EXPECT_GT(gap(0), 3 * mid);
+  EXPECT_GT(gap(98), 3 * mid);
+  EXPECT_NEAR(mid, 0.020, 0.008);
   const StepTiming t = tt->LastMoveTiming();
   EXPECT_EQ(t.steps, 100);
   std::printf("step timing: %ld pulses, late by %.1f us on average, %.1f us at most, jitter %.1f us (%s)\n", t.steps,

@@ -102,10 +102,21 @@ TEST(V4l2Camera, StreamsNumberedTimedFramesAtTheAskedRate) {
     ASSERT_EQ(f.image.type(), CV_8U);
     ASSERT_EQ(f.image.size(), cv::Size(640, 480));
     if (i == 0) continue;
-    EXPECT_EQ(f.sequence, frames[i - 1].sequence + 1);
+    // A slow guest may make vivid skip frames; the count must then say so, never hide it.
+    EXPECT_GT(f.sequence, frames[i - 1].sequence);
     EXPECT_GT(f.timestamp_ns, frames[i - 1].timestamp_ns);
   }
-  const double fps = 1e9 * double(frames.size() - 1) / double(frames.back().timestamp_ns - frames[0].timestamp_ns);
+  const long long skipped = (long long)(frames.back().sequence - frames[0].sequence) - (long long)(frames.size() - 1);
+  std::string after;
+  for (const std::string& s : cam->Warnings()) after += s + "\n";
+  if (skipped > 0)
+    EXPECT_NE(after.find(std::to_string(skipped) + " frames lost while streaming"), std::string::npos) << after;
+  else
+    EXPECT_EQ(after.find("frames lost"), std::string::npos) << after;
+  // vivid stamps frame n at n frame periods: the rate per sequence step is exact whatever the
+  // load, where a rate per delivered frame would not be.
+  const double fps = 1e9 * double(frames.back().sequence - frames[0].sequence) /
+                     double(frames.back().timestamp_ns - frames[0].timestamp_ns);
   EXPECT_NEAR(fps, 25, 2.5) << "timestamps give " << fps << " fps";
   cv::Scalar mean, sd;
   cv::meanStdDev(frames.back().image, mean, sd);
