@@ -9,6 +9,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 
 #include "common/edge_points.h"
 #include "common/error.h"
@@ -57,9 +58,17 @@ struct System {
   }
 };
 
+constexpr std::uint32_t kNoPair = std::numeric_limits<std::uint32_t>::max();
+
+// `last_pair`, if given, holds each source point's target from the previous pass (kNoPair
+// for none) and receives this pass's. The old pair's distance bounds the new search from
+// the start — the nearest point is no farther than the last one — which spares most of
+// the k-d tree's backtracking; the answer is the same.
 System Linearise(const PointCloud& source, const PointCloud& target, const KnnIndex& index, const Rigid3d& t,
-                 const IcpOptions& o, const std::vector<std::uint8_t>* skip) {
-  const float max_d2 = float(o.max_correspondence_mm * o.max_correspondence_mm);
+                 const IcpOptions& o, const std::vector<std::uint8_t>* skip,
+                 std::vector<std::uint32_t>* last_pair = nullptr) {
+  // Pairs at exactly the maximum distance count, as they always have.
+  const float max_d2 = std::nextafter(float(o.max_correspondence_mm * o.max_correspondence_mm), INFINITY);
   const bool check_normals = source.HasNormals() && o.max_normal_angle_deg < 180;
   const double min_cos = std::cos(o.max_normal_angle_deg * M_PI / 180);
   return tbb::parallel_reduce(
@@ -67,9 +76,17 @@ System Linearise(const PointCloud& source, const PointCloud& target, const KnnIn
       [&](const tbb::blocked_range<std::size_t>& r, System s) {
         for (std::size_t i = r.begin(); i < r.end(); ++i) {
           const Eigen::Vector3d p = t * source.positions[i].cast<double>();
+          const Eigen::Vector3f pf = p.cast<float>();
+          float bound = max_d2;
+          // (Loosened a little: the tree sums the squares in its own order.)
+          if (last_pair && (*last_pair)[i] != kNoPair)
+            bound = std::min(bound, (target.positions[(*last_pair)[i]] - pf).squaredNorm() * (1 + 1e-5f) + 1e-12f);
           float d2 = 0;
-          const std::uint32_t j = index.Nearest(p.cast<float>(), &d2);
-          if (d2 > max_d2 || (skip && (*skip)[j])) continue;
+          std::uint32_t j = 0;
+          bool found = index.NearestWithin(pf, bound, &j, &d2);
+          if (!found && bound < max_d2) found = index.NearestWithin(pf, max_d2, &j, &d2);
+          if (last_pair) (*last_pair)[i] = found ? j : kNoPair;
+          if (!found || (skip && (*skip)[j])) continue;
           const Eigen::Vector3d q = target.positions[j].cast<double>();
           const Eigen::Vector3d n = target.normals[j].cast<double>();
           if (check_normals && std::abs((t.linear() * source.normals[i].cast<double>()).dot(n)) < min_cos) continue;
@@ -135,8 +152,9 @@ IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, 
     centre /= double(target.size());
   }
   System last;
+  std::vector<std::uint32_t> pairs(source.size(), kNoPair);
   for (r.iterations = 1; r.iterations <= o.max_iterations; ++r.iterations) {
-    const System s = Linearise(source, target, index, r.target_from_source, o, skip);
+    const System s = Linearise(source, target, index, r.target_from_source, o, skip, &pairs);
     last = s;
     if (s.pairs < 6) throw Error(Cat("ICP: only ", s.pairs, " point pairs within ", o.max_correspondence_mm,
                                      " mm; the initial pose is too far off"));
@@ -154,7 +172,8 @@ IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, 
   r.iterations = std::min(r.iterations, o.max_iterations);
   // Converged, the last step moved the source by less than convergence_mm: the pairs it
   // was computed from are the final ones to well within that, and a pass is saved.
-  const System final_state = r.converged ? last : Linearise(source, target, index, r.target_from_source, o, skip);
+  const System final_state =
+      r.converged ? last : Linearise(source, target, index, r.target_from_source, o, skip, &pairs);
   r.correspondences = final_state.pairs;
   r.fitness = double(final_state.pairs) / double(source.size());
   r.rmse_mm = final_state.pairs ? std::sqrt(final_state.sq_sum / double(final_state.pairs)) : 0;

@@ -26,6 +26,10 @@ class KnnIndex {
               std::vector<float>* sq_distances) const;
   // The nearest point's index and squared distance (the set must not be empty).
   std::uint32_t Nearest(const Eigen::Vector3f& query, float* sq_distance = nullptr) const;
+  // The nearest point closer than sqrt(max_sq_distance), or false if there is none. The
+  // bound prunes the search from the start, so a query with nothing near returns early.
+  bool NearestWithin(const Eigen::Vector3f& query, float max_sq_distance, std::uint32_t* index,
+                     float* sq_distance) const;
 
  private:
   struct Impl;
