@@ -101,6 +101,12 @@ int Run(int argc, char** argv) {
   reg->add_option("--cell", rg.fusion.cell_mm, "fusion cell, mm")->capture_default_str();
   std::string rg_mesh;
   reg->add_option("--mesh", rg_mesh, "also write a watertight mesh of the model (Poisson; .ply, .stl or .obj)");
+  std::string rg_mesher = "screened";
+  reg->add_option("--mesher", rg_mesher,
+                  "screened: screened Poisson on grids, marching tetrahedra; cgal: CGAL's Poisson, Delaunay refinement")
+      ->check(CLI::IsMember({"screened", "cgal"}))
+      ->capture_default_str();
+  reg->add_option("--voxel", rg.poisson.screened.voxel_mm, "screened mesher: grid step, mm")->capture_default_str();
 
   auto* frac = app.add_subcommand("fracture", "break a solid into a ground-truth set of fragments under random poses");
   std::string fr_source, fr_out;
@@ -176,6 +182,7 @@ int Run(int argc, char** argv) {
   if (*reg) {
     rg.quiet = quiet;
     rg.mesh = rg_mesh;
+    rg.poisson.method = sherd::PoissonMethodFromName(rg_mesher);
     const auto r = sherd::RegisterSessions({rg_sessions.begin(), rg_sessions.end()}, rg_out, rg);
     if (!quiet) {
       std::cerr << "wrote " << rg_out << ": " << r["fusion"]["points"] << " points in " << r["seconds"].get<double>()

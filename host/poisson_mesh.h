@@ -1,18 +1,35 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
-// A watertight surface from the fused cloud: Poisson surface reconstruction (Kazhdan,
-// Bolitho & Hoppe 2006) as CGAL implements it (an implicit indicator function solved on a
-// refined Delaunay mesh, its level set meshed by Delaunay refinement), and meshes written
-// as PLY, STL or OBJ by their extension.
+// A watertight surface from the fused cloud, by one of two methods:
+//  - screened Poisson (Kazhdan & Hoppe 2013; host/screened_poisson.h), its indicator's zero
+//    set cut by marching tetrahedra: the default, nearer the points and several times faster;
+//  - Poisson (Kazhdan, Bolitho & Hoppe 2006) as CGAL implements it (the indicator solved on
+//    a refined Delaunay mesh, its level set meshed by Delaunay refinement): far fewer,
+//    better-shaped triangles.
+// Meshes are written as PLY, STL or OBJ by their extension.
 
 #include <filesystem>
+#include <string>
 
 #include "common/geometry.h"
+#include "host/screened_poisson.h"
 
 namespace sherd {
 
+enum class PoissonMethod { kScreened, kCgal };
+
+// "screened" or "cgal"; throws InputError for any other name.
+PoissonMethod PoissonMethodFromName(const std::string& name);
+const char* PoissonMethodName(PoissonMethod method);
+
 struct PoissonOptions {
-  // The cloud is thinned to one point per cell of this size first. Poisson smooths at the
+  PoissonMethod method = PoissonMethod::kScreened;
+  ScreenedPoissonOptions screened;  // the grid's step is screened.voxel_mm
+  // Screened: each vertex then moved onto the points' surface (host ProjectToPoints) within
+  // this many point spacings (the median distance from a point to its nearest neighbour).
+  // χ blurs the surface over a grid cell or two; the points do not. 0: off.
+  double project_spacings = 4;
+  // CGAL: the cloud is thinned to one point per cell of this size first. Poisson smooths at the
   // scale of its input: on the amphora, 0.5 mm gives 0.085 mm RMS, 1 mm 0.22 mm.
   double sample_mm = 0.5;
   double min_angle_deg = 20;  // facets' smallest angle
@@ -24,7 +41,19 @@ struct PoissonOptions {
 };
 
 // Throws Error if the reconstruction fails (too few points, normals that do not agree).
-TriangleMesh PoissonMesh(const PointCloud& cloud, const PoissonOptions& options = {});
+// `report`, if given, receives the screened method's grids.
+TriangleMesh PoissonMesh(const PointCloud& cloud, const PoissonOptions& options = {},
+                         ScreenedPoissonReport* report = nullptr);
+
+// Moves each vertex of `mesh` along the points' normal onto the surface of the cloud's
+// points within `radius_mm` that face its way: the height at the vertex of a quadric fitted
+// over their plane by distance-weighted least squares (a plane with fewer than 10 points;
+// vertices with fewer than 4 stay). Moves are at most `radius_mm`; the mesh's connectivity
+// is kept. Returns how many vertices moved. The cloud needs normals.
+long ProjectToPoints(TriangleMesh* mesh, const PointCloud& cloud, double radius_mm);
+
+// The median distance from a point to its nearest neighbour (over at most 10 000 of them).
+double MedianSpacing(const PointCloud& cloud);
 
 // PLY, STL (binary) or OBJ, by the extension; throws InputError for any other.
 void WriteMesh(const std::filesystem::path& path, const TriangleMesh& mesh);

@@ -212,14 +212,30 @@ json RegisterSessions(const std::vector<fs::path>& dirs, const fs::path& out_mod
   if (!o.mesh.empty()) {
     bar.Update(steps - 1, steps, "Poisson surface");
     const auto tm = std::chrono::steady_clock::now();
-    const TriangleMesh mesh = PoissonMesh(model, o.poisson);
+    ScreenedPoissonReport pr;
+    const TriangleMesh mesh = PoissonMesh(model, o.poisson, &pr);
     WriteMesh(o.mesh, mesh);
-    r["mesh"] = {{"file", o.mesh.filename().string()},
-                 {"method", "Poisson surface reconstruction (CGAL)"},
-                 {"sample_mm", o.poisson.sample_mm},
-                 {"vertices", mesh.vertices.size()},
-                 {"triangles", mesh.triangles.size()},
-                 {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - tm).count()}};
+    json m = {{"file", o.mesh.filename().string()}, {"method", PoissonMethodName(o.poisson.method)}};
+    if (o.poisson.method == PoissonMethod::kScreened) {
+      m["description"] = "screened Poisson surface reconstruction, marching tetrahedra";
+      m["voxel_mm"] = o.poisson.screened.voxel_mm;
+      m["screening"] = o.poisson.screened.screening;
+      json grids = json::array();
+      for (const auto& g : pr.grids)
+        grids.push_back({{"step_mm", g.step_mm},
+                         {"nodes", g.nodes},
+                         {"unknowns", g.unknowns},
+                         {"iterations", g.iterations},
+                         {"relative_residual", g.relative_residual}});
+      m["grids"] = grids;
+    } else {
+      m["description"] = "Poisson surface reconstruction (CGAL), Delaunay refinement";
+      m["sample_mm"] = o.poisson.sample_mm;
+    }
+    m["vertices"] = mesh.vertices.size();
+    m["triangles"] = mesh.triangles.size();
+    m["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - tm).count();
+    r["mesh"] = m;
   }
   bar.Finish();
   r["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

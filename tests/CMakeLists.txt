@@ -85,6 +85,8 @@ sherd_test(register_test host/register_test.cc LIBS sherd_host sherd_device LABE
 add_dependencies(register_test sherd)
 sherd_test(global_registration_test host/global_registration_test.cc LIBS sherd_host LABELS unit)
 sherd_test(poisson_mesh_test host/poisson_mesh_test.cc LIBS sherd_host LABELS unit)
+sherd_test(marching_tetrahedra_test host/marching_tetrahedra_test.cc LIBS sherd_host LABELS unit)
+sherd_test(screened_poisson_test host/screened_poisson_test.cc LIBS sherd_host LABELS unit)
 sherd_test(surface_nets_test host/surface_nets_test.cc LIBS sherd_host LABELS unit)
 sherd_test(fracture_test host/fracture_test.cc LIBS sherd_host LABELS "unit;cli")
 add_dependencies(fracture_test sherd)

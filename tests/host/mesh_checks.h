@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
-// Checks on meshes shared by the host tests.
+// Checks on meshes shared by the host tests (and the mesh benchmark).
 #include <map>
 #include <utility>
 

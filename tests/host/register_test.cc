@@ -173,7 +173,8 @@ TEST(Register, TwentyFourViewsOfTheAmphoraMakeOneAccurateModel) {
   EXPECT_LE(fig.rms_mm, 0.08);
   EXPECT_GE(fig.coverage, 0.98);
 
-  // The mesh: closed, and where the rig saw the surface, on it. (Where it did not, inside
+  // The mesh: closed and manifold, and where the rig saw the surface, on it (0.011 mm RMS
+  // with the screened mesher, 0.085 mm with CGAL's). (Where it did not, inside
   // the neck and under the foot, Poisson closes the surface as it can.)
   const TriangleMesh surface = ReadStl(dir / "model" / "amphora.stl");
   EXPECT_TRUE(sherd::testing::Watertight(surface));
@@ -189,7 +190,15 @@ TEST(Register, TwentyFourViewsOfTheAmphoraMakeOneAccurateModel) {
               "true surface\n", surface.triangles.size(), seen.size(), surface.vertices.size(), mesh_st.rms_mm,
               mesh_st.max_mm);
   EXPECT_GT(double(seen.size()), 0.8 * double(surface.vertices.size()));
-  EXPECT_LE(mesh_st.rms_mm, 0.12);
+  EXPECT_LE(mesh_st.rms_mm, 0.03);
+  EXPECT_EQ(report["mesh"]["method"], "screened");
+  ASSERT_GE(report["mesh"]["grids"].size(), 3u);
+  EXPECT_LE(report["mesh"]["grids"].back()["relative_residual"].get<double>(), 1e-3);
+  const auto bad = sherd::testing::RunCommand(exe + " register " + (dir / "session").string() + " --out " +
+                                              (dir / "x" / "x.ply").string() + " --mesh x.ply --mesher cubes");
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.output.find("--mesher"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(dir / "x")) << "a refused command writes nothing";
 
   // The prior off by 3 degrees about a random axis through the object's middle and 5 mm,
   // for every view. No registration can know where the whole model sits, so view 0's
