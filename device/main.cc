@@ -5,6 +5,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <optional>
 
@@ -16,6 +17,8 @@
 #include "device/rig_config.h"
 #include "device/scan.h"
 #include "drivers/devices.h"
+
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -66,6 +69,10 @@ int Run(int argc, char** argv) {
   scan->add_option("--start-deg", start_deg, "platter angle of the first view (default: the rig's plan)");
   scan->add_option("--retries", retries, "retries per view for transient faults (default: the rig's)");
   scan->add_option("--resume", resume, "continue this stopped or interrupted session")->check(CLI::ExistingDirectory);
+  bool keep_going = false;
+  scan->add_flag("--continue", keep_going,
+                 "with --out: if DIR already holds a session, resume it (with the rig and plan it recorded), or "
+                 "leave it if complete; the rig service runs this one command until it succeeds");
 
   try {
     app.parse(argc, argv);
@@ -124,6 +131,23 @@ int Run(int argc, char** argv) {
     std::signal(SIGTERM, OnSignal);
     so.stop = &g_stop;
     so.out = scan_out;
+    if (keep_going) {
+      if (scan_out.empty() || !resume.empty()) throw sherd::InputError("--continue goes with --out DIR, not --resume");
+      const fs::path recorded = fs::path(scan_out) / "session.json";
+      if (fs::exists(recorded)) {
+        const auto bytes = sherd::ReadFileBytes(recorded);
+        const auto j = nlohmann::json::parse(bytes.begin(), bytes.end(), nullptr, false);
+        const std::string status = j.is_object() ? j.value("status", std::string()) : std::string();
+        if (status == "complete") {
+          if (!quiet) std::cerr << scan_out << ": the session is complete; nothing to do\n";
+          return 0;
+        }
+        resume = scan_out;  // its recorded rig and plan win over the options given
+        views.reset(), start_deg.reset(), retries.reset();
+        scan_rig = "sim";
+        so.object.clear();
+      }
+    }
     if (resume.empty()) {
       so.rig = sherd::LoadRigConfig(scan_rig);
       if (views) so.rig.views = *views;

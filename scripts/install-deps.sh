@@ -10,12 +10,13 @@ PACKAGES=(
   libeigen3-dev libembree-dev libnanoflann-dev libtbb-dev
   libopencv-dev libopencv-contrib-dev
   nlohmann-json3-dev libcli11-dev libtoml11-dev
-  libcgal-dev                                  # the host's Poisson surface reconstruction (header-only, GPL-3+)
+  libcgal-dev                                  # the host's CGAL mesher (header-only, GPL-3+)
   libgtest-dev libgmock-dev libbenchmark-dev
   libgpiod-dev                                 # the GPIO turntable (libgpiod 1.6)
   libdrm-dev                                   # the KMS projector
   libusb-1.0-0-dev                             # the DLPC350 projector
   qemu-system-x86 busybox-static cpio kmod     # the hardware backends' tests in a real kernel (tests/kernel)
+  dpkg-dev systemd                             # the .deb packages (dpkg-shlibdeps) and their service's check
 )
 
 SUDO=""

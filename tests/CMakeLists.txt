@@ -60,6 +60,9 @@ add_test(NAME kernel_subsystems
 # its timers jump and a test's view of the GPIO pulses with them.
 set_tests_properties(kernel_subsystems PROPERTIES LABELS "kernel;integration" SKIP_RETURN_CODE 77 TIMEOUT 900
                      RUN_SERIAL TRUE)
+# The Debian packages, built from this tree by cpack and checked (tests/packaging).
+add_test(NAME deb_packages COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging/deb_test.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(deb_packages PROPERTIES LABELS "integration;packaging" SKIP_RETURN_CODE 77 TIMEOUT 300)
 sherd_test(capture_test device/capture_test.cc LIBS sherd_device LABELS "integration;virtual-rig")
 sherd_test(info_test host/info_test.cc LIBS sherd_host LABELS "integration;cli")
 add_dependencies(info_test sherd)

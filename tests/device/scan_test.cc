@@ -153,21 +153,17 @@ TEST_F(ScanTest, HomeNeverFoundStopsBeforeAnyView) {
   EXPECT_EQ(Read(dir_ / "h" / "session.json")["views"].size(), 0u);
 }
 
-TEST_F(ScanTest, SigkillMidScanThenResumeGivesTheSameViews) {
-  Scan(Options("reference"));
-  const fs::path s = dir_ / "killed";
-  const std::string exe = SHERD_SCAN_EXE;
-  std::vector<std::string> args = {exe, "scan", "--rig", "sim", "--object", "builtin:sphere", "--views",
-                                   std::to_string(kViews), "--quiet", "--out", s.string()};
+// Starts `args` and kills it with SIGKILL (a power cut, as far as the session can tell)
+// once its first view is in the journal of `session`.
+void KillAfterFirstView(std::vector<std::string> args, const fs::path& session) {
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
   pid_t pid;
-  ASSERT_EQ(posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ), 0);
-  // Kill it once the first view is in the journal, i.e. somewhere in the middle.
+  ASSERT_EQ(posix_spawn(&pid, args[0].c_str(), nullptr, nullptr, argv.data(), environ), 0);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
   while (std::chrono::steady_clock::now() < deadline) {
-    std::ifstream j(s / "journal.jsonl");
+    std::ifstream j(session / "journal.jsonl");
     std::string line;
     if (std::getline(j, line) && !line.empty()) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -176,6 +172,21 @@ TEST_F(ScanTest, SigkillMidScanThenResumeGivesTheSameViews) {
   int status = 0;
   ::waitpid(pid, &status, 0);
   ASSERT_TRUE(WIFSIGNALED(status));
+}
+
+std::string Join(const std::vector<std::string>& args) {
+  std::string s;
+  for (const auto& a : args) s += (s.empty() ? "" : " ") + a;
+  return s;
+}
+
+TEST_F(ScanTest, SigkillMidScanThenResumeGivesTheSameViews) {
+  Scan(Options("reference"));
+  const fs::path s = dir_ / "killed";
+  const std::string exe = SHERD_SCAN_EXE;
+  KillAfterFirstView({exe, "scan", "--rig", "sim", "--object", "builtin:sphere", "--views", std::to_string(kViews),
+                      "--quiet", "--out", s.string()},
+                     s);
   const auto r = sherd::testing::RunCommand(exe + " scan --quiet --resume " + s.string());
   ASSERT_EQ(r.status, 0) << r.output;
   ExpectSameViews(dir_ / "reference", s);
@@ -183,6 +194,30 @@ TEST_F(ScanTest, SigkillMidScanThenResumeGivesTheSameViews) {
     if (e.path().extension() == ".ply") {
       EXPECT_NO_THROW(ReadPly(e.path())) << e.path();
     }
+}
+
+// What the rig's service runs, again and again until it succeeds: one command that starts
+// the session, resumes it after a power cut, and once it is complete does nothing more.
+TEST_F(ScanTest, ContinueStartsResumesAndThenLeavesACompleteSession) {
+  Scan(Options("reference"));
+  const fs::path s = dir_ / "service";
+  const std::vector<std::string> args = {SHERD_SCAN_EXE, "scan", "--rig", "sim", "--object", "builtin:sphere",
+                                         "--views", std::to_string(kViews), "--quiet", "--out", s.string(),
+                                         "--continue"};
+  KillAfterFirstView(args, s);
+  EXPECT_NE(Read(s / "session.json")["status"], "complete");
+  auto r = sherd::testing::RunCommand(Join(args));
+  ASSERT_EQ(r.status, 0) << r.output;
+  ExpectSameViews(dir_ / "reference", s);
+  EXPECT_EQ(Read(s / "session.json")["status"], "complete");
+  const auto journal = ReadFileBytes(s / "journal.jsonl");
+  r = sherd::testing::RunCommand(Join(args));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(ReadFileBytes(s / "journal.jsonl"), journal) << "a complete session is left as it is";
+  // Without --continue the same command refuses the directory, as it always has.
+  r = sherd::testing::RunCommand(Join({args.begin(), args.end() - 1}));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("already exists"), std::string::npos) << r.output;
 }
 
 }  // namespace

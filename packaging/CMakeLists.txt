@@ -1,0 +1,31 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Debian packages (cpack -G DEB): sherd-scan, the rig's program with its scan service, and
+# sherd, the host tool. Installed under /usr; Depends from dpkg-shlibdeps.
+install(FILES sherd-scan@.service DESTINATION lib/systemd/system COMPONENT device)
+install(FILES sherd.sysusers DESTINATION lib/sysusers.d RENAME sherd.conf COMPONENT device)
+install(FILES 60-sherd.rules DESTINATION lib/udev/rules.d COMPONENT device)
+
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME sherd)
+set(CPACK_PACKAGE_VENDOR "Sherd")
+set(CPACK_PACKAGE_CONTACT "Sherd developers <sherd@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Structured-light turntable scanning and reassembly of broken relics")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEB_COMPONENT_INSTALL ON)
+set(CPACK_COMPONENTS_ALL device)
+if(SHERD_BUILD_HOST)
+  list(APPEND CPACK_COMPONENTS_ALL host)
+endif()
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_DEVICE_PACKAGE_NAME sherd-scan)
+set(CPACK_DEBIAN_DEVICE_DESCRIPTION "Sherd rig program: drives the projector, cameras and turntable, scans into sessions\n sherd-scan captures structured-light views at each turntable angle, decodes, triangulates\n and denoises them on the rig, and runs as the sherd-scan@NAME service.")
+set(CPACK_DEBIAN_DEVICE_PACKAGE_CONTROL_EXTRA "${CMAKE_CURRENT_SOURCE_DIR}/postinst")
+set(CPACK_DEBIAN_HOST_PACKAGE_NAME sherd)
+set(CPACK_DEBIAN_HOST_DESCRIPTION "Sherd host tool: registers scan sessions into models and reassembles fragments\n sherd registers a session's views, meshes the model and splices scanned fragments.")
+# A cross build names the target's architecture (dpkg's name for it), not the build machine's.
+if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)
+endif()
+include(CPack)
