@@ -5,10 +5,11 @@
 // mesh is closed and manifold, and the distance of its vertices to the true surface where
 // the rig saw it (vertices within 1 mm of a model point; elsewhere every method invents).
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <string>
-#include <unistd.h>
 
 #include "bench_util.h"
 #include "common/error.h"
@@ -94,9 +95,9 @@ int main() {
   bool have_open3d = false;
   for (int depth : {9, 8}) {
     const fs::path out = dir / Cat("open3d_", depth, ".ply");
-    const std::string text = Capture("/usr/bin/python3 " + std::string(SHERD_BENCH_DIR) + "/peers/open3d_poisson.py " +
-                                     (dir / "model.ply").string() + " " + std::to_string(depth) + " " + out.string() +
-                                     " 2>/dev/null");
+    const std::string text =
+        Capture("/usr/bin/python3 " + std::string(SHERD_BENCH_DIR) + "/peers/open3d_poisson.py " +
+                (dir / "model.ply").string() + " " + std::to_string(depth) + " " + out.string() + " 2>/dev/null");
     double seconds = 0;
     if (std::sscanf(text.c_str(), "poisson %lf", &seconds) != 1) break;
     have_open3d = true;

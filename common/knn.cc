@@ -17,10 +17,12 @@ struct Adaptor {
   std::size_t kdtree_get_point_count() const { return pts->size(); }
   float kdtree_get_pt(std::size_t i, std::size_t d) const { return (*pts)[i][static_cast<int>(d)]; }
   template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
+  bool kdtree_get_bbox(B&) const {
+    return false;
+  }
 };
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Adaptor>, Adaptor, 3,
-                                                 std::uint32_t>;
+using Tree =
+    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Adaptor>, Adaptor, 3, std::uint32_t>;
 
 // Result sets for nanoflann that start from a bound (its own start unbounded) and carry
 // over from one tree to the next, translating a tree's indices (`ids`, or none) to the
@@ -75,8 +77,8 @@ struct KnnIndex::Impl {
     Adaptor adaptor;
     std::unique_ptr<Tree> tree;
     void Build(int leaf) {
-      tree = std::make_unique<Tree>(3, adaptor,
-                                    nanoflann::KDTreeSingleIndexAdaptorParams(static_cast<std::size_t>(leaf)));
+      tree =
+          std::make_unique<Tree>(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(static_cast<std::size_t>(leaf)));
       tree->buildIndex();
     }
     std::uint32_t Global(std::uint32_t i) const { return ids.empty() ? i : ids[i]; }
@@ -143,8 +145,7 @@ KnnIndex::~KnnIndex() = default;
 
 std::size_t KnnIndex::size() const { return impl_->points->size(); }
 
-void KnnIndex::Knn(const Eigen::Vector3f& q, int k, std::vector<std::uint32_t>* idx,
-                   std::vector<float>* d2) const {
+void KnnIndex::Knn(const Eigen::Vector3f& q, int k, std::vector<std::uint32_t>* idx, std::vector<float>* d2) const {
   const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(std::max(k, 0)), size());
   idx->clear();
   d2->clear();

@@ -94,7 +94,8 @@ class Extractor {
 }  // namespace
 
 TriangleMesh MarchingTetrahedra(const VoxelField& f) {
-  SHERD_CHECK_INPUT(f.nx >= 2 && f.ny >= 2 && f.nz >= 2, "marching tetrahedra: the grid needs at least 2 samples a side");
+  SHERD_CHECK_INPUT(f.nx >= 2 && f.ny >= 2 && f.nz >= 2,
+                    "marching tetrahedra: the grid needs at least 2 samples a side");
   SHERD_CHECK_INPUT(f.values.size() == std::size_t(f.nx) * std::size_t(f.ny) * std::size_t(f.nz),
                     "marching tetrahedra: ", f.values.size(), " values for a ", f.nx, "x", f.ny, "x", f.nz, " grid");
   Extractor x(f);

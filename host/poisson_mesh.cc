@@ -4,7 +4,6 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/poisson_surface_reconstruction.h>
-
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -32,9 +31,7 @@ PoissonMethod PoissonMethodFromName(const std::string& name) {
   throw InputError(Cat("Poisson: no method '", name, "' (screened or cgal)"));
 }
 
-const char* PoissonMethodName(PoissonMethod method) {
-  return method == PoissonMethod::kScreened ? "screened" : "cgal";
-}
+const char* PoissonMethodName(PoissonMethod method) { return method == PoissonMethod::kScreened ? "screened" : "cgal"; }
 
 void PoissonOptions::Check() const {
   screened.Check();
@@ -65,7 +62,8 @@ TriangleMesh CgalPoisson(const PointCloud& cloud, const PoissonOptions& o) {
       points.begin(), points.end(), CGAL::First_of_pair_property_map<std::pair<Point, Vector>>(),
       CGAL::Second_of_pair_property_map<std::pair<Point, Vector>>(), mesh, o.sample_mm, o.min_angle_deg, o.max_radius,
       o.max_distance);
-  if (!ok || mesh.number_of_faces() == 0) throw Error(Cat("Poisson reconstruction of ", sample.size(), " points failed"));
+  if (!ok || mesh.number_of_faces() == 0)
+    throw Error(Cat("Poisson reconstruction of ", sample.size(), " points failed"));
   TriangleMesh out;
   std::vector<int> id(mesh.number_of_vertices() + mesh.number_of_removed_vertices(), -1);
   for (auto v : mesh.vertices()) {
@@ -86,7 +84,6 @@ TriangleMesh CgalPoisson(const PointCloud& cloud, const PoissonOptions& o) {
   return out;
 }
 
-
 void WriteStl(const fs::path& path, const TriangleMesh& m) {
   std::string bytes(80, '\0');
   std::memcpy(bytes.data(), "binary STL written by sherd, millimetres", 40);
@@ -94,7 +91,8 @@ void WriteStl(const fs::path& path, const TriangleMesh& m) {
   const std::uint32_t count = std::uint32_t(m.triangles.size());
   put(&count, 4);
   for (const auto& t : m.triangles) {
-    const Eigen::Vector3f a = m.vertices[std::size_t(t[0])], b = m.vertices[std::size_t(t[1])], c = m.vertices[std::size_t(t[2])];
+    const Eigen::Vector3f a = m.vertices[std::size_t(t[0])], b = m.vertices[std::size_t(t[1])],
+                          c = m.vertices[std::size_t(t[2])];
     const Eigen::Vector3f n = (b - a).cross(c - a).normalized();
     for (const Eigen::Vector3f* v : {&n, &a, &b, &c}) put(v->data(), 12);
     const std::uint16_t attributes = 0;

@@ -31,8 +31,12 @@ struct Grid {
   double step;
   std::array<int, 3> n;  // nodes per axis
   std::size_t size() const { return std::size_t(n[0]) * std::size_t(n[1]) * std::size_t(n[2]); }
-  std::size_t Index(int i, int j, int k) const { return std::size_t(i) + std::size_t(n[0]) * (std::size_t(j) + std::size_t(n[1]) * std::size_t(k)); }
-  std::size_t Stride(int axis) const { return axis == 0 ? 1 : axis == 1 ? std::size_t(n[0]) : std::size_t(n[0]) * std::size_t(n[1]); }
+  std::size_t Index(int i, int j, int k) const {
+    return std::size_t(i) + std::size_t(n[0]) * (std::size_t(j) + std::size_t(n[1]) * std::size_t(k));
+  }
+  std::size_t Stride(int axis) const {
+    return axis == 0 ? 1 : axis == 1 ? std::size_t(n[0]) : std::size_t(n[0]) * std::size_t(n[1]);
+  }
 };
 
 // The 8 nodes around a point in grid units (shifted by `shift` along one axis for the
@@ -153,8 +157,7 @@ struct Oriented {
 class LevelSystem {
  public:
   LevelSystem(const Grid& g, const Oriented& pts, double alpha, const std::vector<std::uint8_t>& active,
-              const std::vector<float>& chi)
-  {
+              const std::vector<float>& chi) {
     const std::size_t n = g.size();
     slot_.assign(n, -1);
     for (std::size_t i = 0; i < n; ++i)
@@ -318,8 +321,8 @@ std::vector<Grid> Grids(const BoundingBox& box, const ScreenedPoissonOptions& o)
   const int margin = std::max(3, int(std::ceil(0.1 * extent / coarse)));
   for (int a = 0; a < 3; ++a) cells[std::size_t(a)] = int(std::ceil((hi[a] - lo[a]) / coarse)) + 2 * margin;
   const double fine_nodes = double(cells[0] << levels) * double(cells[1] << levels) * double(cells[2] << levels);
-  SHERD_CHECK_INPUT(fine_nodes < 5e8, "screened Poisson: a ", o.voxel_mm, " mm grid over ", extent,
-                    " mm has ", fine_nodes, " nodes; choose a coarser voxel");
+  SHERD_CHECK_INPUT(fine_nodes < 5e8, "screened Poisson: a ", o.voxel_mm, " mm grid over ", extent, " mm has ",
+                    fine_nodes, " nodes; choose a coarser voxel");
   std::vector<Grid> grids;
   for (int l = 0; l <= levels; ++l) {
     Grid g;
@@ -333,7 +336,8 @@ std::vector<Grid> Grids(const BoundingBox& box, const ScreenedPoissonOptions& o)
 
 }  // namespace
 
-VoxelField ScreenedPoissonField(const PointCloud& cloud, const ScreenedPoissonOptions& o, ScreenedPoissonReport* report) {
+VoxelField ScreenedPoissonField(const PointCloud& cloud, const ScreenedPoissonOptions& o,
+                                ScreenedPoissonReport* report) {
   o.Check();
   cloud.Check();
   SHERD_CHECK_INPUT(cloud.HasNormals(), "screened Poisson: the cloud needs normals");
@@ -341,7 +345,8 @@ VoxelField ScreenedPoissonField(const PointCloud& cloud, const ScreenedPoissonOp
   Oriented pts{&cloud, PointAreas(cloud, o.area_neighbours)};
   double total_area = 0;
   for (double a : pts.area) total_area += a;
-  SHERD_CHECK_INPUT(total_area > 0, "screened Poisson: the ", cloud.size(), " points cover no area (all in one place?)");
+  SHERD_CHECK_INPUT(total_area > 0, "screened Poisson: the ", cloud.size(),
+                    " points cover no area (all in one place?)");
   // Outward normals make Σ a_p n_p·(p − c) positive (three times the volume, for a closed
   // surface); inward ones are turned round, since the border is held outside.
   const Eigen::Vector3d centre = 0.5 * (cloud.Bounds().min + cloud.Bounds().max);
@@ -388,7 +393,8 @@ VoxelField ScreenedPoissonField(const PointCloud& cloud, const ScreenedPoissonOp
   // The surface is χ's level at the points (KH13 §4.4), weighted by their areas.
   double sum = 0, weight = 0;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const Trilinear t = Weights(g, (cloud.positions[i].cast<double>() - g.origin) / g.step, {g.n[0] - 1, g.n[1] - 1, g.n[2] - 1});
+    const Trilinear t =
+        Weights(g, (cloud.positions[i].cast<double>() - g.origin) / g.step, {g.n[0] - 1, g.n[1] - 1, g.n[2] - 1});
     double at = 0;
     for (int c = 0; c < 8; ++c) at += t.w[std::size_t(c)] * chi[t.node[std::size_t(c)]];
     sum += pts.area[i] * at, weight += pts.area[i];

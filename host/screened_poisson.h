@@ -31,8 +31,8 @@ struct ScreenedPoissonOptions {
 
 struct PoissonGridReport {
   double step_mm = 0;
-  long nodes = 0;      // on the grid
-  long unknowns = 0;   // solved for (the band)
+  long nodes = 0;     // on the grid
+  long unknowns = 0;  // solved for (the band)
   int iterations = 0;
   double relative_residual = 0;
 };

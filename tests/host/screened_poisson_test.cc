@@ -87,7 +87,8 @@ TEST(ScreenedPoisson, InwardNormalsGiveTheSameSurface) {
   const VoxelField in = ScreenedPoissonField(cloud, o);
   ASSERT_EQ(in.values.size(), out.values.size());
   double worst = 0;
-  for (std::size_t i = 0; i < in.values.size(); ++i) worst = std::max(worst, double(std::abs(in.values[i] - out.values[i])));
+  for (std::size_t i = 0; i < in.values.size(); ++i)
+    worst = std::max(worst, double(std::abs(in.values[i] - out.values[i])));
   EXPECT_LT(worst, 1e-4);
   EXPECT_GT(in.values[0], 0);  // outside
 }
