@@ -40,7 +40,7 @@ struct BoundedNearest {
     if (d2 < worst) worst = d2, local = i, local_ids = ids, found = true;
     return true;
   }
-  std::uint32_t index() const { return local_ids && !local_ids->empty() ? (*local_ids)[local] : local; }
+  std::uint32_t index() const { return local_ids ? (*local_ids)[local] : local; }
 };
 
 struct BoundedKnn {
@@ -58,6 +58,20 @@ struct BoundedKnn {
     const auto at = std::upper_bound(d2->begin(), d2->end(), d) - d2->begin();
     d2->insert(d2->begin() + at, d);
     idx->insert(idx->begin() + at, ids ? (*ids)[i] : i);
+    return true;
+  }
+};
+
+// Every point strictly within a radius, in no order.
+struct WithinRadius {
+  float r2;
+  std::vector<std::pair<float, std::uint32_t>>* hits;  // squared distance, index
+  const std::vector<std::uint32_t>* ids = nullptr;
+  std::size_t size() const { return hits->size(); }
+  bool full() const { return true; }
+  float worstDist() const { return r2; }
+  bool addPoint(float d, std::uint32_t i) {
+    if (d < r2) hits->emplace_back(d, ids ? (*ids)[i] : i);
     return true;
   }
 };
@@ -81,7 +95,6 @@ struct KnnIndex::Impl {
           std::make_unique<Tree>(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(static_cast<std::size_t>(leaf)));
       tree->buildIndex();
     }
-    std::uint32_t Global(std::uint32_t i) const { return ids.empty() ? i : ids[i]; }
   };
   const std::vector<Eigen::Vector3f>* points;
   std::vector<Part> parts;
@@ -121,7 +134,8 @@ struct KnnIndex::Impl {
   }
 
   // Searches the query's own side, then the other side's tree if the split plane is nearer
-  // than the worst distance found so far (every point there lies beyond the plane).
+  // than the worst distance found so far (every point there lies beyond the plane). The
+  // result set translates a split tree's indices through `ids`, left null when unsplit.
   template <typename Result>
   void Search(const Eigen::Vector3f& q, Result* r) const {
     if (parts.size() == 1) {
@@ -157,14 +171,8 @@ void KnnIndex::Knn(const Eigen::Vector3f& q, int k, std::vector<std::uint32_t>* 
 void KnnIndex::Radius(const Eigen::Vector3f& q, float radius, std::vector<std::uint32_t>* idx,
                       std::vector<float>* d2) const {
   std::vector<std::pair<float, std::uint32_t>> all;
-  std::vector<std::pair<std::uint32_t, float>> hits;
-  nanoflann::SearchParams params;
-  params.sorted = false;
-  for (const auto& part : impl_->parts) {
-    hits.clear();
-    part.tree->radiusSearch(q.data(), radius * radius, hits, params);
-    for (const auto& [i, d] : hits) all.emplace_back(d, part.Global(i));
-  }
+  WithinRadius r{radius * radius, &all};  // strictly within, as nanoflann's radius search has it
+  impl_->Search(q, &r);
   std::sort(all.begin(), all.end());
   idx->resize(all.size());
   d2->resize(all.size());

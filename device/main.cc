@@ -143,9 +143,6 @@ int Run(int argc, char** argv) {
           return 0;
         }
         resume = scan_out;  // its recorded rig and plan win over the options given
-        views.reset(), start_deg.reset(), retries.reset();
-        scan_rig = "sim";
-        so.object.clear();
       }
     }
     if (resume.empty()) {
@@ -153,7 +150,7 @@ int Run(int argc, char** argv) {
       if (views) so.rig.views = *views;
       if (start_deg) so.rig.start_deg = *start_deg;
       if (retries) so.rig.retries = *retries;
-    } else if (views || start_deg || retries || scan_rig != "sim" || !so.object.empty()) {
+    } else if (!keep_going && (views || start_deg || retries || scan_rig != "sim" || !so.object.empty())) {
       throw sherd::InputError("--resume continues with the rig and plan the session recorded; drop the other options");
     }
     sherd::ProgressBar bar("scan", quiet);

@@ -109,14 +109,18 @@ TriangleMesh PoissonMesh(const PointCloud& cloud, const PoissonOptions& o, Scree
   if (o.method == PoissonMethod::kCgal) return CgalPoisson(cloud, o);
   TriangleMesh mesh = MarchingTetrahedra(ScreenedPoissonField(cloud, o.screened, report));
   if (mesh.triangles.empty()) throw Error(Cat("screened Poisson of ", cloud.size(), " points gave no surface"));
-  if (o.project_spacings > 0) ProjectToPoints(&mesh, cloud, o.project_spacings * MedianSpacing(cloud));
+  if (o.project_spacings > 0) {
+    const KnnIndex index(cloud.positions);
+    ProjectToPoints(&mesh, cloud, index, o.project_spacings * MedianSpacing(cloud, index));
+  }
   mesh.ComputeVertexNormals();
   return mesh;
 }
 
-double MedianSpacing(const PointCloud& cloud) {
+double MedianSpacing(const PointCloud& cloud, const KnnIndex& index) {
   SHERD_CHECK_INPUT(cloud.size() >= 2, "point spacing: ", cloud.size(), " points");
-  const KnnIndex index(cloud.positions);
+  SHERD_CHECK_INPUT(index.size() == cloud.size(), "point spacing: the index holds ", index.size(),
+                    " points, the cloud ", cloud.size());
   const std::size_t step = std::max<std::size_t>(1, cloud.size() / 10000);
   std::vector<float> d;
   std::vector<std::uint32_t> ids;
@@ -129,10 +133,11 @@ double MedianSpacing(const PointCloud& cloud) {
   return double(d[d.size() / 2]);
 }
 
-long ProjectToPoints(TriangleMesh* mesh, const PointCloud& cloud, double radius_mm) {
+long ProjectToPoints(TriangleMesh* mesh, const PointCloud& cloud, const KnnIndex& index, double radius_mm) {
   SHERD_CHECK_INPUT(cloud.HasNormals(), "projection onto points: the cloud needs normals");
   SHERD_CHECK_INPUT(radius_mm > 0, "projection onto points: the radius must be positive");
-  const KnnIndex index(cloud.positions);
+  SHERD_CHECK_INPUT(index.size() == cloud.size(), "projection onto points: the index holds ", index.size(),
+                    " points, the cloud ", cloud.size());
   const float r = float(radius_mm);
   mesh->ComputeVertexNormals();
   std::atomic<long> moved{0};

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "common/geometry.h"
+#include "common/knn.h"
 #include "host/screened_poisson.h"
 
 namespace sherd {
@@ -35,8 +36,8 @@ struct PoissonOptions {
   double min_angle_deg = 20;  // facets' smallest angle
   // Facet size bounds, in samples: CGAL's defaults (30, 0.375) make a coarse mesh of
   // centimetre facets; a record of a relic wants them about a sample across.
-  double max_radius = 1.5;      // facets' Delaunay ball radius
-  double max_distance = 0.1;    // facets' centre to the surface
+  double max_radius = 1.5;    // facets' Delaunay ball radius
+  double max_distance = 0.1;  // facets' centre to the surface
   void Check() const;
 };
 
@@ -49,11 +50,13 @@ TriangleMesh PoissonMesh(const PointCloud& cloud, const PoissonOptions& options 
 // points within `radius_mm` that face its way: the height at the vertex of a quadric fitted
 // over their plane by distance-weighted least squares (a plane with fewer than 10 points;
 // vertices with fewer than 4 stay). Moves are at most `radius_mm`; the mesh's connectivity
-// is kept. Returns how many vertices moved. The cloud needs normals.
-long ProjectToPoints(TriangleMesh* mesh, const PointCloud& cloud, double radius_mm);
+// is kept. Returns how many vertices moved. The cloud needs normals; `index` is over its
+// positions.
+long ProjectToPoints(TriangleMesh* mesh, const PointCloud& cloud, const KnnIndex& index, double radius_mm);
 
-// The median distance from a point to its nearest neighbour (over at most 10 000 of them).
-double MedianSpacing(const PointCloud& cloud);
+// The median distance from a point to its nearest neighbour (over at most 10 000 of them);
+// `index` is over the cloud's positions.
+double MedianSpacing(const PointCloud& cloud, const KnnIndex& index);
 
 // PLY, STL (binary) or OBJ, by the extension; throws InputError for any other.
 void WriteMesh(const std::filesystem::path& path, const TriangleMesh& mesh);

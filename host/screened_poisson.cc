@@ -39,18 +39,20 @@ struct Grid {
   }
 };
 
-// The 8 nodes around a point in grid units (shifted by `shift` along one axis for the
-// staggered grid of edge midpoints) and their trilinear weights. `dims` bounds the lower corner.
+// The 8 nodes of the cell around a point and their trilinear weights.
 struct Trilinear {
   std::array<std::size_t, 8> node;
   std::array<double, 8> w;
 };
 
-Trilinear Weights(const Grid& g, const Eigen::Vector3d& u, const std::array<int, 3>& cells) {
+Eigen::Vector3d GridUnits(const Grid& g, const Eigen::Vector3f& p) { return (p.cast<double>() - g.origin) / g.step; }
+
+Trilinear Weights(const Grid& g, const Eigen::Vector3f& p) {
+  const Eigen::Vector3d u = GridUnits(g, p);
   std::array<int, 3> base;
   std::array<double, 3> t;
   for (int a = 0; a < 3; ++a) {
-    base[std::size_t(a)] = std::clamp(int(std::floor(u[a])), 0, cells[std::size_t(a)] - 1);
+    base[std::size_t(a)] = std::clamp(int(std::floor(u[a])), 0, g.n[std::size_t(a)] - 2);
     t[std::size_t(a)] = std::clamp(u[a] - base[std::size_t(a)], 0.0, 1.0);
   }
   Trilinear s;
@@ -189,10 +191,9 @@ class LevelSystem {
         }
     });
     const double h = g.step;
-    const std::array<int, 3> cells{g.n[0] - 1, g.n[1] - 1, g.n[2] - 1};
     points_.resize(pts.cloud->size());
     for (std::size_t i = 0; i < pts.cloud->size(); ++i) {
-      const Eigen::Vector3d x = (pts.cloud->positions[i].cast<double>() - g.origin) / h;
+      const Eigen::Vector3d x = GridUnits(g, pts.cloud->positions[i]);
       const Eigen::Vector3d nrm = pts.cloud->normals[i].cast<double>();
       // The divergence of V, splatted on each axis's edge midpoints: an edge from node i to
       // i + e_a carries g = a_p n_a w / h² and adds −g at i, +g at i + e_a.
@@ -209,7 +210,7 @@ class LevelSystem {
       }
       Screen& sc = points_[i];
       sc.beta = alpha * pts.area[i] / (h * h);
-      const Trilinear t = Weights(g, x, cells);
+      const Trilinear t = Weights(g, pts.cloud->positions[i]);
       for (int c = 0; c < 8; ++c) {
         sc.slot[std::size_t(c)] = slot_[t.node[std::size_t(c)]];
         sc.w[std::size_t(c)] = t.w[std::size_t(c)];
@@ -349,7 +350,8 @@ VoxelField ScreenedPoissonField(const PointCloud& cloud, const ScreenedPoissonOp
                     " points cover no area (all in one place?)");
   // Outward normals make Σ a_p n_p·(p − c) positive (three times the volume, for a closed
   // surface); inward ones are turned round, since the border is held outside.
-  const Eigen::Vector3d centre = 0.5 * (cloud.Bounds().min + cloud.Bounds().max);
+  const BoundingBox box = cloud.Bounds();
+  const Eigen::Vector3d centre = 0.5 * (box.min + box.max);
   double outward = 0;
   for (std::size_t i = 0; i < cloud.size(); ++i)
     outward += pts.area[i] * cloud.normals[i].cast<double>().dot(cloud.positions[i].cast<double>() - centre);
@@ -359,7 +361,7 @@ VoxelField ScreenedPoissonField(const PointCloud& cloud, const ScreenedPoissonOp
     for (const auto& n : cloud.normals) flipped.normals.push_back(-n);
     pts.cloud = &flipped;
   }
-  const std::vector<Grid> grids = Grids(cloud.Bounds(), o);
+  const std::vector<Grid> grids = Grids(box, o);
   ScreenedPoissonReport rep;
   // The indicator is −½ inside and +½ outside (KH13's χ − ½); the coarsest grid's border is
   // held at +½ (a Dirichlet condition), so no surface can leave the grid open.
@@ -376,7 +378,7 @@ VoxelField ScreenedPoissonField(const PointCloud& cloud, const ScreenedPoissonOp
       chi = Upsample(grids[l - 1], chi, g);
       band.assign(g.size(), 0);
       for (const auto& x : cloud.positions) {
-        const Trilinear t = Weights(g, (x.cast<double>() - g.origin) / g.step, {g.n[0] - 1, g.n[1] - 1, g.n[2] - 1});
+        const Trilinear t = Weights(g, x);
         for (std::size_t node : t.node) band[node] = 1;
       }
       for (int a = 0; a < 3; ++a) Dilate(g, a, o.band_cells, &band);
@@ -391,15 +393,14 @@ VoxelField ScreenedPoissonField(const PointCloud& cloud, const ScreenedPoissonOp
   }
   const Grid& g = grids.back();
   // The surface is χ's level at the points (KH13 §4.4), weighted by their areas.
-  double sum = 0, weight = 0;
+  double sum = 0;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const Trilinear t =
-        Weights(g, (cloud.positions[i].cast<double>() - g.origin) / g.step, {g.n[0] - 1, g.n[1] - 1, g.n[2] - 1});
+    const Trilinear t = Weights(g, cloud.positions[i]);
     double at = 0;
     for (int c = 0; c < 8; ++c) at += t.w[std::size_t(c)] * chi[t.node[std::size_t(c)]];
-    sum += pts.area[i] * at, weight += pts.area[i];
+    sum += pts.area[i] * at;
   }
-  rep.iso = sum / weight;
+  rep.iso = sum / total_area;
   VoxelField f;
   f.origin = g.origin;
   f.step = g.step;

@@ -101,15 +101,16 @@ TEST(ProjectToPoints, VerticesLandOnTheCurvedSurfaceAndTheirOwnFace) {
   // three face +x, which is right for the first two.
   const Eigen::Vector3f n = (m.vertices[1] - m.vertices[0]).cross(m.vertices[2] - m.vertices[0]);
   if (n.x() < 0) std::swap(m.triangles[0][1], m.triangles[0][2]);
-  const double r = 4 * MedianSpacing(c);
-  EXPECT_NEAR(MedianSpacing(c), 0.3, 0.01);
-  EXPECT_EQ(ProjectToPoints(&m, c, r), 2);
+  const KnnIndex index(c.positions);
+  const double r = 4 * MedianSpacing(c, index);
+  EXPECT_NEAR(MedianSpacing(c, index), 0.3, 0.01);
+  EXPECT_EQ(ProjectToPoints(&m, c, index, r), 2);
   // On the cylinder despite its curvature (a plane through the points would sit inside it
   // by r^2 / 4R, about 0.02 mm).
   EXPECT_NEAR(Eigen::Vector2f(m.vertices[0].x(), m.vertices[0].y()).norm(), 20.0, 0.002);
   EXPECT_NEAR(m.vertices[1].x(), 40.0, 1e-3);  // its own face, not the wall's middle
   EXPECT_EQ(m.vertices[2], Eigen::Vector3f(0, 0, 100));
-  EXPECT_THROW(ProjectToPoints(&m, PointCloud{c.positions, {}, {}, {}}, r), InputError);
+  EXPECT_THROW(ProjectToPoints(&m, PointCloud{c.positions, {}, {}, {}}, index, r), InputError);
 }
 
 TEST(PoissonMesh, WritesPlyStlAndObj) {
