@@ -38,6 +38,14 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(toml11 3 REQUIRED)  # rig configuration files: human-edited, commented, with line numbers in errors
 
+# The Debian architecture of the packages and the programs: a cross build names the target's.
+if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
+  set(SHERD_DEB_ARCHITECTURE arm64)
+else()
+  execute_process(COMMAND dpkg --print-architecture OUTPUT_VARIABLE SHERD_DEB_ARCHITECTURE
+                  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+endif()
+
 add_subdirectory(common)
 add_subdirectory(drivers)
 add_subdirectory(device)

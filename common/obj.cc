@@ -87,8 +87,10 @@ TriangleMesh ParseObj(const char* data, std::size_t size, const std::string& nam
     pos = end + 1;
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    for (const char ch : line)
-      if ((ch >= 0 && ch < 9) || (ch > 13 && ch < 32) || ch == 127)
+    // Control bytes only: UTF-8 in names and comments (bytes >= 128) is text. As unsigned,
+    // since char is unsigned on the rig's arm64 and signed here.
+    for (const unsigned char ch : line)
+      if (ch < 9 || (ch > 13 && ch < 32) || ch == 127)
         throw InputError(Cat(name, ": line ", line_no, ": binary data: not a PLY or OBJ file"));
     LineParser p(line, name, line_no);
     const std::string_view kw = p.Word();

@@ -24,8 +24,19 @@ set(CPACK_DEBIAN_DEVICE_DESCRIPTION "Sherd rig program: drives the projector, ca
 set(CPACK_DEBIAN_DEVICE_PACKAGE_CONTROL_EXTRA "${CMAKE_CURRENT_SOURCE_DIR}/postinst")
 set(CPACK_DEBIAN_HOST_PACKAGE_NAME sherd)
 set(CPACK_DEBIAN_HOST_DESCRIPTION "Sherd host tool: registers scan sessions into models and reassembles fragments\n sherd registers a session's views, meshes the model and splices scanned fragments.")
-# A cross build names the target's architecture (dpkg's name for it), not the build machine's.
-if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
-  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)
+if(SHERD_DEB_ARCHITECTURE)
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE ${SHERD_DEB_ARCHITECTURE})
+endif()
+# A cross build's Depends: dpkg-shlibdeps reads the target's libraries and, against a sysroot,
+# the package database scripts/arm64-sysroot.sh wrote for it (set when cpack runs).
+if(CMAKE_CROSSCOMPILING)
+  set(cross_env "set(ENV{DEB_HOST_ARCH} ${SHERD_DEB_ARCHITECTURE})\n")
+  if(CMAKE_SYSROOT)
+    set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS_PRIVATE_DIRS
+        "${CMAKE_SYSROOT}/lib/${CMAKE_LIBRARY_ARCHITECTURE};${CMAKE_SYSROOT}/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}")
+    string(APPEND cross_env "set(ENV{DPKG_ADMINDIR} \"${CMAKE_SYSROOT}/var/lib/dpkg-cross\")\n")
+  endif()
+  file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/cpack-cross.cmake" "${cross_env}")
+  set(CPACK_PROJECT_CONFIG_FILE "${CMAKE_CURRENT_BINARY_DIR}/cpack-cross.cmake")
 endif()
 include(CPack)

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Installs the Debian 12 packages Sherd builds and tests with. Safe to run again: it only
-# touches apt when something is missing.
+# touches apt when something is missing. With --cross, also what the rig's arm64 build needs
+# (scripts/test.sh cross-builds the device program and runs its tests under qemu-user).
 set -euo pipefail
 
 PACKAGES=(
@@ -16,8 +17,11 @@ PACKAGES=(
   libdrm-dev                                   # the KMS projector
   libusb-1.0-0-dev                             # the DLPC350 projector
   qemu-system-x86 busybox-static cpio kmod     # the hardware backends' tests in a real kernel (tests/kernel)
-  dpkg-dev systemd                             # the .deb packages (dpkg-shlibdeps) and their service's check
+  dpkg-dev file systemd                        # the .deb packages (dpkg-shlibdeps; cpack finds programs with file) and their service's check
 )
+if [ "${1:-}" = --cross ]; then
+  PACKAGES+=(g++-aarch64-linux-gnu qemu-user-static mmdebstrap)  # scripts/arm64-sysroot.sh
+fi
 
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi

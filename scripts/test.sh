@@ -6,10 +6,14 @@
 # scan), which run in release only: the sanitizers see the same code in the short scans.
 # The hardware backends' tests against real kernel subsystems (label `kernel`: V4L2 and
 # GPIO under Debian's kernel in qemu, tests/kernel/run.sh) run in release only too.
+# Last, the rig's program is cross-built for arm64 against a Debian arm64 sysroot, its unit
+# tests and its arm64 .deb are run and checked under qemu-user, and one whole capture on the
+# virtual rig goes through its command line (the other virtual-rig scans take minutes each
+# under the emulator; they run natively above).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-bash scripts/install-deps.sh
+bash scripts/install-deps.sh --cross
 bash scripts/test-kernel.sh build/test-kernel
 export SHERD_WERROR=ON
 for preset in release asan; do
@@ -22,3 +26,9 @@ for preset in release asan; do
     ctest --preset "$preset" --parallel 2 --output-on-failure
   fi
 done
+echo "=== aarch64 ==="
+bash scripts/arm64-sysroot.sh build/arm64-sysroot
+SHERD_SYSROOT="$PWD/build/arm64-sysroot" cmake --preset aarch64 -DSHERD_BUILD_TESTS=ON >/dev/null
+cmake --build --preset aarch64
+ctest --preset aarch64 --parallel 2 --output-on-failure --label-exclude "slow|virtual-rig"
+ctest --preset aarch64 --parallel 2 --output-on-failure --tests-regex '^Capture\.'

@@ -142,6 +142,7 @@ TEST(Denoise, SelectKeepsAttributesAndChecksTheMask) {
   EXPECT_THROW(StatisticalKeep(c, bad), InputError);
 }
 
+#ifdef SHERD_SHERD_EXE  // the host tool's command (not in a device-only build)
 TEST(Denoise, CommandLine) {
   const auto dir = sherd::testing::ScratchDir("sherd_denoise_test");
   std::filesystem::create_directories(dir);
@@ -168,6 +169,7 @@ TEST(Denoise, CommandLine) {
   EXPECT_FALSE(std::filesystem::exists(dir / "x.ply"));
   std::filesystem::remove_all(dir);
 }
+#endif
 
 }  // namespace
 }  // namespace sherd

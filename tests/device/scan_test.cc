@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <sstream>
 #include <thread>
 
 #include "../cli_util.h"
@@ -156,11 +157,17 @@ TEST_F(ScanTest, HomeNeverFoundStopsBeforeAnyView) {
 // Starts `args` and kills it with SIGKILL (a power cut, as far as the session can tell)
 // once its first view is in the journal of `session`.
 void KillAfterFirstView(std::vector<std::string> args, const fs::path& session) {
+  // The program may be given with its emulator in front (a cross build): "qemu ... path".
+  std::vector<std::string> words;
+  std::istringstream program(args[0]);
+  for (std::string w; program >> w;) words.push_back(w);
+  args.erase(args.begin());
+  args.insert(args.begin(), words.begin(), words.end());
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
   pid_t pid;
-  ASSERT_EQ(posix_spawn(&pid, args[0].c_str(), nullptr, nullptr, argv.data(), environ), 0);
+  ASSERT_EQ(posix_spawnp(&pid, args[0].c_str(), nullptr, nullptr, argv.data(), environ), 0);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
   while (std::chrono::steady_clock::now() < deadline) {
     std::ifstream j(session / "journal.jsonl");

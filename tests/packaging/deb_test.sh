@@ -3,25 +3,32 @@
 # Builds the Debian packages from a build tree and checks what is in them: the programs, the
 # scan service (which systemd must accept), the user and device rules, the maintainer
 # script, the architecture and the library dependencies; then runs the packaged program.
-# Usage: deb_test.sh BUILD_DIR
+# Usage: deb_test.sh BUILD_DIR [ARCH [EMULATOR...]]: a cross build's packages are for ARCH,
+# and its program runs through EMULATOR; it builds no host tool, so there is no sherd package.
 set -euo pipefail
 build=$1
+arch=${2:-$(dpkg --print-architecture)}
+emulator=("${@:3}")
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
 cpack -G DEB --config "$build/CPackConfig.cmake" -B "$out" > "$out/cpack.log" 2>&1 || { cat "$out/cpack.log"; fail "cpack"; }
-arch=$(dpkg --print-architecture)
 scan=$(ls "$out"/sherd-scan_*_"$arch".deb 2>/dev/null) || fail "no sherd-scan_*_$arch.deb in: $(ls "$out")"
-host=$(ls "$out"/sherd_*_"$arch".deb 2>/dev/null) || fail "no sherd_*_$arch.deb in: $(ls "$out")"
+host=""
+if grep -q 'CPACK_COMPONENTS_ALL ".*host' "$build/CPackConfig.cmake"; then
+  host=$(ls "$out"/sherd_*_"$arch".deb 2>/dev/null) || fail "no sherd_*_$arch.deb in: $(ls "$out")"
+fi
 
 contents=$(dpkg-deb -c "$scan")
 for f in ./usr/bin/sherd-scan ./usr/lib/systemd/system/sherd-scan@.service ./usr/lib/sysusers.d/sherd.conf \
          ./usr/lib/udev/rules.d/60-sherd.rules; do
   grep -q " $f\$" <<< "$contents" || fail "sherd-scan package lacks $f"
 done
-grep -q " ./usr/bin/sherd\$" <<< "$(dpkg-deb -c "$host")" || fail "sherd package lacks /usr/bin/sherd"
-grep -q "sherd-scan" <<< "$(dpkg-deb -c "$host")" && fail "the host package carries the rig's program"
+if [ -n "$host" ]; then
+  grep -q " ./usr/bin/sherd\$" <<< "$(dpkg-deb -c "$host")" || fail "sherd package lacks /usr/bin/sherd"
+  grep -q "sherd-scan" <<< "$(dpkg-deb -c "$host")" && fail "the host package carries the rig's program"
+fi
 
 [ "$(dpkg-deb -f "$scan" Package)" = sherd-scan ] || fail "package name"
 [ "$(dpkg-deb -f "$scan" Architecture)" = "$arch" ] || fail "architecture $(dpkg-deb -f "$scan" Architecture)"
@@ -33,7 +40,12 @@ dpkg-deb -I "$scan" postinst > /dev/null || fail "no postinst"
 
 root="$out/root"
 dpkg-deb -x "$scan" "$root"
-help=$("$root/usr/bin/sherd-scan" scan --help) || fail "the packaged sherd-scan does not run"
+machine=$(readelf -h "$root/usr/bin/sherd-scan" | sed -n 's/^ *Machine: *//p')
+case "$arch:$machine" in
+  arm64:AArch64 | amd64:*X86-64) ;;
+  *) fail "the packaged sherd-scan is built for $machine, the package says $arch" ;;
+esac
+help=$("${emulator[@]}" "$root/usr/bin/sherd-scan" scan --help) || fail "the packaged sherd-scan does not run"
 grep -q -- "--continue" <<< "$help" || fail "the packaged sherd-scan has no --continue"
 # systemd reads the unit as it would on the rig (an instance of the template), with the
 # program's path pointed at the extracted one.
@@ -51,4 +63,4 @@ else
   [ "${CI:-}" = true ] && fail "systemd-analyze is missing (scripts/install-deps.sh installs it)"
   exit 77
 fi
-echo "packages: $(basename "$scan"), $(basename "$host"); Depends: $depends"
+echo "packages: $(basename "$scan") ${host:+$(basename "$host")}; Depends: $depends"
