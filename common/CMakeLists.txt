@@ -7,3 +7,6 @@ target_include_directories(sherd_common SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(sherd_common
   PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
   PRIVATE sherd_warnings embree TBB::tbb nanoflann::nanoflann)
+# The decoder's per-pixel loops vectorise only if sqrt need not set errno and a select may
+# evaluate both sides; nothing in it reads errno or traps on floating-point exceptions.
+set_source_files_properties(decode.cc PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")

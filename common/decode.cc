@@ -23,6 +23,14 @@ long DecodedView::Valid() const { return static_cast<long>(cv::countNonZero(flag
 
 namespace {
 
+// The per-pixel loops are compiled twice on x86-64: for AVX2 (eight floats a step) and for
+// the baseline, chosen when the program loads. The rig's arm64 has NEON in its baseline.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define SHERD_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define SHERD_VECTOR_CLONES
+#endif
+
 constexpr int kHarmonics = 3;  // fitted per pixel; the rest of the signal is noise
 
 // Frame indices of one axis's codes.
@@ -67,25 +75,30 @@ void LoadFrameRow(const cv::Mat& m, int y, float* out) {
 }
 
 // atan2 to ~2e-6 rad (1e-6 of a period at the default 8 px: far below the noise) at a
-// fraction of libm's cost: octant reduction and an odd minimax polynomial on [0, 1].
-inline double FastAtan2(double y, double x) {
-  const double ax = std::abs(x), ay = std::abs(y);
-  const double mx = std::max(ax, ay), mn = std::min(ax, ay);
-  if (mx == 0) return 0;
-  const double a = mn / mx, s = a * a;
-  double r = ((((-0.0117212 * s + 0.05265332) * s - 0.11643287) * s + 0.19354346) * s - 0.33262347) * s + 0.99997726;
+// fraction of libm's cost: octant reduction and an odd minimax polynomial on [0, 1]. In
+// float and without branches, so a row's worth vectorises.
+inline float FastAtan2(float y, float x) {
+  const float ax = std::abs(x), ay = std::abs(y);
+  const float mx = std::max(std::max(ax, ay), 1e-30f), mn = std::min(ax, ay);
+  const float a = mn / mx, s = a * a;
+  float r =
+      ((((-0.0117212f * s + 0.05265332f) * s - 0.11643287f) * s + 0.19354346f) * s - 0.33262347f) * s + 0.99997726f;
   r *= a;
-  if (ay > ax) r = std::numbers::pi / 2 - r;
-  if (x < 0) r = std::numbers::pi - r;
-  return y < 0 ? -r : r;
+  // Both sides of each choice computed, then selected: a select, not a branch.
+  const float r_octant = float(std::numbers::pi / 2) - r;
+  r = ay > ax ? r_octant : r;
+  const float r_half = float(std::numbers::pi) - r;
+  r = x < 0 ? r_half : r;
+  const float r_negative = -r;
+  return y < 0 ? r_negative : r;
 }
 
 struct Scratch {
-  std::vector<float> a, b, c, s, maxv, sum, sum2, d1, d2, d3;
+  std::vector<float> a, b, c, s, maxv, sum, sum2, d1, d2, d3, amp, wrapped;
   std::vector<std::uint32_t> code;
   std::vector<float> ck[kHarmonics], sk[kHarmonics];
   explicit Scratch(int w)
-      : a(w), b(w), c(w), s(w), maxv(w), sum(w), sum2(w), d1(w), d2(w), d3(w), code(w) {
+      : a(w), b(w), c(w), s(w), maxv(w), sum(w), sum2(w), d1(w), d2(w), d3(w), amp(w), wrapped(w), code(w) {
     for (int k = 0; k < kHarmonics; ++k) {
       ck[k].resize(w);
       sk[k].resize(w);
@@ -95,13 +108,15 @@ struct Scratch {
 
 // One Gray bit into a row: the three smallest |frame - inverse| by a min/max network
 // on keys |d| * 16 + bit. Frames hold integers, so the keys are exact floats that carry
-// their bit along, and the loop has no branches and vectorises.
-void GrayStep(int W, const float* __restrict pa, const float* __restrict pb, float* __restrict d1,
-              float* __restrict d2, float* __restrict d3, std::uint32_t* __restrict code, std::size_t bit) {
+// their bit along, and the loop has no branches and vectorises. It reads the frames' own
+// pixels: a converted copy of the row would cost a store and a load per pixel and frame.
+template <typename T>
+inline void GrayStep(int W, const T* __restrict pa, const T* __restrict pb, float* __restrict d1, float* __restrict d2,
+                     float* __restrict d3, std::uint32_t* __restrict code, std::size_t bit) {
   const float fb = float(bit);
   const std::uint32_t mask = 1u << bit;
   for (int x = 0; x < W; ++x) {
-    const float d = pa[x] - pb[x], key = std::abs(d) * 16 + fb;
+    const float d = float(pa[x]) - float(pb[x]), key = std::abs(d) * 16 + fb;
     code[x] += d > 0 ? mask : 0u;
     const float v1 = d1[x], v2 = d2[x], v3 = d3[x];
     d3[x] = std::min(v3, std::max(v2, key));
@@ -111,50 +126,60 @@ void GrayStep(int W, const float* __restrict pa, const float* __restrict pb, flo
 }
 
 // Gray bits of one row: the code and the keys of the three least certain bits.
-void GrayRow(const AxisFrames& af, const std::vector<cv::Mat>& frames, int y, Scratch& r) {
+template <typename T>
+inline void GrayRowT(const AxisFrames& af, const std::vector<cv::Mat>& frames, int y, Scratch& r) {
   const int W = frames[0].cols;
   const float inf = std::numeric_limits<float>::infinity();
   std::fill(r.code.begin(), r.code.end(), 0u);
   std::fill(r.d1.begin(), r.d1.end(), inf);
   std::fill(r.d2.begin(), r.d2.end(), inf);
   std::fill(r.d3.begin(), r.d3.end(), inf);
-  float* __restrict d1 = r.d1.data();
-  float* __restrict d2 = r.d2.data();
-  float* __restrict d3 = r.d3.data();
-  std::uint32_t* __restrict code = r.code.data();
-  for (std::size_t bit = 0; bit < af.gray.size(); ++bit) {
-    LoadFrameRow(frames[af.gray[bit].first], y, r.a.data());
-    LoadFrameRow(frames[af.gray[bit].second], y, r.b.data());
-    GrayStep(W, r.a.data(), r.b.data(), d1, d2, d3, code, bit);
-  }
+  for (std::size_t bit = 0; bit < af.gray.size(); ++bit)
+    GrayStep(W, frames[af.gray[bit].first].ptr<T>(y), frames[af.gray[bit].second].ptr<T>(y), r.d1.data(), r.d2.data(),
+             r.d3.data(), r.code.data(), bit);
 }
 
 // The fundamental of the phase samples of one row, and the largest sample.
-void PhaseRow(const AxisFrames& af, int N, const std::vector<cv::Mat>& frames, int y, Scratch& r) {
+template <typename T>
+inline void PhaseRowT(const AxisFrames& af, int N, const std::vector<cv::Mat>& frames, int y, Scratch& r) {
   const int W = frames[0].cols;
   std::fill(r.c.begin(), r.c.end(), 0.f);
   std::fill(r.s.begin(), r.s.end(), 0.f);
   std::fill(r.maxv.begin(), r.maxv.end(), 0.f);
+  float* __restrict c = r.c.data();
+  float* __restrict s = r.s.data();
+  float* __restrict m = r.maxv.data();
   for (int n = 0; n < N; ++n) {
-    LoadFrameRow(frames[af.phase[n]], y, r.a.data());
+    const T* __restrict a = frames[af.phase[n]].ptr<T>(y);
     const float cn = af.cos_kn[n], sn = af.sin_kn[n];
-    float* c = r.c.data();
-    float* s = r.s.data();
-    float* m = r.maxv.data();
-    const float* a = r.a.data();
     for (int x = 0; x < W; ++x) {
-      c[x] += a[x] * cn;
-      s[x] += a[x] * sn;
-      m[x] = std::max(m[x], a[x]);
+      const float v = float(a[x]);
+      c[x] += v * cn;
+      s[x] += v * sn;
+      m[x] = std::max(m[x], v);
     }
   }
+}
+
+SHERD_VECTOR_CLONES void GrayRow8(const AxisFrames& af, const std::vector<cv::Mat>& frames, int y, Scratch& r) {
+  GrayRowT<std::uint8_t>(af, frames, y, r);
+}
+SHERD_VECTOR_CLONES void GrayRow16(const AxisFrames& af, const std::vector<cv::Mat>& frames, int y, Scratch& r) {
+  GrayRowT<std::uint16_t>(af, frames, y, r);
+}
+SHERD_VECTOR_CLONES void PhaseRow8(const AxisFrames& af, int N, const std::vector<cv::Mat>& frames, int y, Scratch& r) {
+  PhaseRowT<std::uint8_t>(af, N, frames, y, r);
+}
+SHERD_VECTOR_CLONES void PhaseRow16(const AxisFrames& af, int N, const std::vector<cv::Mat>& frames, int y,
+                                    Scratch& r) {
+  PhaseRowT<std::uint16_t>(af, N, frames, y, r);
 }
 
 // The camera's noise, from a sample of rows: the residual of each pixel's phase samples
 // after fitting `harmonics` harmonics (the projector's response bends the sinusoid), pooled
 // as the median over well-lit pixels and corrected for the median of a chi-square.
-double EstimateNoise(const AxisFrames& af, int N, const std::vector<cv::Mat>& frames, const cv::Mat& white,
-                     const cv::Mat& black, float floor, float max_level) {
+SHERD_VECTOR_CLONES double EstimateNoise(const AxisFrames& af, int N, const std::vector<cv::Mat>& frames,
+                                         const cv::Mat& white, const cv::Mat& black, float floor, float max_level) {
   const int W = frames[0].cols, step = 8;
   const int dof = N - 2 * af.harmonics - 1;
   std::vector<float> v;
@@ -200,10 +225,26 @@ double EstimateNoise(const AxisFrames& af, int N, const std::vector<cv::Mat>& fr
   return std::sqrt(v[v.size() / 2] / median_ratio);
 }
 
+// The arithmetic every pixel needs, branch-free in float so it vectorises: the
+// fundamental's amplitude and the wrapped phase in projector pixels.
+SHERD_VECTOR_CLONES void AmplitudeAndPhase(int W, float amp_scale, float period, Scratch& r) {
+  const float to_px = period / float(2 * std::numbers::pi);
+  const float* __restrict c = r.c.data();
+  const float* __restrict s = r.s.data();
+  float* __restrict amp = r.amp.data();
+  float* __restrict wrapped = r.wrapped.data();
+  for (int x = 0; x < W; ++x) {
+    amp[x] = amp_scale * std::sqrt(c[x] * c[x] + s[x] * s[x]);
+    const float w = FastAtan2(s[x], c[x]) * to_px, w_up = w + period;
+    wrapped[x] = w < 0 ? w_up : w;
+  }
+}
+
 // One row of one axis: thresholds, the Gray reading the phase agrees with, unwrapping.
-void ResolveRow(const PatternSet& set, const Scratch& r, const float* contrast, double noise, double scale,
-                float max_level, const DecodeOptions& o, int extent, float* out, float* modulation, float* sigma_px,
-                std::uint8_t* flags, int W) {
+// (Cloned too: the AVX2 clone rounds in registers where the baseline calls libm.)
+SHERD_VECTOR_CLONES void ResolveRow(const PatternSet& set, Scratch& r, const float* contrast, double noise,
+                                    double scale, float max_level, const DecodeOptions& o, int extent, float* out,
+                                    float* modulation, float* sigma_px, std::uint8_t* flags, int W) {
   const int N = set.options.phase_steps;
   const double P = set.options.phase_period_px;
   const int cell = 1 << set.options.gray_cell_log2;
@@ -211,14 +252,14 @@ void ResolveRow(const PatternSet& set, const Scratch& r, const float* contrast, 
   const double sigma_d = std::sqrt(2.0) * noise, certain = o.bit_sigmas * sigma_d;
   const double sig_u_scale = P / (2 * std::numbers::pi) * std::sqrt(2.0 / N) * noise;
   const double min_mod = o.min_modulation * scale, min_contrast = o.min_contrast * scale;
+  AmplitudeAndPhase(W, 2.0f / float(N), float(P), r);
   for (int x = 0; x < W; ++x) {
     out[x] = nan;
     if (contrast[x] < min_contrast) {
       flags[x] |= kDecodeShadow;
       continue;
     }
-    const double c = r.c[x], s = r.s[x];
-    const double B = 2.0 / N * std::sqrt(c * c + s * s);
+    const double B = r.amp[x];
     const double sig_u = B > 0 ? sig_u_scale / B : 1e9;
     if (modulation) modulation[x] = float(B / scale);
     if (sigma_px) sigma_px[x] = float(sig_u);
@@ -233,8 +274,7 @@ void ResolveRow(const PatternSet& set, const Scratch& r, const float* contrast, 
     // The Gray code read as is, or with one or both of its two least certain bits
     // flipped; the phase picks the reading it agrees with. A flip costs (|d| / sigma_d)^2,
     // the log-likelihood of that bit's sign being wrong.
-    double u_wrapped = FastAtan2(s, c) / (2 * std::numbers::pi) * P;
-    if (u_wrapped < 0) u_wrapped += P;
+    const double u_wrapped = r.wrapped[x];
     const float dm[2] = {std::floor(r.d1[x] / 16), std::floor(r.d2[x] / 16)};
     const int db[2] = {int(r.d1[x]) & 15, int(r.d2[x]) & 15};
     const int n_uncertain = (dm[0] < certain) + (dm[1] < certain);
@@ -287,7 +327,8 @@ void Decode(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits,
                       ", frame 0 is ", size.width, "x", size.height);
     SHERD_CHECK_INPUT(frames[i].type() == CV_8U || frames[i].type() == CV_16U, "decode: frame ", i,
                       " must be 8- or 16-bit greyscale");
-    SHERD_CHECK_INPUT(frames[i].type() == frames[0].type(), "decode: frame ", i, " has another pixel type than frame 0");
+    SHERD_CHECK_INPUT(frames[i].type() == frames[0].type(), "decode: frame ", i,
+                      " has another pixel type than frame 0");
   }
   SHERD_CHECK_INPUT(frames[0].depth() == CV_16U || bits == 8, "decode: 8-bit frames from a ", bits, "-bit camera");
   int white = -1, black = -1;
@@ -310,6 +351,7 @@ void Decode(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits,
   d.width = size.width;
   d.height = size.height;
   d.noise = noise / scale;
+  d.rows = rows.present;
   // create() keeps the buffers of a previous view of the same size: no page faults per view.
   d.u.create(size, CV_32F);
   d.v.create(size, CV_32F);
@@ -317,6 +359,7 @@ void Decode(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits,
   d.sigma_px.create(size, CV_32F);
   d.flags.create(size, CV_8U);
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  const bool eight_bit = frames[0].depth() == CV_8U;
   tbb::parallel_for(tbb::blocked_range<int>(0, size.height, 4), [&](const tbb::blocked_range<int>& range) {
     Scratch r(size.width);
     std::vector<float> wv(size.width), kv(size.width), contrast(size.width);
@@ -335,13 +378,14 @@ void Decode(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits,
       std::fill(u, u + size.width, nan);
       std::fill(v, v + size.width, nan);
       if (cols.present) {
-        GrayRow(cols, frames, y, r);
-        PhaseRow(cols, N, frames, y, r);
-        ResolveRow(set, r, contrast.data(), noise, scale, max_level, o, set.options.width, u, mod, sig, flags, size.width);
+        eight_bit ? GrayRow8(cols, frames, y, r) : GrayRow16(cols, frames, y, r);
+        eight_bit ? PhaseRow8(cols, N, frames, y, r) : PhaseRow16(cols, N, frames, y, r);
+        ResolveRow(set, r, contrast.data(), noise, scale, max_level, o, set.options.width, u, mod, sig, flags,
+                   size.width);
       }
       if (rows.present) {
-        GrayRow(rows, frames, y, r);
-        PhaseRow(rows, N, frames, y, r);
+        eight_bit ? GrayRow8(rows, frames, y, r) : GrayRow16(rows, frames, y, r);
+        eight_bit ? PhaseRow8(rows, N, frames, y, r) : PhaseRow16(rows, N, frames, y, r);
         ResolveRow(set, r, contrast.data(), noise, scale, max_level, o, set.options.height, v,
                    cols.present ? nullptr : mod, cols.present ? nullptr : sig, flags, size.width);
         for (int x = 0; x < size.width; ++x)  // decoded only if every captured axis decoded

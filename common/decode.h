@@ -48,6 +48,7 @@ struct DecodedView {
   double noise = 0;    // estimated camera noise sigma, 8-bit grey levels
   cv::Mat u;           // CV_32F projector column, NaN where not decoded
   cv::Mat v;           // CV_32F projector row, NaN where not decoded or not captured
+  bool rows = false;   // the sequence had row codes: v holds rows (triangulation checks them)
   cv::Mat modulation;  // CV_32F amplitude of the column sinusoid, 8-bit grey levels
   cv::Mat sigma_px;    // CV_32F predicted column error (1 sigma), projector pixels
   cv::Mat flags;       // CV_8U DecodeFlag bits, 0 where decoded

@@ -23,7 +23,8 @@ Triangulator::Triangulator(const Calibration& cal, int camera) : cal_(cal), came
   tbb::parallel_for(0, c.height, [&](int y) {
     for (int x = 0; x < c.width; ++x) {
       Eigen::Vector3d d;
-      if (c.Unproject(Eigen::Vector2d(x, y), &d)) rays_.at<cv::Vec3f>(y, x) = cv::Vec3f(float(d.x()), float(d.y()), float(d.z()));
+      if (c.Unproject(Eigen::Vector2d(x, y), &d))
+        rays_.at<cv::Vec3f>(y, x) = cv::Vec3f(float(d.x()), float(d.y()), float(d.z()));
     }
   });
   projector_from_camera_ = cal.cameras[camera].camera_from_projector.inverse();
@@ -82,7 +83,7 @@ void Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions&
   PointMap& pm = *out;
   pm.depth.create(c.height, c.width, CV_32F);
   cv::Mat& depth = pm.depth;
-  const bool rows = cv::countNonZero(dec.v == dec.v) > 0;  // NaN != NaN
+  const bool rows = dec.rows;
   tbb::parallel_for(0, c.height, [&](int y) {
     const float* u = dec.u.ptr<float>(y);
     const float* v = dec.v.ptr<float>(y);
@@ -106,86 +107,86 @@ void Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions&
   // Cut depth discontinuities. A pixel with a jump to a neighbour stays only if the
   // neighbour on its other side continues its surface: the last pixels of a front and a
   // back surface stay, a mixed pixel between them (a jump on both sides) goes, and so
-  // does a pixel with no smooth neighbour at all.
+  // does a pixel with no smooth neighbour at all. Each row counts what it keeps.
   pm.keep.create(c.height, c.width, CV_8U);
   cv::Mat& keep = pm.keep;
+  std::vector<int> row_start(c.height + 1, 0);
   const double footprint = 1.0 / c.fx;  // mm per mm of depth per pixel
   tbb::parallel_for(0, c.height, [&](int y) {
-    auto depth_at = [&](int x, int yy) {
-      return x < 0 || yy < 0 || x >= c.width || yy >= c.height ? nan : depth.at<float>(yy, x);
-    };
+    const float* t_row = depth.ptr<float>(y);
+    const float* up = y > 0 ? depth.ptr<float>(y - 1) : nullptr;
+    const float* down = y + 1 < c.height ? depth.ptr<float>(y + 1) : nullptr;
+    std::uint8_t* k = keep.ptr<std::uint8_t>(y);
+    int kept = 0;
     for (int x = 0; x < c.width; ++x) {
-      const float t = depth.at<float>(y, x);
-      keep.at<std::uint8_t>(y, x) = 0;
+      const float t = t_row[x];
+      k[x] = 0;
       if (std::isnan(t)) continue;
       const double tau = std::max(o.jump_floor_mm, o.jump_slope * t * footprint);
       auto smooth = [&](float tn) { return !std::isnan(tn) && std::abs(tn - t) <= tau; };
       auto jump = [&](float tn) { return !std::isnan(tn) && std::abs(tn - t) > tau; };
-      const float l = depth_at(x - 1, y), r = depth_at(x + 1, y), u = depth_at(x, y - 1), d = depth_at(x, y + 1);
+      const float l = x > 0 ? t_row[x - 1] : nan, r = x + 1 < c.width ? t_row[x + 1] : nan;
+      const float u = up ? up[x] : nan, d = down ? down[x] : nan;
       const bool ok = (smooth(l) || smooth(r) || smooth(u) || smooth(d)) && !(jump(l) && !smooth(r)) &&
                       !(jump(r) && !smooth(l)) && !(jump(u) && !smooth(d)) && !(jump(d) && !smooth(u));
-      keep.at<std::uint8_t>(y, x) = ok;
+      k[x] = ok;
+      kept += ok;
     }
+    row_start[y + 1] = kept;
   });
-  // The cloud in row-major order, built in parallel from per-row counts.
+  for (int y = 0; y < c.height; ++y) row_start[y + 1] += row_start[y];
+  // The cloud in row-major order, built in parallel from the row counts, with each point's
+  // normal from its kept neighbours in the same pass (the organised map needs no second read).
   pm.points.create(c.height, c.width, CV_32FC3);
   pm.index.create(c.height, c.width, CV_32S);
-  std::vector<int> row_start(c.height + 1, 0);
-  for (int y = 0; y < c.height; ++y) row_start[y + 1] = row_start[y] + cv::countNonZero(keep.row(y));
   const std::size_t count = std::size_t(row_start[c.height]);
   pm.cloud.positions.resize(count);
   pm.cloud.quality.resize(count);
-  pm.cloud.normals.clear();
+  pm.cloud.normals.resize(o.normals ? count : 0);
   pm.cloud.colors.clear();
   tbb::parallel_for(0, c.height, [&](int y) {
     int i = row_start[y];
     const std::uint8_t* k = keep.ptr<std::uint8_t>(y);
+    const std::uint8_t* k_up = y > 0 ? keep.ptr<std::uint8_t>(y - 1) : nullptr;
+    const std::uint8_t* k_down = y + 1 < c.height ? keep.ptr<std::uint8_t>(y + 1) : nullptr;
     const float* t = depth.ptr<float>(y);
     const cv::Vec3f* r = rays_.ptr<cv::Vec3f>(y);
     const float* mod = dec.modulation.ptr<float>(y);
     cv::Vec3f* pts = pm.points.ptr<cv::Vec3f>(y);
     int* idx = pm.index.ptr<int>(y);
+    auto point = [&](int x, int yy) {
+      const cv::Vec3f q = rays_.ptr<cv::Vec3f>(yy)[x] * depth.ptr<float>(yy)[x];
+      return Eigen::Vector3f(q[0], q[1], q[2]);
+    };
     for (int x = 0; x < c.width; ++x) {
       if (!k[x]) {
         pts[x] = cv::Vec3f(nan, nan, nan);
         idx[x] = -1;
         continue;
       }
-      const cv::Vec3f p = r[x] * t[x];
-      pts[x] = p;
+      const cv::Vec3f q = r[x] * t[x];
+      const Eigen::Vector3f p(q[0], q[1], q[2]);
+      pts[x] = q;
       idx[x] = i;
-      pm.cloud.positions[i] = Eigen::Vector3f(p[0], p[1], p[2]);
+      pm.cloud.positions[i] = p;
       pm.cloud.quality[i] = mod[x];
+      if (o.normals) {
+        const bool hl = x > 0 && k[x - 1], hr = x + 1 < c.width && k[x + 1];
+        const bool hu = k_up && k_up[x], hd = k_down && k_down[x];
+        if (!(hl || hr) || !(hu || hd)) {
+          pm.cloud.normals[i] = -p.normalized();  // no neighbours: face the camera
+        } else {
+          const Eigen::Vector3f dx = (hr ? point(x + 1, y) : p) - (hl ? point(x - 1, y) : p);
+          const Eigen::Vector3f dy = (hd ? point(x, y + 1) : p) - (hu ? point(x, y - 1) : p);
+          Eigen::Vector3f n = dy.cross(dx);
+          if (n.dot(p) > 0) n = -n;
+          const float len = n.norm();
+          pm.cloud.normals[i] = len > 0 ? Eigen::Vector3f(n / len) : Eigen::Vector3f(-p.normalized());
+        }
+      }
       ++i;
     }
   });
-  if (o.normals) {
-    pm.cloud.normals.assign(pm.cloud.size(), Eigen::Vector3f::Zero());
-    auto at = [&](int x, int y, Eigen::Vector3f* p) {
-      if (x < 0 || y < 0 || x >= c.width || y >= c.height || pm.index.at<int>(y, x) < 0) return false;
-      const cv::Vec3f q = pm.points.at<cv::Vec3f>(y, x);
-      *p = Eigen::Vector3f(q[0], q[1], q[2]);
-      return true;
-    };
-    tbb::parallel_for(0, c.height, [&](int y) {
-      for (int x = 0; x < c.width; ++x) {
-        const int i = pm.index.at<int>(y, x);
-        if (i < 0) continue;
-        const Eigen::Vector3f p = pm.cloud.positions[i];
-        Eigen::Vector3f l, r, u, d;
-        const bool hl = at(x - 1, y, &l), hr = at(x + 1, y, &r), hu = at(x, y - 1, &u), hd = at(x, y + 1, &d);
-        if (!(hl || hr) || !(hu || hd)) {
-          pm.cloud.normals[i] = -p.normalized();  // no neighbours: face the camera
-          continue;
-        }
-        const Eigen::Vector3f dx = (hr ? r : p) - (hl ? l : p), dy = (hd ? d : p) - (hu ? u : p);
-        Eigen::Vector3f n = dy.cross(dx);
-        if (n.dot(p) > 0) n = -n;
-        const float len = n.norm();
-        pm.cloud.normals[i] = len > 0 ? Eigen::Vector3f(n / len) : Eigen::Vector3f(-p.normalized());
-      }
-    });
-  }
 }
 
 }  // namespace sherd
