@@ -2,7 +2,9 @@
 // Patterns -> virtual rig -> decode -> triangulate, measured against the rig's truth.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "common/decode.h"
 #include "common/error.h"
@@ -113,6 +115,38 @@ TEST(StructuredLight, AmphoraDefaultNoise) {
   EXPECT_GE(f.coverage, 0.95);
   EXPECT_LE(f.max, 0.5);
   EXPECT_EQ(f.flying, 0);
+  // Normals: unit, towards the camera, and along the true surface's (central differences of
+  // the true points, where the four neighbours are on the object).
+  std::vector<double> angles;
+  long facing_away = 0, not_unit = 0;
+  auto truth = [&](int x, int y) { return Eigen::Vector3d(c.trace.points.at<cv::Vec3d>(y, x).val); };
+  auto on_object = [&](int x, int y) {
+    return c.trace.labels.at<std::uint8_t>(y, x) == std::uint8_t(SurfaceLabel::kObject);
+  };
+  for (int y = 1; y + 1 < c.trace.height; ++y)
+    for (int x = 1; x + 1 < c.trace.width; ++x) {
+      const int i = pm.index.at<int>(y, x);
+      if (i < 0) continue;
+      const Eigen::Vector3d n = pm.cloud.normals[i].cast<double>(), p = pm.cloud.positions[i].cast<double>();
+      not_unit += std::abs(n.norm() - 1) > 1e-4;
+      facing_away += n.dot(p) > 0;
+      if (!on_object(x, y) || !on_object(x - 1, y) || !on_object(x + 1, y) || !on_object(x, y - 1) ||
+          !on_object(x, y + 1))
+        continue;
+      Eigen::Vector3d t = (truth(x, y + 1) - truth(x, y - 1)).cross(truth(x + 1, y) - truth(x - 1, y));
+      if (!(t.norm() > 0)) continue;
+      t.normalize();
+      if (t.dot(p) > 0) t = -t;
+      angles.push_back(std::acos(std::clamp(n.dot(t), -1.0, 1.0)) * 180 / std::numbers::pi);
+    }
+  ASSERT_GT(angles.size(), 100000u);
+  std::sort(angles.begin(), angles.end());
+  const double median = angles[angles.size() / 2], p95 = angles[angles.size() * 95 / 100];
+  std::printf("normals: median %.2f deg, 95th percentile %.2f deg from the true surface's\n", median, p95);
+  EXPECT_EQ(not_unit, 0);
+  EXPECT_EQ(facing_away, 0);
+  EXPECT_LE(median, 3.0);
+  EXPECT_LE(p95, 10.0);
 }
 
 TEST(StructuredLight, AmphoraGammaAndAmbient) {
