@@ -94,11 +94,11 @@ inline float FastAtan2(float y, float x) {
 }
 
 struct Scratch {
-  std::vector<float> a, b, c, s, maxv, sum, sum2, d1, d2, d3, amp, wrapped;
+  std::vector<float> a, c, s, maxv, sum, sum2, d1, d2, d3, amp, wrapped;
   std::vector<std::uint32_t> code;
   std::vector<float> ck[kHarmonics], sk[kHarmonics];
   explicit Scratch(int w)
-      : a(w), b(w), c(w), s(w), maxv(w), sum(w), sum2(w), d1(w), d2(w), d3(w), amp(w), wrapped(w), code(w) {
+      : a(w), c(w), s(w), maxv(w), sum(w), sum2(w), d1(w), d2(w), d3(w), amp(w), wrapped(w), code(w) {
     for (int k = 0; k < kHarmonics; ++k) {
       ck[k].resize(w);
       sk[k].resize(w);
