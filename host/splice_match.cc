@@ -28,10 +28,12 @@ MatchKind ParseMatchKind(const std::string& s) {
 void MatchOptions::Check() const {
   SHERD_CHECK_INPUT(key_spacing >= 1 && feature_radius > key_spacing, "matching: need 1 <= key spacing < feature radius");
   SHERD_CHECK_INPUT(inlier > 0 && contact > 0, "matching: inlier and contact distances must be positive");
-  SHERD_CHECK_INPUT(max_iterations >= 1 && hypotheses >= 1, "matching: iterations and hypotheses must be >= 1");
+  SHERD_CHECK_INPUT(max_iterations >= 1 && hypotheses >= 1 && finalists >= 1, "matching: iterations, hypotheses and finalists must be >= 1");
   SHERD_CHECK_INPUT(normal_opposition_deg > 0 && normal_opposition_deg <= 90, "matching: normal opposition in (0, 90]");
   SHERD_CHECK_INPUT(min_contact_share >= 0 && min_contact_share <= 1, "matching: min contact share in [0, 1]");
   SHERD_CHECK_INPUT(max_penetration_share >= 0, "matching: max penetration share must be >= 0");
+  SHERD_CHECK_INPUT(continuity_weight >= 0, "matching: continuity weight must be >= 0");
+  edges.Check();
 }
 
 namespace {
@@ -303,6 +305,7 @@ FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions&
     }
     if (!out.dense().empty()) out.dense_index = std::make_unique<KnnIndex>(out.dense_points->positions);
   }
+  if (o.use_edges) out.edges = FindBreakEdges(f, *out.sample_index, o.edges);
   out.keys = SampleOnePerCell(out.fracture(), o.key_spacing * s);
   out.flipped_keys = Flipped(out.keys);
   if (out.keys.size() < 10) return out;  // nothing to match with
@@ -340,6 +343,27 @@ Contact MeasureContact(const AnalysedFragment& a, const FragmentFeatures& fa, co
   return c;
 }
 
+namespace {
+
+// Whether a measured pose passes as a break: see MatchOptions.
+bool Credible(const Contact& c, double smaller_fracture_mm2, double s, const MatchOptions& o) {
+  // A true break closes to within the surfaces' own noise, so its contact residual is well
+  // under that of a pose that merely grazes, whose residuals fill the tolerance evenly
+  // (RMS = tolerance / sqrt 3).
+  const bool closes = c.rms_mm <= o.max_rms_share * o.contact * s / std::sqrt(3.0);
+  return closes && c.contact_mm2 >= o.min_contact_share * smaller_fracture_mm2 &&
+         c.reversed_mm2 <= c.continuous_mm2 + 10 * s * s && c.penetration_mm2 <= o.max_penetration_share * c.contact_mm2 &&
+         Score(c) > 0;
+}
+
+struct Candidate {
+  Rigid3d t;
+  double coarse = 0;
+  long votes = 0;
+};
+
+}  // namespace
+
 PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const AnalysedFragment& b,
                     const FragmentFeatures& fb, const MatchOptions& o) {
   o.Check();
@@ -347,6 +371,7 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
   m.kind = o.kind;
   if (fa.keys.size() < 10 || fb.keys.size() < 10) return m;
   const double s = std::max(a.spacing_mm, b.spacing_mm);
+  const unsigned salt = unsigned(a.sample.size()) * 7919u + unsigned(b.sample.size());
   std::vector<Hypothesis> best;
   if (o.kind == MatchKind::kPpf) {
     // Both ways round (A as the model in B, and B in A): the votes depend on which side's
@@ -356,19 +381,24 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
     std::sort(best.begin(), best.end(), [](const Hypothesis& x, const Hypothesis& y) { return x.inliers > y.inliers; });
     if (best.size() > std::size_t(o.hypotheses) + 2) best.resize(std::size_t(o.hypotheses) + 2);
   } else {
-    best = RansacHypotheses(fa, fb, o, s, unsigned(a.sample.size()) * 7919u + unsigned(b.sample.size()), &m.correspondences);
+    best = RansacHypotheses(fa, fb, o, s, salt, &m.correspondences);
   }
+  if (o.use_edges)
+    for (const auto& p : MatchBreakEdges(fa.edges, fb.edges, s, o.edges)) best.push_back({p.support, p.b_from_a});
   if (best.empty()) return m;
 
-  // Each pose: ICP of A's fracture keys onto B's surface, then a coarse contact test; the
-  // winner is refined on every fracture point and measured in full.
+  // Each pose: ICP of A's fracture keys onto B's fracture points, and a quick score of how
+  // the keys then meet B. Each contact weighs 1 - (d / tolerance)^2: a true break closes
+  // to within the surfaces' noise (weights near 1), a pose that merely grazes fills the
+  // tolerance evenly (2/3 on average). The walls carrying on across the break count too:
+  // two walls nested face to face, or a strip turned end to end, touch as well as a
+  // break does, but their walls do not carry on.
   IcpOptions icp;
   icp.kernel_scale_mm = s;
   icp.max_iterations = 25;
   icp.max_normal_angle_deg = 60;
-  double best_score = -1e300;
-  Rigid3d chosen = Rigid3d::Identity();
-  long chosen_inliers = 0;
+  const double tol = o.contact * s, cell = o.key_spacing * o.key_spacing * s * s;
+  std::vector<Candidate> cand;
   for (const auto& h : best) {
     Rigid3d t = h.t;
     try {
@@ -379,33 +409,57 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
     } catch (const Error&) {
       continue;  // the pose lost touch with B
     }
-    const Tally ab = Meet(fa.keys, nullptr, b.sample, b.fracture, *fb.sample_index, t, o.contact * s, 1.5 * s, s, 4 * s);
-    const double cell = o.key_spacing * o.key_spacing * s * s;
-    const double score = double(ab.contact) * cell - 2 * double(ab.inside) * cell;
-    if (score > best_score) best_score = score, chosen = t, chosen_inliers = h.inliers;
+    const Tally ab = Meet(fa.keys, nullptr, b.sample, b.fracture, *fb.sample_index, t, tol, 1.5 * s, s, 4 * s);
+    Tally walls;
+    const std::size_t stride = 4;
+    Continuity(fa.intact(), fb.intact(), fb.intact_index.get(), t, 6 * s, &walls, stride);
+    const double score = (double(ab.contact) - ab.sq / (tol * tol) - 2 * double(ab.inside)) * cell +
+                         o.continuity_weight * double(walls.continuous - walls.reversed) * double(stride) * s * s;
+    cand.push_back({t, score, h.inliers});
   }
-  if (best_score == -1e300) return m;
+  if (cand.empty()) return m;
+  std::sort(cand.begin(), cand.end(), [](const Candidate& x, const Candidate& y) { return x.coarse > y.coarse; });
+
+  // The few best distinct poses are refined on every fracture point and judged in full,
+  // credible before not, then by score and continuity.
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const auto& p : fa.keys.positions) centre += p.cast<double>();
+  centre /= double(fa.keys.size());
+  std::vector<Rigid3d> tried;
+  const double smaller = std::min(a.fracture_area_mm2, b.fracture_area_mm2);
+  double chosen = 0;
+  for (const Candidate& c : cand) {
+    if (int(tried.size()) >= o.finalists) break;
+    bool seen = false;
+    for (const auto& t : tried)
+      seen = seen || (RotationAngle(t.inverse() * c.t) < 3 * M_PI / 180 && (t * centre - c.t * centre).norm() < 2 * s);
+    if (seen) continue;
+    tried.push_back(c.t);
+    Rigid3d t = c.t;
+    try {
+      // Tighter: the two sides of a break are one surface, so the last pairs are close.
+      icp.max_correspondence_mm = 1.5 * s;
+      icp.max_iterations = 30;
+      t = AlignPointToPlane(fa.fracture(), fb.fracture(), *fb.fracture_index, t, icp).target_from_source;
+    } catch (const Error&) {
+    }
+    const Contact contact = MeasureContact(a, fa, b, fb, t, tol, 2);
+    const bool credible = Credible(contact, smaller, s, o);
+    const double judge = Score(contact) + o.continuity_weight * (contact.continuous_mm2 - contact.reversed_mm2);
+    if (tried.size() == 1 || (credible && !m.credible) || (credible == m.credible && judge > chosen)) {
+      m.b_from_a = t, m.inliers = c.votes, m.credible = credible, chosen = judge;
+    }
+  }
   try {
-    // Then tighter: the two sides of a break are one surface, so the last pairs are close.
-    icp.max_correspondence_mm = 1.5 * s;
-    icp.max_iterations = 30;
-    chosen = AlignPointToPlane(fa.fracture(), fb.fracture(), *fb.fracture_index, chosen, icp).target_from_source;
+    // Last, against B's own dense points, so the sample's spacing does not limit the pose.
     icp.max_correspondence_mm = s;
     icp.kernel_scale_mm = 0.3 * s;
-    if (fb.dense_index) chosen = AlignPointToPlane(fa.fracture(), fb.dense(), *fb.dense_index, chosen, icp).target_from_source;
+    if (fb.dense_index) m.b_from_a = AlignPointToPlane(fa.fracture(), fb.dense(), *fb.dense_index, m.b_from_a, icp).target_from_source;
   } catch (const Error&) {
   }
-  m.b_from_a = chosen;
-  m.inliers = chosen_inliers;
-  m.contact = MeasureContact(a, fa, b, fb, chosen, o.contact * s);
+  m.contact = MeasureContact(a, fa, b, fb, m.b_from_a, tol);
   m.score = Score(m.contact);
-  const double smaller = std::min(a.fracture_area_mm2, b.fracture_area_mm2);
-  // A true break closes to within the surfaces' own noise, so its contact residual is well
-  // under that of a pose that merely grazes, whose residuals fill the tolerance evenly
-  // (RMS = tolerance / sqrt 3).
-  const bool closes = m.contact.rms_mm <= o.max_rms_share * o.contact * s / std::sqrt(3.0);
-  m.credible = closes && m.contact.contact_mm2 >= o.min_contact_share * smaller && m.contact.reversed_mm2 <= m.contact.continuous_mm2 + 10 * s * s &&
-               m.contact.penetration_mm2 <= o.max_penetration_share * m.contact.contact_mm2 && m.score > 0;
+  m.credible = Credible(m.contact, smaller, s, o);
   return m;
 }
 

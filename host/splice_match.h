@@ -3,11 +3,12 @@
 // Pairwise matching of fracture faces. Two sides of one break are the same surface seen
 // from opposite sides: with one side's normals turned over, their descriptors agree. So
 // each fragment's fracture points get descriptors twice, as they are and with normals
-// flipped; fragment A's are matched against B's flipped ones, RANSAC over those matches
-// (with normals required to oppose) proposes poses, ICP refines the few best on the
-// faces, and each is judged by how the two fragments then meet: the contact area (A's
+// flipped; fragment A's are matched against B's flipped ones, and the match kind proposes
+// poses; the break edges (host/break_edges.h) propose more. ICP refines each on the
+// fracture keys, a quick score picks the few best, and those are refined on every
+// fracture point and judged by how the two fragments then meet: the contact area (A's
 // fracture points within reach of B's surface, facing it), minus what of either pokes
-// into the other.
+// into the other, and whether the walls carry on across the break.
 //
 // Match kinds (pluggable descriptors on the same pose search and score):
 //   kPpf        point pair features with pose voting (host/ppf.h): the default
@@ -22,6 +23,7 @@
 
 #include "common/knn.h"
 #include "common/transform.h"
+#include "host/break_edges.h"
 #include "host/fragment_analysis.h"
 #include "host/global_registration.h"
 #include "host/ppf.h"
@@ -42,12 +44,16 @@ struct MatchOptions {
   double contact = 0.3;         // contact: a fracture point within this of the other's tangent plane
   int max_iterations = 20000;
   int hypotheses = 6;           // distinct RANSAC poses refined and scored
+  int finalists = 3;            // the best of them by a quick score, refined and judged in full
   double normal_opposition_deg = 40;  // sampled pairs' normals must oppose within this
   // A credible match: contact over this share of the smaller fragment's fracture area,
   // and neither fragment into the other by more than this share of the contact.
   double min_contact_share = 0.05;
   double max_penetration_share = 0.15;
   double max_rms_share = 0.6;   // ... and a contact RMS under this share of an evenly filled tolerance's
+  BreakEdgeOptions edges;       // poses from the break edges too (host/break_edges.h)
+  bool use_edges = true;
+  double continuity_weight = 0.5;  // choosing among poses: each mm^2 of wall carrying on across the break
   unsigned seed = 1;
   void Check() const;
 };
@@ -72,6 +78,7 @@ struct FragmentFeatures {
   std::unique_ptr<KnnIndex> dense_index;
   const PointCloud& dense() const { return *dense_points; }
   std::unique_ptr<PpfModel> ppf;                     // over the keys (kPpf)
+  BreakEdges edges;                                  // where the fracture faces meet the walls
 };
 
 FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions& options);

@@ -1,0 +1,177 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "host/break_edges.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
+#include "common/error.h"
+#include "host/multiview.h"
+
+namespace sherd {
+
+void BreakEdgeOptions::Check() const {
+  SHERD_CHECK_INPUT(key_spacing > 0 && tangent_radius > 0 && reach > 0, "break edges: spacings must be positive");
+  SHERD_CHECK_INPUT(side_inner >= 0 && side_outer > side_inner, "break edges: need 0 <= side inner < side outer");
+  SHERD_CHECK_INPUT(min_dihedral_deg > 0 && min_dihedral_deg < 90, "break edges: min dihedral in (0, 90)");
+  SHERD_CHECK_INPUT(dihedral_tolerance_deg > 0 && normal_tolerance_deg > 0, "break edges: tolerances must be positive");
+  SHERD_CHECK_INPUT(vote_rotation_deg > 0 && vote_translation > 0, "break edges: vote bins must be positive");
+  SHERD_CHECK_INPUT(tries >= 1 && poses >= 1, "break edges: tries and poses must be >= 1");
+}
+
+BreakEdges FindBreakEdges(const AnalysedFragment& f, const KnnIndex& sample_index, const BreakEdgeOptions& o) {
+  o.Check();
+  const double s = f.spacing_mm;
+  BreakEdges out;
+  PointCloud line;
+  for (std::size_t i = 0; i < f.sample.size(); ++i)
+    if (f.feature_line[i]) line.positions.push_back(f.sample.positions[i]), line.normals.push_back(f.sample.normals[i]);
+  if (line.empty()) return out;
+  const PointCloud keys = SampleOnePerCell(line, o.key_spacing * s);
+  const KnnIndex line_index(line.positions);
+  const float min_sin = float(std::sin(o.min_dihedral_deg * M_PI / 180));
+  const float inner2 = float(o.side_inner * o.side_inner * s * s);
+  std::vector<std::uint32_t> nb;
+  std::vector<float> d2;
+  for (std::size_t k = 0; k < keys.size(); ++k) {
+    const Eigen::Vector3f& p = keys.positions[k];
+    sample_index.Radius(p, float(o.side_outer * s), &nb, &d2);
+    Eigen::Vector3f wall = Eigen::Vector3f::Zero(), face = Eigen::Vector3f::Zero();
+    for (std::size_t q = 0; q < nb.size(); ++q) {
+      const std::uint32_t j = nb[q];
+      if (f.feature_line[j] || d2[q] < inner2) continue;
+      (f.fracture[j] ? face : wall) += f.sample.normals[j];
+    }
+    if (face.squaredNorm() < 1e-12f || wall.squaredNorm() < 1e-12f) continue;
+    wall.normalize(), face.normalize();
+    if (wall.cross(face).norm() < min_sin) continue;
+    // The line's direction: its points' principal axis, in the wall's tangent plane,
+    // turned so that wall x tangent points into the face.
+    line_index.Radius(p, float(o.tangent_radius * s), &nb, &d2);
+    if (nb.size() < 4) continue;
+    Eigen::Vector3f mean = Eigen::Vector3f::Zero();
+    for (auto j : nb) mean += line.positions[j];
+    mean /= float(nb.size());
+    Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
+    for (auto j : nb) cov += (line.positions[j] - mean) * (line.positions[j] - mean).transpose();
+    Eigen::Vector3f tangent = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f>(cov).eigenvectors().col(2);
+    tangent -= tangent.dot(wall) * wall;
+    if (tangent.norm() < 0.5f) continue;  // the line runs along the wall's normal: no edge
+    tangent.normalize();
+    if (wall.cross(tangent).dot(face) < 0) tangent = -tangent;
+    out.cloud->positions.push_back(p);
+    out.cloud->normals.push_back(face);
+    out.wall.push_back(wall);
+    out.tangent.push_back(tangent);
+  }
+  if (!out.cloud->empty()) out.index = std::make_unique<KnnIndex>(out.cloud->positions);
+  return out;
+}
+
+long EdgeSupport(const BreakEdges& a, const BreakEdges& b, const Rigid3d& b_from_a, double s,
+                 const BreakEdgeOptions& o) {
+  if (a.size() == 0 || b.size() == 0) return 0;
+  const float reach2 = float(o.reach * o.reach * s * s);
+  const float agree = float(std::cos(o.normal_tolerance_deg * M_PI / 180));
+  const Eigen::Matrix3f r = b_from_a.linear().cast<float>();
+  const Eigen::Vector3f t = b_from_a.translation().cast<float>();
+  long support = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    float d2 = 0;
+    const std::uint32_t j = b.index->Nearest(r * a.points().positions[i] + t, &d2);
+    support += d2 <= reach2 && (r * a.wall[i]).dot(b.wall[j]) >= agree &&
+               (r * a.points().normals[i]).dot(b.points().normals[j]) <= -agree;
+  }
+  return support;
+}
+
+namespace {
+
+// Columns: `first`, `second` made orthogonal to it, their cross product.
+Eigen::Matrix3d Frame(const Eigen::Vector3f& first, const Eigen::Vector3f& second) {
+  const Eigen::Vector3d x = first.cast<double>().normalized();
+  const Eigen::Vector3d y = (second.cast<double>() - second.cast<double>().dot(x) * x).normalized();
+  Eigen::Matrix3d f;
+  f.col(0) = x, f.col(1) = y, f.col(2) = x.cross(y);
+  return f;
+}
+
+struct Bin {
+  long count = 0;
+  Eigen::Vector4d q = Eigen::Vector4d::Zero();  // sum of the poses' quaternions, one hemisphere
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();  // sum of where they put A's centre
+};
+
+}  // namespace
+
+std::vector<EdgePose> MatchBreakEdges(const BreakEdges& a, const BreakEdges& b, double s, const BreakEdgeOptions& o) {
+  o.Check();
+  std::vector<EdgePose> out;
+  if (a.size() < 5 || b.size() < 5) return out;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const auto& p : a.points().positions) centre += p.cast<double>();
+  centre /= double(a.size());
+  // At a true pair R takes A's wall to B's wall and A's line direction to B's reversed
+  // (A's face turns to face B's, so "wall x tangent into the face" flips).
+  std::vector<Eigen::Matrix3d> frame_a(a.size()), frame_b(b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) frame_a[i] = Frame(a.wall[i], a.tangent[i]).transpose();
+  for (std::size_t j = 0; j < b.size(); ++j) frame_b[j] = Frame(b.wall[j], -b.tangent[j]);
+
+  // Every pair whose wall and face meet at the same angle votes for its pose, binned by
+  // rotation vector and by where it puts A's centre; each bin sums its poses, so that
+  // its mean, not one noisy pair, is what gets counted.
+  const float dihedral_tol = float(std::sin(o.dihedral_tolerance_deg * M_PI / 180));
+  const double rot_bin = o.vote_rotation_deg * M_PI / 180, move_bin = o.vote_translation * s;
+  std::unordered_map<std::uint64_t, Bin> votes;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const float ca = a.wall[i].dot(a.points().normals[i]);
+    for (std::size_t j = 0; j < b.size(); ++j) {
+      if (std::abs(ca + b.wall[j].dot(b.points().normals[j])) > dihedral_tol) continue;
+      const Eigen::Matrix3d r = frame_b[j] * frame_a[i];
+      const Eigen::Vector3d c =
+          b.points().positions[j].cast<double>() + r * (centre - a.points().positions[i].cast<double>());
+      const Eigen::AngleAxisd aa(r);
+      const Eigen::Vector3d rv = aa.angle() * aa.axis();
+      std::uint64_t key = 0;
+      for (int d = 0; d < 3; ++d) key = key * 4099 + std::uint64_t(std::int64_t(std::floor(rv[d] / rot_bin)) + 2048);
+      for (int d = 0; d < 3; ++d)
+        key = key * 1000003 + std::uint64_t(std::int64_t(std::floor(c[d] / move_bin)) + 500000);
+      Bin& bin = votes[key];
+      Eigen::Vector4d q = Eigen::Quaterniond(r).coeffs();
+      if (bin.count > 0 && q.dot(bin.q) < 0) q = -q;
+      bin.count += 1, bin.q += q, bin.c += c;
+    }
+  }
+  std::vector<const Bin*> bins;
+  for (const auto& [key, bin] : votes)
+    if (bin.count >= 2) bins.push_back(&bin);
+  // Ties broken by position, so the result does not depend on the hash map's order.
+  std::sort(bins.begin(), bins.end(), [](const Bin* x, const Bin* y) {
+    if (x->count != y->count) return x->count > y->count;
+    return std::lexicographical_compare(x->c.data(), x->c.data() + 3, y->c.data(), y->c.data() + 3);
+  });
+  if (int(bins.size()) > o.tries) bins.resize(std::size_t(o.tries));
+
+  std::vector<EdgePose> found;
+  for (const Bin* bin : bins) {
+    Rigid3d t = Rigid3d::Identity();
+    t.linear() = Eigen::Quaterniond(Eigen::Vector4d(bin->q.normalized())).toRotationMatrix();
+    t.translation() = bin->c / double(bin->count) - t.linear() * centre;
+    const long support = EdgeSupport(a, b, t, s, o);
+    if (support >= 3) found.push_back({t, support});
+  }
+  std::stable_sort(found.begin(), found.end(),
+                   [](const EdgePose& x, const EdgePose& y) { return x.support > y.support; });
+  for (const auto& p : found) {
+    bool distinct = true;
+    for (const auto& q : out)
+      distinct = distinct && (RotationAngle(q.b_from_a.inverse() * p.b_from_a) > 5 * M_PI / 180 ||
+                              (q.b_from_a * centre - p.b_from_a * centre).norm() > 3 * s);
+    if (distinct) out.push_back(p);
+    if (int(out.size()) >= o.poses) break;
+  }
+  return out;
+}
+
+}  // namespace sherd
