@@ -17,7 +17,8 @@ void BreakEdgeOptions::Check() const {
   SHERD_CHECK_INPUT(min_dihedral_deg > 0 && min_dihedral_deg < 90, "break edges: min dihedral in (0, 90)");
   SHERD_CHECK_INPUT(dihedral_tolerance_deg > 0 && normal_tolerance_deg > 0, "break edges: tolerances must be positive");
   SHERD_CHECK_INPUT(vote_rotation_deg > 0 && vote_translation > 0, "break edges: vote bins must be positive");
-  SHERD_CHECK_INPUT(tries >= 1 && poses >= 1, "break edges: tries and poses must be >= 1");
+  SHERD_CHECK_INPUT(tries >= 1 && poses >= 1 && refine_rounds >= 0,
+                    "break edges: tries and poses must be >= 1, refine rounds >= 0");
 }
 
 BreakEdges FindBreakEdges(const AnalysedFragment& f, const KnnIndex& sample_index, const BreakEdgeOptions& o) {
@@ -97,6 +98,35 @@ Eigen::Matrix3d Frame(const Eigen::Vector3f& first, const Eigen::Vector3f& secon
   return f;
 }
 
+// A bin's mean pose is still some degrees off: a few rounds of pairing each edge point with
+// the nearest of B's (walls and faces agreeing loosely) and fitting the motion to them. Each
+// point stands with a second one a few spacings out along its wall's normal, so that the
+// fit also turns the walls onto each other, not only the lines.
+Rigid3d RefineOnEdges(const BreakEdges& a, const BreakEdges& b, Rigid3d t, double s, const BreakEdgeOptions& o) {
+  const float reach2 = float(4 * o.reach * o.reach * s * s);
+  const float agree = float(std::cos(2 * o.normal_tolerance_deg * M_PI / 180));
+  const float lever = float(3 * s);
+  std::vector<Eigen::Vector3f> from, to;
+  for (int round = 0; round < o.refine_rounds; ++round) {
+    from.clear(), to.clear();
+    const Eigen::Matrix3f r = t.linear().cast<float>();
+    const Eigen::Vector3f tr = t.translation().cast<float>();
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      float d2 = 0;
+      const std::uint32_t j = b.index->Nearest(r * a.points().positions[i] + tr, &d2);
+      if (d2 > reach2 || (r * a.wall[i]).dot(b.wall[j]) < agree ||
+          (r * a.points().normals[i]).dot(b.points().normals[j]) > -agree)
+        continue;
+      from.push_back(a.points().positions[i]), to.push_back(b.points().positions[j]);
+      from.push_back(a.points().positions[i] + lever * a.wall[i]),
+          to.push_back(b.points().positions[j] + lever * b.wall[j]);
+    }
+    if (from.size() < 6) break;
+    t = FitRigid(from, to);
+  }
+  return t;
+}
+
 struct Bin {
   long count = 0;
   Eigen::Vector4d q = Eigen::Vector4d::Zero();  // sum of the poses' quaternions, one hemisphere
@@ -138,7 +168,7 @@ std::vector<EdgePose> MatchBreakEdges(const BreakEdges& a, const BreakEdges& b, 
       for (int d = 0; d < 3; ++d)
         key = key * 1000003 + std::uint64_t(std::int64_t(std::floor(c[d] / move_bin)) + 500000);
       Bin& bin = votes[key];
-      Eigen::Vector4d q = Eigen::Quaterniond(r).coeffs();
+      Eigen::Vector4d q = Eigen::Quaterniond(aa).coeffs();
       if (bin.count > 0 && q.dot(bin.q) < 0) q = -q;
       bin.count += 1, bin.q += q, bin.c += c;
     }
@@ -158,6 +188,7 @@ std::vector<EdgePose> MatchBreakEdges(const BreakEdges& a, const BreakEdges& b, 
     Rigid3d t = Rigid3d::Identity();
     t.linear() = Eigen::Quaterniond(Eigen::Vector4d(bin->q.normalized())).toRotationMatrix();
     t.translation() = bin->c / double(bin->count) - t.linear() * centre;
+    t = RefineOnEdges(a, b, t, s, o);
     const long support = EdgeSupport(a, b, t, s, o);
     if (support >= 3) found.push_back({t, support});
   }

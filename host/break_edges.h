@@ -32,10 +32,11 @@ struct BreakEdgeOptions {
   double min_dihedral_deg = 25;        // where the face turns less from the wall, no edge
   double dihedral_tolerance_deg = 15;  // a pair's two edges: angles between wall and face agree
   double vote_rotation_deg = 20, vote_translation = 6;  // pose bins: rotation vector, and where A's centre goes
-  int tries = 60;                                       // the fullest bins, whose poses are counted point by point
-  double reach = 1.5;                                   // an edge point lies on the other's edge within this ...
-  double normal_tolerance_deg = 25;                     // ... with walls agreeing and faces opposed within this
-  int poses = 6;                                        // distinct poses returned, most support first
+  int tries = 60;                    // the fullest bins, whose poses are refined and counted point by point
+  int refine_rounds = 3;             // rounds of fitting a bin's pose to the edge points it pairs
+  double reach = 1.5;                // an edge point lies on the other's edge within this ...
+  double normal_tolerance_deg = 25;  // ... with walls agreeing and faces opposed within this
+  int poses = 6;                     // distinct poses returned, most support first
   void Check() const;
 };
 

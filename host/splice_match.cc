@@ -32,6 +32,7 @@ void MatchOptions::Check() const {
   SHERD_CHECK_INPUT(normal_opposition_deg > 0 && normal_opposition_deg <= 90, "matching: normal opposition in (0, 90]");
   SHERD_CHECK_INPUT(min_contact_share >= 0 && min_contact_share <= 1, "matching: min contact share in [0, 1]");
   SHERD_CHECK_INPUT(max_penetration_share >= 0, "matching: max penetration share must be >= 0");
+  SHERD_CHECK_INPUT(min_continuity_share >= 0, "matching: min continuity share must be >= 0");
   SHERD_CHECK_INPUT(continuity_weight >= 0, "matching: continuity weight must be >= 0");
   edges.Check();
 }
@@ -143,7 +144,8 @@ void Continuity(const PointCloud& from_intact, const PointCloud& to_intact, cons
   const float r2 = float(radius_mm * radius_mm);
   for (std::size_t i = 0; i < from_intact.size(); i += stride) {
     float d2 = 0;
-    const std::uint32_t j = to_index->Nearest(r * from_intact.positions[i] + tr, &d2);
+    const Eigen::Vector3f p = r * from_intact.positions[i] + tr;
+    const std::uint32_t j = to_index->Nearest(p, &d2);
     if (d2 > r2) continue;
     const float along = (r * from_intact.normals[i]).dot(to_intact.normals[j]);
     t->continuous += along > 0.5f, t->reversed += along < -0.5f;
@@ -346,13 +348,15 @@ Contact MeasureContact(const AnalysedFragment& a, const FragmentFeatures& fa, co
 namespace {
 
 // Whether a measured pose passes as a break: see MatchOptions.
-bool Credible(const Contact& c, double smaller_fracture_mm2, double s, const MatchOptions& o) {
+// `walls`: both fragments have intact surface whose continuity across the break can be
+// measured (not a fragment that is all fracture, such as a shell thinner than the sampling).
+bool Credible(const Contact& c, double smaller_fracture_mm2, double s, bool walls, const MatchOptions& o) {
   // A true break closes to within the surfaces' own noise, so its contact residual is well
   // under that of a pose that merely grazes, whose residuals fill the tolerance evenly
   // (RMS = tolerance / sqrt 3).
   const bool closes = c.rms_mm <= o.max_rms_share * o.contact * s / std::sqrt(3.0);
   return closes && c.contact_mm2 >= o.min_contact_share * smaller_fracture_mm2 &&
-         c.reversed_mm2 <= c.continuous_mm2 + 10 * s * s && c.penetration_mm2 <= o.max_penetration_share * c.contact_mm2 &&
+         c.reversed_mm2 <= c.continuous_mm2 + 10 * s * s && (!walls || c.continuous_mm2 >= o.min_continuity_share * c.contact_mm2) && c.penetration_mm2 <= o.max_penetration_share * c.contact_mm2 &&
          Score(c) > 0;
 }
 
@@ -427,6 +431,7 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
   centre /= double(fa.keys.size());
   std::vector<Rigid3d> tried;
   const double smaller = std::min(a.fracture_area_mm2, b.fracture_area_mm2);
+  const bool walls = a.segmented && b.segmented && fa.intact_index && fb.intact_index;
   double chosen = 0;
   for (const Candidate& c : cand) {
     if (int(tried.size()) >= o.finalists) break;
@@ -438,19 +443,24 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
     Rigid3d t = c.t;
     try {
       // Tighter: the two sides of a break are one surface, so the last pairs are close.
+      // Half the iterations, and the contact on every fourth point: the winner is refined
+      // and measured again in full.
       icp.max_correspondence_mm = 1.5 * s;
-      icp.max_iterations = 30;
+      icp.max_iterations = 15;
       t = AlignPointToPlane(fa.fracture(), fb.fracture(), *fb.fracture_index, t, icp).target_from_source;
     } catch (const Error&) {
     }
-    const Contact contact = MeasureContact(a, fa, b, fb, t, tol, 2);
-    const bool credible = Credible(contact, smaller, s, o);
+    const Contact contact = MeasureContact(a, fa, b, fb, t, tol, 4);
+    const bool credible = Credible(contact, smaller, s, walls, o);
     const double judge = Score(contact) + o.continuity_weight * (contact.continuous_mm2 - contact.reversed_mm2);
     if (tried.size() == 1 || (credible && !m.credible) || (credible == m.credible && judge > chosen)) {
       m.b_from_a = t, m.inliers = c.votes, m.credible = credible, chosen = judge;
     }
   }
   try {
+    icp.max_correspondence_mm = 1.5 * s;
+    icp.max_iterations = 30;
+    m.b_from_a = AlignPointToPlane(fa.fracture(), fb.fracture(), *fb.fracture_index, m.b_from_a, icp).target_from_source;
     // Last, against B's own dense points, so the sample's spacing does not limit the pose.
     icp.max_correspondence_mm = s;
     icp.kernel_scale_mm = 0.3 * s;
@@ -459,7 +469,7 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
   }
   m.contact = MeasureContact(a, fa, b, fb, m.b_from_a, tol);
   m.score = Score(m.contact);
-  m.credible = Credible(m.contact, smaller, s, o);
+  m.credible = Credible(m.contact, smaller, s, walls, o);
   return m;
 }
 

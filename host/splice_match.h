@@ -51,6 +51,9 @@ struct MatchOptions {
   double min_contact_share = 0.05;
   double max_penetration_share = 0.15;
   double max_rms_share = 0.6;   // ... and a contact RMS under this share of an evenly filled tolerance's
+  // ... and the walls carrying on across the break over at least this share of the contact:
+  // two breaks of one vessel can fit each other, but then its walls do not carry on.
+  double min_continuity_share = 0.15;
   BreakEdgeOptions edges;       // poses from the break edges too (host/break_edges.h)
   bool use_edges = true;
   double continuity_weight = 0.5;  // choosing among poses: each mm^2 of wall carrying on across the break
