@@ -10,6 +10,7 @@
 #include "host/evaluate.h"
 #include "host/fracture.h"
 #include "host/session.h"
+#include "splice_util.h"
 
 namespace sherd {
 namespace {
@@ -17,44 +18,9 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-struct Case {
-  const char* source;
-  int pieces;
-  unsigned seed;
-  int intruders = 0;
-};
-
-json SpliceAndEvaluate(const Case& c, const fs::path& dir) {
-  fs::remove_all(dir);
-  FractureOptions fo;
-  fo.pieces = c.pieces;
-  fo.seed = c.seed;
-  fo.intruders = c.intruders;
-  WriteFractureSet(c.source, dir / "set", fo);
-  const SpliceResult r = Splice(ExpandFragmentPaths({(dir / "set").string()}));
-  WriteSplice(r, dir / "out");
-  json e = EvaluateAssembly(dir / "out" / "assembly.json", dir / "set" / "truth.json");
-  std::printf("%s, %d pieces (seed %u): %d placed, part accuracy %.3f, rotation RMSE %.4f deg, translation RMSE %.4f mm, "
-              "splicing error %.4f mm, adjacency precision %.2f recall %.2f, mAP %.3f (%.1f s)\n",
-              c.source, c.pieces, c.seed, e["placed"].get<int>(), e["part_accuracy"].get<double>(),
-              e["rotation_rmse_deg"].get<double>(), e["translation_rmse_mm"].get<double>(),
-              e["splicing_error_mm"].get<double>(), e["adjacency_precision"].get<double>(),
-              e["adjacency_recall"].get<double>(), e["retrieval_map"].get<double>(),
-              r.seconds_analysis + r.seconds_matching + r.seconds_assembly);
-  return e;
-}
-
-void ExpectSolved(const json& e, int pieces) {
-  EXPECT_EQ(e["placed"], pieces);
-  EXPECT_DOUBLE_EQ(e["part_accuracy"].get<double>(), 1.0);
-  EXPECT_LT(e["splicing_error_mm"].get<double>(), 0.2);  // paper 000: 1.72 mm
-  EXPECT_LT(e["rotation_rmse_deg"].get<double>(), 0.2);
-  EXPECT_DOUBLE_EQ(e["adjacency_precision"].get<double>(), 1.0);
-}
-
 TEST(Splice, ReassemblesTheAmphoraInFourPieces) {
   const fs::path dir = sherd::testing::ScratchDir("sherd_splice_amphora4");
-  ExpectSolved(SpliceAndEvaluate({"builtin:amphora", 4, 1}, dir), 4);
+  sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:amphora", 4, 1}, dir), 4);
   // The outputs: an assembly that names every file, a coloured PLY, a report with pictures.
   const json a = ReadJsonFile(dir / "out" / "assembly.json");
   EXPECT_EQ(a["format"], "sherd-assembly/1");
@@ -73,8 +39,8 @@ TEST(Splice, ReassemblesTheAmphoraInFourPieces) {
 
 TEST(Splice, ReassemblesTheAmphoraInSevenPieces) {
   const fs::path dir = sherd::testing::ScratchDir("sherd_splice_amphora7");
-  const json e = SpliceAndEvaluate({"builtin:amphora", 7, 2}, dir);
-  ExpectSolved(e, 7);
+  const json e = sherd::testing::SpliceAndEvaluate({"builtin:amphora", 7, 2}, dir);
+  sherd::testing::ExpectSolved(e, 7);
   // Candidate retrieval: the match scores rank true neighbours first far better than the
   // k-means curvature-word baseline (paper 000, Table 2: 82.3 % against 62.5 %).
   std::printf("retrieval mAP %.3f, k-means baseline %.3f\n", e["retrieval_map"].get<double>(),
@@ -88,8 +54,8 @@ TEST(Splice, LeavesOutPiecesOfAnotherObject) {
   // The seven pieces above with two pieces of a sherd among them: both stay out, and the
   // seven are placed as well as without them.
   const fs::path dir = sherd::testing::ScratchDir("sherd_splice_intruders");
-  const json e = SpliceAndEvaluate({"builtin:amphora", 7, 2, 2}, dir);
-  ExpectSolved(e, 7);
+  const json e = sherd::testing::SpliceAndEvaluate({"builtin:amphora", 7, 2, 2}, dir);
+  sherd::testing::ExpectSolved(e, 7);
   EXPECT_EQ(e["intruders"], 2);
   EXPECT_EQ(e["intruders_excluded"], 2);
   fs::remove_all(dir);
@@ -101,7 +67,7 @@ TEST(Splice, ReassemblesAThickSherdInFourPieces) {
   // variants one piece's matches all fail. What must hold on every variant: nothing is
   // placed wrong, and at most that one piece is left out.
   const fs::path dir = sherd::testing::ScratchDir("sherd_splice_sherd4");
-  const json e = SpliceAndEvaluate({"builtin:sherd", 4, 3}, dir);
+  const json e = sherd::testing::SpliceAndEvaluate({"builtin:sherd", 4, 3}, dir);
   EXPECT_GE(e["placed"].get<int>(), 3);
   EXPECT_DOUBLE_EQ(e["adjacency_precision"].get<double>(), 1.0);
   for (const auto& f : e["per_fragment"])

@@ -1,0 +1,91 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Splicing on the harder sets: the amphora in ten pieces, the amphora with two pieces
+// missing, and a real fracture (Breaking Bad's DrinkBottle/fractured_62). Each takes tens of
+// seconds, so they carry the `slow` label (release builds only).
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "../cli_util.h"
+#include "common/calibration.h"
+#include "common/ply.h"
+#include "host/session.h"
+#include "host/splice.h"
+#include "splice_util.h"
+
+namespace sherd {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+TEST(SpliceSets, ReassemblesTheAmphoraInTenPieces) {
+  const fs::path dir = sherd::testing::ScratchDir("sherd_splice_amphora10");
+  const json e = sherd::testing::SpliceAndEvaluate({"builtin:amphora", 10, 2}, dir);
+  sherd::testing::ExpectSolved(e, 10);
+  fs::remove_all(dir);
+}
+
+TEST(SpliceSets, PlacesNothingWrongWithTwoPiecesMissing) {
+  // Seven pieces with two left out of the set. What holds: the missing pieces' neighbours
+  // are placed where they can be, nothing is placed wrong, and what cannot be placed is
+  // left out rather than forced. (One piece, whose remaining true neighbours share only
+  // small or hardly matched breaks with it, is left out: see docs/splicing.md.)
+  const fs::path dir = sherd::testing::ScratchDir("sherd_splice_dropped");
+  const json e = sherd::testing::SpliceAndEvaluate({"builtin:amphora", 7, 2, 0, 2}, dir);
+  EXPECT_GE(e["placed"].get<int>(), 4);
+  EXPECT_DOUBLE_EQ(e["adjacency_precision"].get<double>(), 1.0);
+  for (const auto& f : e["per_fragment"])
+    if (f["placed"].get<bool>()) {
+      EXPECT_TRUE(f["accurate"].get<bool>()) << f.dump();
+      EXPECT_LT(f["splicing_error_mm"].get<double>(), 0.2) << f.dump();
+    }
+  fs::remove_all(dir);
+}
+
+// The fixture's points, unit-normalised, in millimetres (1 unit = 100 mm).
+void WriteInMillimetres(const fs::path& from, const fs::path& to) {
+  PointCloud c = ReadPly(from).cloud;
+  for (auto& p : c.positions) p *= 100.0f;
+  WritePly(to, c);
+}
+
+TEST(SpliceSets, MatchesTheRealDrinkBottlePair) {
+  const fs::path data = fs::path(SHERD_FIXTURES) / "drinkbottle_fractured_62";
+  const fs::path dir = sherd::testing::ScratchDir("sherd_splice_drinkbottle");
+  fs::remove_all(dir);
+  fs::create_directories(dir / "set");
+  WriteInMillimetres(data / "obj1_challenge.ply", dir / "set" / "obj1.ply");
+  WriteInMillimetres(data / "obj2_challenge.ply", dir / "set" / "obj2.ply");
+  SpliceOptions o;
+  o.spacing_mm = 0.4;  // the shell is about a millimetre thick: sample well under that
+  const SpliceResult r = Splice({dir / "set" / "obj1.ply", dir / "set" / "obj2.ply"}, o);
+  ASSERT_EQ(r.matches.size(), 1u);
+  const PairMatch& m = r.matches[0];
+  EXPECT_TRUE(m.credible);
+  EXPECT_EQ(r.assembly.components, 1);
+  // T moved obj2 from obj1's frame into its file's: it is obj2_from_obj1, in units.
+  const json solution = ReadJsonFile(data / "solution.json");
+  Eigen::Matrix4d t;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) t(i, j) = solution["T"][std::size_t(i)][std::size_t(j)].get<double>();
+  Rigid3d truth(t);
+  truth.translation() *= 100;
+  const Rigid3d err = truth.inverse() * m.b_from_a;
+  // Over the points, not about the file's origin: the mean distance between where obj1's
+  // points are put and where they belong.
+  const PointCloud& obj1 = r.fragments[0].input;
+  double moved = 0;
+  for (const auto& p : obj1.positions) moved += (err * p.cast<double>() - p.cast<double>()).norm();
+  moved /= double(obj1.size());
+  std::printf("DrinkBottle/fractured_62: rotation error %.4f deg, mean point error %.4f mm (AAFR: 2.12 deg, 3.9 mm)\n",
+              RotationAngle(err) * 180 / M_PI, moved);
+  EXPECT_LT(RotationAngle(err) * 180 / M_PI, 1.0);  // the bar; AAFR reaches 2.12 deg
+  EXPECT_LT(moved, 0.5);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace sherd
