@@ -152,12 +152,14 @@ std::vector<EdgePose> MatchBreakEdges(const BreakEdges& a, const BreakEdges& b, 
   // rotation vector and by where it puts A's centre; each bin sums its poses, so that
   // its mean, not one noisy pair, is what gets counted.
   const float dihedral_tol = float(std::sin(o.dihedral_tolerance_deg * M_PI / 180));
+  std::vector<float> cos_b(b.size());  // B's wall against its face turned over
+  for (std::size_t j = 0; j < b.size(); ++j) cos_b[j] = -b.wall[j].dot(b.points().normals[j]);
   const double rot_bin = o.vote_rotation_deg * M_PI / 180, move_bin = o.vote_translation * s;
   std::unordered_map<std::uint64_t, Bin> votes;
   for (std::size_t i = 0; i < a.size(); ++i) {
     const float ca = a.wall[i].dot(a.points().normals[i]);
     for (std::size_t j = 0; j < b.size(); ++j) {
-      if (std::abs(ca + b.wall[j].dot(b.points().normals[j])) > dihedral_tol) continue;
+      if (std::abs(ca - cos_b[j]) > dihedral_tol) continue;
       const Eigen::Matrix3d r = frame_b[j] * frame_a[i];
       const Eigen::Vector3d c =
           b.points().positions[j].cast<double>() + r * (centre - a.points().positions[i].cast<double>());

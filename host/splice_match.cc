@@ -144,8 +144,7 @@ void Continuity(const PointCloud& from_intact, const PointCloud& to_intact, cons
   const float r2 = float(radius_mm * radius_mm);
   for (std::size_t i = 0; i < from_intact.size(); i += stride) {
     float d2 = 0;
-    const Eigen::Vector3f p = r * from_intact.positions[i] + tr;
-    const std::uint32_t j = to_index->Nearest(p, &d2);
+    const std::uint32_t j = to_index->Nearest(r * from_intact.positions[i] + tr, &d2);
     if (d2 > r2) continue;
     const float along = (r * from_intact.normals[i]).dot(to_intact.normals[j]);
     t->continuous += along > 0.5f, t->reversed += along < -0.5f;
@@ -356,8 +355,9 @@ bool Credible(const Contact& c, double smaller_fracture_mm2, double s, bool wall
   // (RMS = tolerance / sqrt 3).
   const bool closes = c.rms_mm <= o.max_rms_share * o.contact * s / std::sqrt(3.0);
   return closes && c.contact_mm2 >= o.min_contact_share * smaller_fracture_mm2 &&
-         c.reversed_mm2 <= c.continuous_mm2 + 10 * s * s && (!walls || c.continuous_mm2 >= o.min_continuity_share * c.contact_mm2) && c.penetration_mm2 <= o.max_penetration_share * c.contact_mm2 &&
-         Score(c) > 0;
+         c.reversed_mm2 <= c.continuous_mm2 + 10 * s * s &&
+         (!walls || c.continuous_mm2 >= o.min_continuity_share * c.contact_mm2) &&
+         c.penetration_mm2 <= o.max_penetration_share * c.contact_mm2 && Score(c) > 0;
 }
 
 struct Candidate {
@@ -375,7 +375,6 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
   m.kind = o.kind;
   if (fa.keys.size() < 10 || fb.keys.size() < 10) return m;
   const double s = std::max(a.spacing_mm, b.spacing_mm);
-  const unsigned salt = unsigned(a.sample.size()) * 7919u + unsigned(b.sample.size());
   std::vector<Hypothesis> best;
   if (o.kind == MatchKind::kPpf) {
     // Both ways round (A as the model in B, and B in A): the votes depend on which side's
@@ -385,7 +384,7 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
     std::sort(best.begin(), best.end(), [](const Hypothesis& x, const Hypothesis& y) { return x.inliers > y.inliers; });
     if (best.size() > std::size_t(o.hypotheses) + 2) best.resize(std::size_t(o.hypotheses) + 2);
   } else {
-    best = RansacHypotheses(fa, fb, o, s, salt, &m.correspondences);
+    best = RansacHypotheses(fa, fb, o, s, unsigned(a.sample.size()) * 7919u + unsigned(b.sample.size()), &m.correspondences);
   }
   if (o.use_edges)
     for (const auto& p : MatchBreakEdges(fa.edges, fb.edges, s, o.edges)) best.push_back({p.support, p.b_from_a});
