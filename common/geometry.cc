@@ -115,6 +115,12 @@ void TriangleMesh::Append(const TriangleMesh& other) {
   for (const auto& t : other.triangles) triangles.push_back(t + Eigen::Vector3i::Constant(offset));
 }
 
+Eigen::Vector3d Centroid(const std::vector<Eigen::Vector3f>& points) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const auto& p : points) sum += p.cast<double>();
+  return points.empty() ? sum : Eigen::Vector3d(sum / double(points.size()));
+}
+
 Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                                        const Eigen::Vector3d& c) {
   // Voronoi regions of the vertices, then of the edges, else the face.

@@ -60,6 +60,9 @@ struct TriangleMesh {
   void Append(const TriangleMesh& other);
 };
 
+// The mean of the points (the origin for none), summed in double.
+Eigen::Vector3d Centroid(const std::vector<Eigen::Vector3f>& points);
+
 // The point of triangle (a, b, c) nearest to p (Ericson, Real-Time Collision Detection, 5.1.5).
 Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                                        const Eigen::Vector3d& c);

@@ -146,11 +146,7 @@ IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, 
   IcpResult r;
   r.target_from_source = init;
   const bool prior = o.prior_rotation_sigma_deg > 0;
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  if (prior) {
-    for (const auto& p : target.positions) centre += p.cast<double>();
-    centre /= double(target.size());
-  }
+  const Eigen::Vector3d centre = prior ? Centroid(target.positions) : Eigen::Vector3d::Zero();
   System last;
   std::vector<std::uint32_t> pairs(source.size(), kNoPair);
   for (r.iterations = 1; r.iterations <= o.max_iterations; ++r.iterations) {

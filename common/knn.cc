@@ -168,12 +168,15 @@ void KnnIndex::Knn(const Eigen::Vector3f& q, int k, std::vector<std::uint32_t>* 
   impl_->Search(q, &r);
 }
 
-void KnnIndex::Radius(const Eigen::Vector3f& q, float radius, std::vector<std::uint32_t>* idx,
-                      std::vector<float>* d2) const {
-  std::vector<std::pair<float, std::uint32_t>> all;
+void KnnIndex::Radius(const Eigen::Vector3f& q, float radius, std::vector<std::uint32_t>* idx, std::vector<float>* d2,
+                      bool nearest_first) const {
+  // One buffer per thread: radius queries come by the hundred thousand, and growing a new
+  // vector for each was much of their cost.
+  thread_local std::vector<std::pair<float, std::uint32_t>> all;
+  all.clear();
   WithinRadius r{radius * radius, &all};  // strictly within, as nanoflann's radius search has it
   impl_->Search(q, &r);
-  std::sort(all.begin(), all.end());
+  if (nearest_first) std::sort(all.begin(), all.end());
   idx->resize(all.size());
   d2->resize(all.size());
   for (std::size_t i = 0; i < all.size(); ++i) {

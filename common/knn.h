@@ -21,9 +21,10 @@ class KnnIndex {
   // The k nearest points, nearest first; fewer if the set is smaller. Squared distances.
   void Knn(const Eigen::Vector3f& query, int k, std::vector<std::uint32_t>* indices,
            std::vector<float>* sq_distances) const;
-  // All points within `radius`, nearest first.
+  // All points within `radius`, nearest first; in no set order when `nearest_first` is
+  // false, which spares sorting the answer (most of a large query's cost).
   void Radius(const Eigen::Vector3f& query, float radius, std::vector<std::uint32_t>* indices,
-              std::vector<float>* sq_distances) const;
+              std::vector<float>* sq_distances, bool nearest_first = true) const;
   // The nearest point's index and squared distance (the set must not be empty).
   std::uint32_t Nearest(const Eigen::Vector3f& query, float* sq_distance = nullptr) const;
   // The nearest point closer than sqrt(max_sq_distance), or false if there is none. The

@@ -58,6 +58,11 @@ double RotationAngle(const Rigid3d& t) {
   return std::acos(std::clamp(c, -1.0, 1.0));
 }
 
+bool SamePose(const Rigid3d& a, const Rigid3d& b, const Eigen::Vector3d& about, double max_angle,
+              double max_distance_mm) {
+  return RotationAngle(a.inverse() * b) <= max_angle && (a * about - b * about).norm() <= max_distance_mm;
+}
+
 Rigid3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
                const Eigen::Vector3d& up) {
   const Eigen::Vector3d z = (target - eye).normalized();

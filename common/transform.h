@@ -35,6 +35,11 @@ Rigid3d FitRigid(const std::vector<Eigen::Vector3f>& from, const std::vector<Eig
 // Angle of the rotation part in radians, in [0, pi].
 double RotationAngle(const Rigid3d& t);
 
+// Whether two poses of one object agree: they turn it within `max_angle` radians of each
+// other and put the point `about` (in the object's frame) within `max_distance_mm`.
+bool SamePose(const Rigid3d& a, const Rigid3d& b, const Eigen::Vector3d& about, double max_angle,
+              double max_distance_mm);
+
 // world_from_camera for an OpenCV camera (x right, y down, z forward) at `eye` looking at
 // `target`, with the image's "up" (-y) as close to world `up` as possible.
 Rigid3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,

@@ -35,9 +35,7 @@ struct Sphere {
 };
 
 Sphere Bound(const AnalysedFragment& f) {
-  Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  for (const auto& p : f.sample.positions) c += p.cast<double>();
-  c /= double(f.sample.size());
+  const Eigen::Vector3d c = Centroid(f.sample.positions);
   double r = 0;
   for (const auto& p : f.sample.positions) r = std::max(r, (p.cast<double>() - c).norm());
   return {c, r};

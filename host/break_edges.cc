@@ -37,7 +37,7 @@ BreakEdges FindBreakEdges(const AnalysedFragment& f, const KnnIndex& sample_inde
   std::vector<float> d2;
   for (std::size_t k = 0; k < keys.size(); ++k) {
     const Eigen::Vector3f& p = keys.positions[k];
-    sample_index.Radius(p, float(o.side_outer * s), &nb, &d2);
+    sample_index.Radius(p, float(o.side_outer * s), &nb, &d2, false);
     Eigen::Vector3f wall = Eigen::Vector3f::Zero(), face = Eigen::Vector3f::Zero();
     for (std::size_t q = 0; q < nb.size(); ++q) {
       const std::uint32_t j = nb[q];
@@ -49,7 +49,7 @@ BreakEdges FindBreakEdges(const AnalysedFragment& f, const KnnIndex& sample_inde
     if (wall.cross(face).norm() < min_sin) continue;
     // The line's direction: its points' principal axis, in the wall's tangent plane,
     // turned so that wall x tangent points into the face.
-    line_index.Radius(p, float(o.tangent_radius * s), &nb, &d2);
+    line_index.Radius(p, float(o.tangent_radius * s), &nb, &d2, false);
     if (nb.size() < 4) continue;
     Eigen::Vector3f mean = Eigen::Vector3f::Zero();
     for (auto j : nb) mean += line.positions[j];
@@ -80,8 +80,9 @@ long EdgeSupport(const BreakEdges& a, const BreakEdges& b, const Rigid3d& b_from
   long support = 0;
   for (std::size_t i = 0; i < a.size(); ++i) {
     float d2 = 0;
-    const std::uint32_t j = b.index->Nearest(r * a.points().positions[i] + t, &d2);
-    support += d2 <= reach2 && (r * a.wall[i]).dot(b.wall[j]) >= agree &&
+    std::uint32_t j = 0;
+    support += b.index->NearestWithin(r * a.points().positions[i] + t, reach2, &j, &d2) &&
+               (r * a.wall[i]).dot(b.wall[j]) >= agree &&
                (r * a.points().normals[i]).dot(b.points().normals[j]) <= -agree;
   }
   return support;
@@ -113,9 +114,9 @@ Rigid3d RefineOnEdges(const BreakEdges& a, const BreakEdges& b, Rigid3d t, doubl
     const Eigen::Vector3f tr = t.translation().cast<float>();
     for (std::size_t i = 0; i < a.size(); ++i) {
       float d2 = 0;
-      const std::uint32_t j = b.index->Nearest(r * a.points().positions[i] + tr, &d2);
-      if (d2 > reach2 || (r * a.wall[i]).dot(b.wall[j]) < agree ||
-          (r * a.points().normals[i]).dot(b.points().normals[j]) > -agree)
+      std::uint32_t j = 0;
+      if (!b.index->NearestWithin(r * a.points().positions[i] + tr, reach2, &j, &d2) ||
+          (r * a.wall[i]).dot(b.wall[j]) < agree || (r * a.points().normals[i]).dot(b.points().normals[j]) > -agree)
         continue;
       from.push_back(a.points().positions[i]), to.push_back(b.points().positions[j]);
       from.push_back(a.points().positions[i] + lever * a.wall[i]),
@@ -139,9 +140,7 @@ std::vector<EdgePose> MatchBreakEdges(const BreakEdges& a, const BreakEdges& b, 
   o.Check();
   std::vector<EdgePose> out;
   if (a.size() < 5 || b.size() < 5) return out;
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  for (const auto& p : a.points().positions) centre += p.cast<double>();
-  centre /= double(a.size());
+  const Eigen::Vector3d centre = Centroid(a.points().positions);
   // At a true pair R takes A's wall to B's wall and A's line direction to B's reversed
   // (A's face turns to face B's, so "wall x tangent into the face" flips).
   std::vector<Eigen::Matrix3d> frame_a(a.size()), frame_b(b.size());
@@ -163,14 +162,18 @@ std::vector<EdgePose> MatchBreakEdges(const BreakEdges& a, const BreakEdges& b, 
       const Eigen::Matrix3d r = frame_b[j] * frame_a[i];
       const Eigen::Vector3d c =
           b.points().positions[j].cast<double>() + r * (centre - a.points().positions[i].cast<double>());
-      const Eigen::AngleAxisd aa(r);
-      const Eigen::Vector3d rv = aa.angle() * aa.axis();
+      // The rotation vector from the quaternion (w >= 0, as an angle-axis has it).
+      Eigen::Quaterniond qr(r);
+      if (qr.w() < 0) qr.coeffs() = -qr.coeffs();
+      const double half = qr.vec().norm();
+      const Eigen::Vector3d rv =
+          half < 1e-12 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(2 * std::atan2(half, qr.w()) / half * qr.vec());
       std::uint64_t key = 0;
       for (int d = 0; d < 3; ++d) key = key * 4099 + std::uint64_t(std::int64_t(std::floor(rv[d] / rot_bin)) + 2048);
       for (int d = 0; d < 3; ++d)
         key = key * 1000003 + std::uint64_t(std::int64_t(std::floor(c[d] / move_bin)) + 500000);
       Bin& bin = votes[key];
-      Eigen::Vector4d q = Eigen::Quaterniond(aa).coeffs();
+      Eigen::Vector4d q = qr.coeffs();
       if (bin.count > 0 && q.dot(bin.q) < 0) q = -q;
       bin.count += 1, bin.q += q, bin.c += c;
     }
@@ -198,9 +201,7 @@ std::vector<EdgePose> MatchBreakEdges(const BreakEdges& a, const BreakEdges& b, 
                    [](const EdgePose& x, const EdgePose& y) { return x.support > y.support; });
   for (const auto& p : found) {
     bool distinct = true;
-    for (const auto& q : out)
-      distinct = distinct && (RotationAngle(q.b_from_a.inverse() * p.b_from_a) > 5 * M_PI / 180 ||
-                              (q.b_from_a * centre - p.b_from_a * centre).norm() > 3 * s);
+    for (const auto& q : out) distinct = distinct && !SamePose(q.b_from_a, p.b_from_a, centre, 5 * M_PI / 180, 3 * s);
     if (distinct) out.push_back(p);
     if (int(out.size()) >= o.poses) break;
   }

@@ -156,9 +156,7 @@ json EvaluateAssembly(const fs::path& assembly_file, const fs::path& truth_file,
   Points whole_placed;
   for (const auto& t : frags) {
     const Points truth_points = Moved(t.points, t.original_from_fragment);
-    Eigen::Vector3d true_centre = Eigen::Vector3d::Zero();
-    for (const auto& p : truth_points) true_centre += p.cast<double>();
-    true_centre /= double(truth_points.size());
+    const Eigen::Vector3d true_centre = Centroid(truth_points);
     const auto it = placed.find(t.name);
     json e = {{"name", t.name}};
     if (it == placed.end() || !it->second.placed) {
@@ -171,9 +169,7 @@ json EvaluateAssembly(const fs::path& assembly_file, const fs::path& truth_file,
     const Rigid3d p = original_from_assembly.at(it->second.component) * it->second.assembly_from_fragment;
     const Points put = Moved(t.points, p);
     whole_placed.insert(whole_placed.end(), put.begin(), put.end());
-    Eigen::Vector3d put_centre = Eigen::Vector3d::Zero();
-    for (const auto& x : put) put_centre += x.cast<double>();
-    put_centre /= double(put.size());
+    const Eigen::Vector3d put_centre = Centroid(put);
     const double rot = RotationAngle(t.original_from_fragment.inverse() * p) * 180 / M_PI;
     const double trans = (put_centre - true_centre).norm();
     const double chamfer = Chamfer(put, truth_points);
@@ -188,8 +184,8 @@ json EvaluateAssembly(const fs::path& assembly_file, const fs::path& truth_file,
       const KnnIndex index(other);
       for (std::size_t k = 0; k < truth_points.size(); ++k) {
         float d2 = 0;
-        index.Nearest(truth_points[k], &d2);
-        on_break[k] |= d2 <= 1.5f * 1.5f;
+        std::uint32_t nearest = 0;
+        on_break[k] |= index.NearestWithin(truth_points[k], 1.5f * 1.5f, &nearest, &d2);
       }
     }
     double frag_sum = 0;

@@ -146,9 +146,9 @@ struct LocalShape {
 // z = a x^2 + b xy + c y^2 + d x + e y + f in the tangent frame of point i: the
 // curvatures are the eigenvalues of the second fundamental form [2a b; b 2c] (sign:
 // convex along the outward normal is positive), the fit's residual is the roughness.
-LocalShape FitQuadric(const PointCloud& s, std::size_t i, const std::vector<std::uint32_t>& nb) {
+LocalShape FitQuadric(const PointCloud& s, std::size_t i, const std::vector<std::uint32_t>& nb,
+                      const std::vector<float>& d2, float r2) {
   LocalShape out;
-  if (nb.size() < 10) return out;
   const Eigen::Vector3d p = s.positions[i].cast<double>();
   Eigen::Vector3d n = s.normals[i].cast<double>().normalized();
   const Eigen::Vector3d u = n.unitOrthogonal(), v = n.cross(u);
@@ -157,31 +157,30 @@ LocalShape FitQuadric(const PointCloud& s, std::size_t i, const std::vector<std:
   // Only neighbours facing about the same way: across a fragment's edge (the crease where
   // a break meets the intact surface) or through a thin wall, a quadric cannot fit, and
   // every point near an edge would look rough.
-  std::vector<std::uint32_t> same;
-  for (auto j : nb)
-    if (s.normals[j].dot(s.normals[i]) > 0.6f) same.push_back(j);
-  if (same.size() < 10) return out;
-  for (auto j : same) {
+  double ztz = 0;
+  std::size_t same = 0;
+  for (std::size_t k = 0; k < nb.size(); ++k) {
+    const std::uint32_t j = nb[k];
+    if (d2[k] >= r2 || s.normals[j].dot(s.normals[i]) <= 0.6f) continue;
     const Eigen::Vector3d d = s.positions[j].cast<double>() - p;
     const double x = d.dot(u), y = d.dot(v), z = d.dot(n);
     Eigen::Matrix<double, 6, 1> row;
     row << x * x, x * y, y * y, x, y, 1;
     ata += row * row.transpose();
     atb += row * z;
+    ztz += z * z;
+    ++same;
   }
+  if (same < 10) return out;
   const Eigen::Matrix<double, 6, 1> q = (ata + 1e-9 * ata.trace() * Eigen::Matrix<double, 6, 6>::Identity()).ldlt().solve(atb);
-  double sse = 0;
-  for (auto j : same) {
-    const Eigen::Vector3d d = s.positions[j].cast<double>() - p;
-    const double x = d.dot(u), y = d.dot(v), z = d.dot(n);
-    const double e = q[0] * x * x + q[1] * x * y + q[2] * y * y + q[3] * x + q[4] * y + q[5] - z;
-    sse += e * e;
-  }
+  // The residual from the normal equations, |Aq - z|^2 = z'z - 2 q'A'z + q'A'Aq, without a
+  // second pass over the neighbours.
+  const double sse = std::max(0.0, ztz - 2 * q.dot(atb) + q.dot(ata * q));
   Eigen::Matrix2d h;
   h << -2 * q[0], -q[1], -q[1], -2 * q[2];
   const Eigen::Vector2d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(h).eigenvalues();
   out.k1 = float(ev[1]), out.k2 = float(ev[0]);
-  out.residual = float(std::sqrt(sse / double(same.size())));
+  out.residual = float(std::sqrt(sse / double(same)));
   return out;
 }
 
@@ -309,14 +308,16 @@ void AnalyseFragment(AnalysedFragment* f, const AnalysisOptions& o) {
   for (auto& n : f->sample.normals) n.normalize();
   const std::size_t n = f->sample.size();
   f->k1.assign(n, 0), f->k2.assign(n, 0), f->roughness.assign(n, 0);
+  const double largest = *std::max_element(o.scales.begin(), o.scales.end());
   tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
     std::vector<std::uint32_t> nb;
     std::vector<float> d2;
     float sum = 0;
+    // One search, at the largest scale, that each smaller one filters.
+    index.Radius(f->sample.positions[i], float(largest * o.spacing_mm), &nb, &d2, false);
     for (std::size_t s = 0; s < o.scales.size(); ++s) {
       const double r = o.scales[s] * o.spacing_mm;
-      index.Radius(f->sample.positions[i], float(r), &nb, &d2);
-      const LocalShape shape = FitQuadric(f->sample, i, nb);
+      const LocalShape shape = FitQuadric(f->sample, i, nb, d2, float(r * r));
       if (s == 0) f->k1[i] = shape.k1, f->k2[i] = shape.k2;
       sum += shape.residual / float(r);
     }

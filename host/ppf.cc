@@ -59,7 +59,7 @@ PpfModel::PpfModel(const PointCloud& model, const PpfOptions& o) : model_(model)
   std::vector<float> d2;
   for (std::uint32_t i = 0; i < model_.size(); ++i) {
     const Rigid3d local = ToLocal(model_.positions[i], model_.normals[i]);
-    index.Radius(model_.positions[i], float(o.max_distance_mm), &nb, &d2);
+    index.Radius(model_.positions[i], float(o.max_distance_mm), &nb, &d2, false);
     for (auto j : nb) {
       std::uint32_t key = 0;
       if (j == i || !Feature(model_.positions[i], model_.normals[i], model_.positions[j], model_.normals[j], o, &key)) continue;
@@ -67,6 +67,10 @@ PpfModel::PpfModel(const PointCloud& model, const PpfOptions& o) : model_(model)
     }
   }
   std::sort(table_.begin(), table_.end(), [](const Entry& a, const Entry& b) { return a.key < b.key; });
+  const std::uint32_t keys = table_.empty() ? 0 : table_.back().key + 1;
+  first_.assign(std::size_t(keys) + 1, 0);
+  for (const Entry& e : table_) ++first_[std::size_t(e.key) + 1];
+  for (std::size_t k = 1; k < first_.size(); ++k) first_[k] += first_[k - 1];
 }
 
 std::vector<PoseVote> PpfModel::Match(const PointCloud& scene) const {
@@ -83,18 +87,17 @@ std::vector<PoseVote> PpfModel::Match(const PointCloud& scene) const {
   for (std::uint32_t r = 0; r < scene.size(); r += std::uint32_t(o.reference_stride)) {
     std::fill(acc.begin(), acc.end(), 0.0f);
     const Rigid3d local = ToLocal(scene.positions[r], scene.normals[r]);
-    index.Radius(scene.positions[r], float(o.max_distance_mm), &nb, &d2);
+    index.Radius(scene.positions[r], float(o.max_distance_mm), &nb, &d2, false);
     for (auto j : nb) {
       std::uint32_t key = 0;
       if (j == r || !Feature(scene.positions[r], scene.normals[r], scene.positions[j], scene.normals[j], o, &key)) continue;
+      if (std::size_t(key) + 1 >= first_.size()) continue;
       const float alpha_s = Alpha(local, scene.positions[j]);
-      auto range = std::equal_range(table_.begin(), table_.end(), Entry{key, 0, 0},
-                                    [](const Entry& a, const Entry& b) { return a.key < b.key; });
-      for (auto e = range.first; e != range.second; ++e) {
-        double a = double(alpha_s - e->alpha);
+      for (std::uint32_t e = first_[key]; e < first_[std::size_t(key) + 1]; ++e) {
+        double a = double(alpha_s - table_[e].alpha);
         a -= 2 * M_PI * std::floor(a / (2 * M_PI));
         const int bin = std::min(alpha_bins - 1, int(a / alpha_step));
-        acc[std::size_t(e->point) * std::size_t(alpha_bins) + std::size_t(bin)] += 1;
+        acc[std::size_t(table_[e].point) * std::size_t(alpha_bins) + std::size_t(bin)] += 1;
       }
     }
     const auto best = std::max_element(acc.begin(), acc.end());
@@ -108,15 +111,13 @@ std::vector<PoseVote> PpfModel::Match(const PointCloud& scene) const {
   }
   // Cluster: greedily, strongest first; a cluster's votes are its members' sum.
   std::sort(raw.begin(), raw.end(), [](const PoseVote& a, const PoseVote& b) { return a.votes > b.votes; });
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  for (const auto& p : model_.positions) centre += p.cast<double>();
-  centre /= double(model_.size());
+  const Eigen::Vector3d centre = Centroid(model_.positions);
   std::vector<PoseVote> clusters;
   for (const auto& p : raw) {
     bool joined = false;
     for (auto& c : clusters)
-      if (RotationAngle(c.scene_from_model.inverse() * p.scene_from_model) * 180 / M_PI <= o.cluster_rotation_deg &&
-          (c.scene_from_model * centre - p.scene_from_model * centre).norm() <= o.cluster_translation_mm) {
+      if (SamePose(c.scene_from_model, p.scene_from_model, centre, o.cluster_rotation_deg * M_PI / 180,
+                   o.cluster_translation_mm)) {
         c.votes += p.votes;
         joined = true;
         break;

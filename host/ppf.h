@@ -48,6 +48,9 @@ class PpfModel {
   PointCloud model_;
   PpfOptions options_;
   std::vector<Entry> table_;  // sorted by key
+  // table_[first_[key], first_[key + 1]) holds a key's entries: a lookup instead of a
+  // binary search for every scene pair.
+  std::vector<std::uint32_t> first_;
 };
 
 }  // namespace sherd

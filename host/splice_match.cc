@@ -63,7 +63,7 @@ std::vector<std::vector<float>> CurvatureRows(const AnalysedFragment& f, const P
   const float s = float(f.spacing_mm) * 10;
   for (std::size_t i = 0; i < keys.size(); ++i) {
     const std::uint32_t c = sample_index.Nearest(keys.positions[i]);
-    sample_index.Radius(keys.positions[i], float(radius), &nb, &d2);
+    sample_index.Radius(keys.positions[i], float(radius), &nb, &d2, false);
     float m1 = 0, m2 = 0;
     for (auto j : nb) m1 += f.k1[j], m2 += f.k2[j];
     m1 /= float(std::max<std::size_t>(1, nb.size())), m2 /= float(std::max<std::size_t>(1, nb.size()));
@@ -103,8 +103,8 @@ Tally Meet(const PointCloud& from, const std::vector<std::uint8_t>* touching, co
         for (std::size_t i = range.begin() * stride; i < std::min(from.size(), range.end() * stride); i += stride) {
           const Eigen::Vector3f p = r * from.positions[i] + t;
           float d2 = 0;
-          const std::uint32_t j = to_index.Nearest(p, &d2);
-          if (d2 > reach2) continue;
+          std::uint32_t j = 0;
+          if (!to_index.NearestWithin(p, reach2, &j, &d2)) continue;
           const float depth = -(p - to.positions[j]).dot(to.normals[j]);
           // Behind the tangent plane, and mostly straight behind it: beyond the edge of a
           // curved wall, its continuation dips behind the edge's tangent plane sideways.
@@ -144,8 +144,8 @@ void Continuity(const PointCloud& from_intact, const PointCloud& to_intact, cons
   const float r2 = float(radius_mm * radius_mm);
   for (std::size_t i = 0; i < from_intact.size(); i += stride) {
     float d2 = 0;
-    const std::uint32_t j = to_index->Nearest(r * from_intact.positions[i] + tr, &d2);
-    if (d2 > r2) continue;
+    std::uint32_t j = 0;
+    if (!to_index->NearestWithin(r * from_intact.positions[i] + tr, r2, &j, &d2)) continue;
     const float along = (r * from_intact.normals[i]).dot(to_intact.normals[j]);
     t->continuous += along > 0.5f, t->reversed += along < -0.5f;
   }
@@ -190,16 +190,10 @@ std::vector<Hypothesis> RansacHypotheses(const FragmentFeatures& fa, const Fragm
   // RANSAC, keeping the best few distinct poses: a break between two faces of similar
   // shape can have a runner-up that only the contact test tells apart.
   std::vector<Hypothesis> best;
-  Eigen::Vector3f centre = Eigen::Vector3f::Zero();
-  for (const auto& p : pa) centre += p;
-  centre /= float(pa.size());
-  auto distinct = [&](const Rigid3d& x, const Rigid3d& y) {
-    return RotationAngle(x.inverse() * y) > 5 * M_PI / 180 ||
-           (x * centre.cast<double>() - y * centre.cast<double>()).norm() > 3 * o.inlier * s;
-  };
+  const Eigen::Vector3d centre = Centroid(pa);
   auto offer = [&](long inliers, const Rigid3d& t) {
     for (auto& h : best)
-      if (!distinct(h.t, t)) {
+      if (SamePose(h.t, t, centre, 5 * M_PI / 180, 3 * o.inlier * s)) {
         if (inliers > h.inliers) h = {inliers, t};
         return;
       }
@@ -296,8 +290,14 @@ FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions&
     TriangleMesh mesh = f.mesh;
     if (!mesh.empty()) mesh.ComputeVertexNormals();
     const std::vector<Eigen::Vector3f>& pos = mesh.empty() ? f.input.positions : mesh.vertices;
+    // The sample keeps one point per cell of the spacing, so an input point's nearest
+    // sample point is nearly always within two spacings: a search bounded by that ends
+    // early, and the rare one farther off takes a full search.
+    const float near2 = float(4 * s * s);
     for (std::size_t i = 0; i < pos.size(); ++i) {
-      const std::uint32_t j = out.sample_index->Nearest(pos[i]);
+      std::uint32_t j = 0;
+      float d2 = 0;
+      if (!out.sample_index->NearestWithin(pos[i], near2, &j, &d2)) j = out.sample_index->Nearest(pos[i]);
       if (!f.fracture[j]) continue;
       Eigen::Vector3f n = mesh.empty() ? f.sample.normals[j] : mesh.normals[i];
       if (n.dot(f.sample.normals[j]) < 0) n = -n;
@@ -425,9 +425,7 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
 
   // The few best distinct poses are refined on every fracture point and judged in full,
   // credible before not, then by score and continuity.
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  for (const auto& p : fa.keys.positions) centre += p.cast<double>();
-  centre /= double(fa.keys.size());
+  const Eigen::Vector3d centre = Centroid(fa.keys.positions);
   std::vector<Rigid3d> tried;
   const double smaller = std::min(a.fracture_area_mm2, b.fracture_area_mm2);
   const bool walls = a.segmented && b.segmented && fa.intact_index && fb.intact_index;
@@ -435,8 +433,7 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
   for (const Candidate& c : cand) {
     if (int(tried.size()) >= o.finalists) break;
     bool seen = false;
-    for (const auto& t : tried)
-      seen = seen || (RotationAngle(t.inverse() * c.t) < 3 * M_PI / 180 && (t * centre - c.t * centre).norm() < 2 * s);
+    for (const auto& t : tried) seen = seen || SamePose(t, c.t, centre, 3 * M_PI / 180, 2 * s);
     if (seen) continue;
     tried.push_back(c.t);
     Rigid3d t = c.t;

@@ -47,6 +47,15 @@ TEST(Geometry, AppendOffsetsIndices) {
   EXPECT_EQ(box.Size(), Eigen::Vector3d(1, 1, 0));
 }
 
+TEST(Geometry, CentroidIsTheMeanInDouble) {
+  EXPECT_EQ(Centroid({}), Eigen::Vector3d::Zero());
+  EXPECT_TRUE(Centroid({{1, 2, 3}, {3, 4, 5}}).isApprox(Eigen::Vector3d(2, 3, 4)));
+  // A million points far from the origin: float sums would lose the millimetres.
+  std::vector<Eigen::Vector3f> far(1000000, Eigen::Vector3f(40000.5f, 0, 0));
+  far[0].x() = 40000.5f + 1000;
+  EXPECT_NEAR(Centroid(far).x(), 40000.5 + 1000.0 / 1e6, 1e-6);
+}
+
 TEST(Geometry, ClosestPointOnTriangleAllRegions) {
   const Eigen::Vector3d a(0, 0, 0), b(2, 0, 0), c(0, 2, 0);
   auto q = [&](double x, double y, double z) { return ClosestPointOnTriangle({x, y, z}, a, b, c); };

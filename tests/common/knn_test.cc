@@ -33,6 +33,17 @@ TEST(Knn, MatchesBruteForce) {
     const auto within = std::count_if(all.begin(), all.end(), [](const auto& a) { return a.first <= 144.f; });
     EXPECT_EQ(static_cast<long>(idx.size()), within);
     EXPECT_TRUE(std::is_sorted(d2.begin(), d2.end()));
+    // In no set order: the same points, each with its own distance.
+    std::vector<std::uint32_t> any_idx;
+    std::vector<float> any_d2;
+    index.Radius(query, 12.f, &any_idx, &any_d2, false);
+    ASSERT_EQ(any_idx.size(), idx.size());
+    for (std::size_t k = 0; k < any_idx.size(); ++k)
+      EXPECT_FLOAT_EQ(any_d2[k], (pts[any_idx[k]] - query).squaredNorm());
+    std::sort(any_idx.begin(), any_idx.end());
+    std::vector<std::uint32_t> sorted_idx = idx;
+    std::sort(sorted_idx.begin(), sorted_idx.end());
+    EXPECT_EQ(any_idx, sorted_idx);
     float nd;
     EXPECT_EQ(index.Nearest(query, &nd), all[0].second);
     // Bounded: the same nearest when it is within the bound, nothing when it is not.

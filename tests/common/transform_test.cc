@@ -62,5 +62,20 @@ TEST(Transform, FitRigidRecoversAMotion) {
   EXPECT_THROW(FitRigid({from[0], from[1]}, {to[0], to[1]}), InputError);
 }
 
+TEST(Transform, SamePoseWithinAnAngleAndADistanceAboutAPoint) {
+  const Eigen::Vector3d about(100, 0, 0);
+  const Rigid3d a = RotZ(0.3);
+  // Turned 2 degrees about the origin: the point 100 mm out moves 3.5 mm.
+  const Rigid3d b = RotZ(0.3 + 2 * std::numbers::pi / 180);
+  EXPECT_TRUE(SamePose(a, b, about, 3 * std::numbers::pi / 180, 4));
+  EXPECT_FALSE(SamePose(a, b, about, 3 * std::numbers::pi / 180, 3));
+  EXPECT_FALSE(SamePose(a, b, about, 1 * std::numbers::pi / 180, 4));
+  // Turned about the point itself: only the angle differs.
+  const Rigid3d c = a * Eigen::Translation3d(about) * RotZ(0.1) * Eigen::Translation3d(-about);
+  EXPECT_TRUE(SamePose(a, c, about, 0.11, 1e-9));
+  EXPECT_FALSE(SamePose(a, c, about, 0.09, 1e-9));
+  EXPECT_TRUE(SamePose(a, a, about, 0, 0));
+}
+
 }  // namespace
 }  // namespace sherd
