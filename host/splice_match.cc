@@ -286,7 +286,10 @@ FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions&
   if (!out.intact().empty()) out.intact_index = std::make_unique<KnnIndex>(out.intact_points->positions);
   {
     // Dense fracture points: each input point takes the label of its nearest sample point,
-    // and its normal from the mesh, or from that sample point.
+    // and its normal from the mesh, or its own from the file, or from that sample point. A
+    // rough break turns within the sample's spacing: the sample point's normal, fitted over
+    // 16 neighbours, would tilt every dense point's tangent plane and bias the final fit
+    // (ten pieces of scanner-like clouds: 0.20 mm mean splicing error with it, 0.02 mm without).
     TriangleMesh mesh = f.mesh;
     if (!mesh.empty()) mesh.ComputeVertexNormals();
     const std::vector<Eigen::Vector3f>& pos = mesh.empty() ? f.input.positions : mesh.vertices;
@@ -299,7 +302,9 @@ FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions&
       float d2 = 0;
       if (!out.sample_index->NearestWithin(pos[i], near2, &j, &d2)) j = out.sample_index->Nearest(pos[i]);
       if (!f.fracture[j]) continue;
-      Eigen::Vector3f n = mesh.empty() ? f.sample.normals[j] : mesh.normals[i];
+      Eigen::Vector3f n = !mesh.empty()          ? mesh.normals[i]
+                          : f.input.HasNormals() ? f.input.normals[i]
+                                                 : f.sample.normals[j];
       if (n.dot(f.sample.normals[j]) < 0) n = -n;
       out.dense_points->positions.push_back(pos[i]);
       out.dense_points->normals.push_back(n.normalized());

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Splicing on the harder sets: the amphora in ten pieces, the amphora with two pieces
-// missing, and a real fracture (Breaking Bad's DrinkBottle/fractured_62). Each takes tens of
-// seconds, so they carry the `slow` label (release builds only).
+// Splicing on the harder sets: the amphora in ten pieces, as meshes and as scanner-like
+// point clouds, with two pieces missing, and a real fracture (Breaking Bad's
+// DrinkBottle/fractured_62). Each takes tens of seconds, so they carry the `slow` label
+// (release builds only).
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -24,6 +25,17 @@ using nlohmann::json;
 TEST(SpliceSets, ReassemblesTheAmphoraInTenPieces) {
   const fs::path dir = sherd::testing::ScratchDir("sherd_splice_amphora10");
   const json e = sherd::testing::SpliceAndEvaluate({"builtin:amphora", 10, 2}, dir);
+  sherd::testing::ExpectSolved(e, 10);
+  fs::remove_all(dir);
+}
+
+TEST(SpliceSets, ReassemblesScannerLikeCloudsOfTenPieces) {
+  // The ten pieces as a scanner gives them: about 330 000 points each, seen from 40
+  // sides (some hollows unseen), with 0.03 mm of noise along the normal, no triangles.
+  const fs::path dir = sherd::testing::ScratchDir("sherd_splice_clouds10");
+  // The dense points' normals must be the file's own: the sample's, fitted over 16
+  // neighbours on a rough break, left a mean splicing error of 0.20 mm here.
+  const json e = sherd::testing::SpliceAndEvaluate({"builtin:amphora", 10, 2, 0, 0, 330000, 40}, dir);
   sherd::testing::ExpectSolved(e, 10);
   fs::remove_all(dir);
 }

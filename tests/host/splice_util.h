@@ -19,6 +19,8 @@ struct Case {
   unsigned seed;
   int intruders = 0;
   int drop = 0;
+  int points = 0;  // > 0: scanner-like clouds of this many points, seen from `views` sides
+  int views = 3;
 };
 
 inline nlohmann::json SpliceAndEvaluate(const Case& c, const std::filesystem::path& dir) {
@@ -28,6 +30,8 @@ inline nlohmann::json SpliceAndEvaluate(const Case& c, const std::filesystem::pa
   fo.seed = c.seed;
   fo.intruders = c.intruders;
   fo.drop = c.drop;
+  fo.points = c.points;
+  fo.views = c.views;
   WriteFractureSet(c.source, dir / "set", fo);
   const SpliceResult r = Splice(ExpandFragmentPaths({(dir / "set").string()}));
   WriteSplice(r, dir / "out");
