@@ -170,8 +170,8 @@ void KnnIndex::Knn(const Eigen::Vector3f& q, int k, std::vector<std::uint32_t>* 
 
 void KnnIndex::Radius(const Eigen::Vector3f& q, float radius, std::vector<std::uint32_t>* idx, std::vector<float>* d2,
                       bool nearest_first) const {
-  // One buffer per thread: radius queries come by the hundred thousand, and growing a new
-  // vector for each was much of their cost.
+  // One buffer per thread: radius queries come by the hundred thousand, and each would
+  // otherwise grow a vector of its own.
   thread_local std::vector<std::pair<float, std::uint32_t>> all;
   all.clear();
   WithinRadius r{radius * radius, &all};  // strictly within, as nanoflann's radius search has it
