@@ -23,6 +23,7 @@ void AnalysisOptions::Check() const {
   SHERD_CHECK_INPUT(!scales.empty(), "fragment analysis: needs at least one scale");
   for (double s : scales) SHERD_CHECK_INPUT(s >= 2, "fragment analysis: scales are radii in spacings, >= 2");
   SHERD_CHECK_INPUT(smoothing_passes >= 0, "fragment analysis: smoothing passes must be >= 0");
+  SHERD_CHECK_INPUT(smooth_strip_cut >= 0, "fragment analysis: smooth strip cut must be >= 0");
   SHERD_CHECK_INPUT(0 <= min_fracture_share && min_fracture_share < max_fracture_share && max_fracture_share <= 1,
                     "fragment analysis: need 0 <= min share < max share <= 1");
 }
@@ -197,15 +198,38 @@ double RoughnessCut(const std::vector<float>& values) {
   return std::exp(0.5 * (centres.at<float>(0) + centres.at<float>(1)));
 }
 
+// How smooth a face is between its creases: the median roughness (as in AnalyseFragment, at
+// 3 spacings) of quadrics fitted over the face's own points only, on every third point. Across
+// a crease the neighbours' normals blend, so the roughness over all neighbours calls any narrow
+// strip rough, a lip as much as a break.
+double OwnRoughness(const AnalysedFragment& f, const KnnIndex& index, const std::vector<int>& region, int id,
+                    const std::vector<std::uint32_t>& face, double spacing) {
+  const float r = float(3 * spacing);
+  std::vector<std::uint32_t> nb, own;
+  std::vector<float> d2, own_d2, values;
+  for (std::size_t q = 0; q < face.size(); q += 3) {
+    index.Radius(f.sample.positions[face[q]], r, &nb, &d2, false);
+    own.clear(), own_d2.clear();
+    for (std::size_t k = 0; k < nb.size(); ++k)
+      if (region[nb[k]] == id) own.push_back(nb[k]), own_d2.push_back(d2[k]);
+    const LocalShape shape = FitQuadric(f.sample, face[q], own, own_d2, r * r);
+    if (shape.residual > 0) values.push_back(shape.residual / r);
+  }
+  if (values.empty()) return INFINITY;
+  std::nth_element(values.begin(), values.begin() + std::ptrdiff_t(values.size() / 2), values.end());
+  return values[values.size() / 2];
+}
+
 // Faces, then labels (after Huang et al., SIGGRAPH 2006: a broken piece's surface is faces
 // bounded by sharp creases, and a face is intact or fracture as a whole). Faces grow as
 // in PCL's RegionGrowing, smoothest seeds first: to a neighbour whose normal (principal
 // axis of 16 neighbours: see AnalyseFragment) turns by less than max_turn_deg. A face
 // large enough is intact when its median
 // roughness is under the cut: a median over hundreds of points separates the two kinds
-// far better than any single point. Small faces are what a rough break crumbles into.
-// Returns 1 for fracture.
-std::vector<std::uint8_t> LabelFaces(const AnalysedFragment& f,
+// far better than any single point. Small faces are what a rough break crumbles into, and
+// narrow ones are the strips a break leaves across a wall, unless smooth between their
+// creases (OwnRoughness): a lip. Returns 1 for fracture.
+std::vector<std::uint8_t> LabelFaces(const AnalysedFragment& f, const KnnIndex& index,
                                      const std::vector<std::vector<std::uint32_t>>& nbs, const AnalysisOptions& o) {
   const std::size_t n = f.sample.size();
   const float min_cos = float(std::cos(o.max_turn_deg * M_PI / 180));
@@ -267,9 +291,12 @@ std::vector<std::uint8_t> LabelFaces(const AnalysedFragment& f,
   std::vector<float> r;
   for (std::size_t k = 0; k < faces.size(); ++k) {
     const auto& face = faces[k];
-    if (face.size() < std::size_t(o.min_region_points) ||
-        (face.size() < big && width[k] < o.min_width_share * widest))
+    if (face.size() < std::size_t(o.min_region_points)) continue;
+    if (face.size() < big && width[k] < o.min_width_share * widest) {
+      if (OwnRoughness(f, index, region, int(k), face, o.spacing_mm) <= o.smooth_strip_cut)
+        for (auto i : face) label[i] = 0;
       continue;
+    }
     r.clear();
     for (auto i : face) r.push_back(f.roughness[i]);
     std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(r.size() / 2), r.end());
@@ -330,7 +357,7 @@ void AnalyseFragment(AnalysedFragment* f, const AnalysisOptions& o) {
     std::vector<float> d2;
     index.Knn(f->sample.positions[i], 12, &nbs[i], &d2);
   });
-  std::vector<std::uint8_t> label = LabelFaces(*f, nbs, o);
+  std::vector<std::uint8_t> label = LabelFaces(*f, index, nbs, o);
   for (int pass = 0; pass < o.smoothing_passes; ++pass) {
     std::vector<std::uint8_t> next(n);
     for (std::size_t i = 0; i < n; ++i) {

@@ -10,7 +10,8 @@
 // radius the roughness. Faces grow over the neighbour graph where normals turn little and
 // stop at creases (high surface variation); a face large or wide enough and smooth enough
 // (median roughness under a cut) is intact, every other point fracture (after Huang et
-// al., SIGGRAPH 2006: a break's faces are bounded by sharp creases). A majority vote over
+// al., SIGGRAPH 2006: a break's faces are bounded by sharp creases). A narrow face is a break
+// strip unless it is smooth even between its creases (a lip). A majority vote over
 // neighbours then cleans the labels up.
 
 #include <cstdint>
@@ -35,6 +36,11 @@ struct AnalysisOptions {
   int min_region_points = 150;           // regions this large, and
   double min_region_share = 0.1;         // this share of the fragment, and smooth, are intact surface;
   double min_width_share = 0.5;          // so are smaller faces as wide as this share of the widest
+  // A narrower face is taken for the strip a break leaves across a wall, unless it is as
+  // smooth as this: a vessel's lip or a moulded rim. Smoothness: the median RMS residual of
+  // quadrics fitted over the face's own points within 3 spacings, over that radius (a
+  // break strip's is 0.004 and more, the built-in amphora's lip 0.0001).
+  double smooth_strip_cut = 0.001;
   int smoothing_passes = 2;              // majority votes over the labels
   // A fragment whose fracture share comes out outside these bounds is not segmented (all of
   // it may take part in matching): the histogram had no second mode.

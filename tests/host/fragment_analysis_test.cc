@@ -39,17 +39,25 @@ TEST(FragmentAnalysis, FindsTheBreaksOfAVesselWall) {
     AnalysedFragment f = FromMesh(pieces[p].mesh);
     AnalyseFragment(&f);
     const auto d = original.Distances(f.sample.positions);
-    long tp = 0, fp = 0, fn = 0;
+    long tp = 0, fp = 0, fn = 0, lip = 0, lip_fracture = 0;
     for (std::size_t i = 0; i < d.size(); ++i) {
       const bool on_break = d[i] > 0.3;
       tp += on_break && f.fracture[i], fp += !on_break && f.fracture[i], fn += on_break && !f.fracture[i];
+      // The lip: the flat annulus of the mouth at z = 150, as wide as the wall.
+      const bool on_lip = !on_break && f.sample.positions[i].z() > 149.9f && f.sample.normals[i].z() > 0.9f;
+      lip += on_lip, lip_fracture += on_lip && f.fracture[i];
+    }
+    // A narrow face, like a break strip, but smooth between its creases: intact.
+    if (lip > 100) {
+      std::printf("piece %zu: %ld lip points, %ld taken for fracture\n", p, lip, lip_fracture);
+      EXPECT_LT(lip_fracture, lip / 5) << p;
     }
     const double recall = double(tp) / double(tp + fn), precision = double(tp) / double(tp + fp);
     std::printf("piece %zu: %zu points, fracture recall %.3f, precision %.3f, %d fracture faces\n", p, f.sample.size(),
                 recall, precision, f.fracture_faces);
     EXPECT_TRUE(f.segmented) << p;
     // Every break is found: matching needs them all. Some intact surface comes along (the
-    // lip, the foot ring, creases' edges), which matching tolerates.
+    // foot ring, creases' edges), which matching tolerates.
     EXPECT_GT(recall, 0.95) << p;
     EXPECT_GT(precision, 0.2) << p;
     EXPECT_GE(f.fracture_faces, 1) << p;
