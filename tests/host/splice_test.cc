@@ -44,7 +44,7 @@ TEST(Splice, ReassemblesTheAmphoraInSevenPieces) {
   // Candidate retrieval: the match scores rank true neighbours first better than paper 000's
   // method and than the k-means curvature-word baseline (its Table 2: 82.3 % against
   // 62.5 %). The set differs in its last bits from one compiler to another: 0.894 from GCC,
-  // 0.842 from Clang.
+  // 0.875 from Clang.
   std::printf("retrieval mAP %.3f, k-means baseline %.3f\n", e["retrieval_map"].get<double>(),
               e["retrieval_map_kmeans"].get<double>());
   EXPECT_GT(e["retrieval_map"].get<double>(), 0.823);
