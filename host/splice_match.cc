@@ -293,14 +293,8 @@ FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions&
     TriangleMesh mesh = f.mesh;
     if (!mesh.empty()) mesh.ComputeVertexNormals();
     const std::vector<Eigen::Vector3f>& pos = mesh.empty() ? f.input.positions : mesh.vertices;
-    // The sample keeps one point per cell of the spacing, so an input point's nearest
-    // sample point is nearly always within two spacings: a search bounded by that ends
-    // early, and the rare one farther off takes a full search.
-    const float near2 = float(4 * s * s);
     for (std::size_t i = 0; i < pos.size(); ++i) {
-      std::uint32_t j = 0;
-      float d2 = 0;
-      if (!out.sample_index->NearestWithin(pos[i], near2, &j, &d2)) j = out.sample_index->Nearest(pos[i]);
+      const std::uint32_t j = out.sample_index->Nearest(pos[i]);
       if (!f.fracture[j]) continue;
       Eigen::Vector3f n = !mesh.empty()          ? mesh.normals[i]
                           : f.input.HasNormals() ? f.input.normals[i]
