@@ -23,7 +23,9 @@ void AnalysisOptions::Check() const {
   SHERD_CHECK_INPUT(!scales.empty(), "fragment analysis: needs at least one scale");
   for (double s : scales) SHERD_CHECK_INPUT(s >= 2, "fragment analysis: scales are radii in spacings, >= 2");
   SHERD_CHECK_INPUT(smoothing_passes >= 0, "fragment analysis: smoothing passes must be >= 0");
-  SHERD_CHECK_INPUT(smooth_strip_cut >= 0, "fragment analysis: smooth strip cut must be >= 0");
+  SHERD_CHECK_INPUT(strip_radius >= 3, "fragment analysis: strip radius is in spacings, >= 3");
+  SHERD_CHECK_INPUT(smooth_strip_cut >= 0 && noise_floor_factor >= 0,
+                    "fragment analysis: smooth strip cut and noise floor factor must be >= 0");
   SHERD_CHECK_INPUT(0 <= min_fracture_share && min_fracture_share < max_fracture_share && max_fracture_share <= 1,
                     "fragment analysis: need 0 <= min share < max share <= 1");
 }
@@ -198,13 +200,13 @@ double RoughnessCut(const std::vector<float>& values) {
   return std::exp(0.5 * (centres.at<float>(0) + centres.at<float>(1)));
 }
 
-// How smooth a face is between its creases: the median roughness (as in AnalyseFragment, at
-// 3 spacings) of quadrics fitted over the face's own points only, on every third point. Across
-// a crease the neighbours' normals blend, so the roughness over all neighbours calls any narrow
-// strip rough, a lip as much as a break.
-double OwnRoughness(const AnalysedFragment& f, const KnnIndex& index, const std::vector<int>& region, int id,
-                    const std::vector<std::uint32_t>& face, double spacing) {
-  const float r = float(3 * spacing);
+// How smooth a face is between its creases: the median RMS residual (mm) of quadrics fitted
+// over the face's own points within `radius`, on every third point. Across a crease the
+// neighbours' normals blend, so the roughness over all neighbours calls any narrow strip
+// rough, a lip as much as a break.
+double OwnResidual(const AnalysedFragment& f, const KnnIndex& index, const std::vector<int>& region, int id,
+                   const std::vector<std::uint32_t>& face, double radius) {
+  const float r = float(radius);
   std::vector<std::uint32_t> nb, own;
   std::vector<float> d2, own_d2, values;
   for (std::size_t q = 0; q < face.size(); q += 3) {
@@ -213,7 +215,7 @@ double OwnRoughness(const AnalysedFragment& f, const KnnIndex& index, const std:
     for (std::size_t k = 0; k < nb.size(); ++k)
       if (region[nb[k]] == id) own.push_back(nb[k]), own_d2.push_back(d2[k]);
     const LocalShape shape = FitQuadric(f.sample, face[q], own, own_d2, r * r);
-    if (shape.residual > 0) values.push_back(shape.residual / r);
+    if (shape.residual > 0) values.push_back(shape.residual);
   }
   if (values.empty()) return INFINITY;
   std::nth_element(values.begin(), values.begin() + std::ptrdiff_t(values.size() / 2), values.end());
@@ -227,8 +229,8 @@ double OwnRoughness(const AnalysedFragment& f, const KnnIndex& index, const std:
 // large enough is intact when its median
 // roughness is under the cut: a median over hundreds of points separates the two kinds
 // far better than any single point. Small faces are what a rough break crumbles into, and
-// narrow ones are the strips a break leaves across a wall, unless smooth between their
-// creases (OwnRoughness): a lip. Returns 1 for fracture.
+// narrow ones are the strips a break leaves across a wall, unless smooth along their length
+// (OwnResidual), for a scan up to its noise: a lip. Returns 1 for fracture.
 std::vector<std::uint8_t> LabelFaces(const AnalysedFragment& f, const KnnIndex& index,
                                      const std::vector<std::vector<std::uint32_t>>& nbs, const AnalysisOptions& o) {
   const std::size_t n = f.sample.size();
@@ -288,21 +290,34 @@ std::vector<std::uint8_t> LabelFaces(const AnalysedFragment& f, const KnnIndex& 
   const int widest = faces.empty() ? 0 : *std::max_element(width.begin(), width.end());
   const std::size_t big = std::max<std::size_t>(std::size_t(o.min_region_points), std::size_t(o.min_region_share * double(n)));
   std::vector<std::uint8_t> label(n, 1);
+  std::vector<std::size_t> narrow;
+  int widest_intact = -1;
   std::vector<float> r;
   for (std::size_t k = 0; k < faces.size(); ++k) {
     const auto& face = faces[k];
     if (face.size() < std::size_t(o.min_region_points)) continue;
     if (face.size() < big && width[k] < o.min_width_share * widest) {
-      if (OwnRoughness(f, index, region, int(k), face, o.spacing_mm) <= o.smooth_strip_cut)
-        for (auto i : face) label[i] = 0;
+      narrow.push_back(k);
       continue;
     }
     r.clear();
     for (auto i : face) r.push_back(f.roughness[i]);
     std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(r.size() / 2), r.end());
-    if (r[r.size() / 2] <= f.threshold)
-      for (auto i : face) label[i] = 0;
+    if (r[r.size() / 2] > f.threshold) continue;
+    for (auto i : face) label[i] = 0;
+    if (widest_intact < 0 || width[k] > width[std::size_t(widest_intact)]) widest_intact = int(k);
   }
+  if (narrow.empty()) return label;
+  const double radius = o.strip_radius * o.spacing_mm;
+  double strip_cut = o.smooth_strip_cut * radius;
+  if (widest_intact >= 0) {
+    const double floor =
+        OwnResidual(f, index, region, widest_intact, faces[std::size_t(widest_intact)], 3 * o.spacing_mm);
+    if (std::isfinite(floor)) strip_cut = std::max(strip_cut, o.noise_floor_factor * floor);
+  }
+  for (std::size_t k : narrow)
+    if (OwnResidual(f, index, region, int(k), faces[k], radius) <= strip_cut)
+      for (auto i : faces[k]) label[i] = 0;
   return label;
 }
 

@@ -36,11 +36,18 @@ struct AnalysisOptions {
   int min_region_points = 150;           // regions this large, and
   double min_region_share = 0.1;         // this share of the fragment, and smooth, are intact surface;
   double min_width_share = 0.5;          // so are smaller faces as wide as this share of the widest
-  // A narrower face is taken for the strip a break leaves across a wall, unless it is as
-  // smooth as this: a vessel's lip or a moulded rim. Smoothness: the median RMS residual of
-  // quadrics fitted over the face's own points within 3 spacings, over that radius (a
-  // break strip's is 0.004 and more, the built-in amphora's lip 0.0001).
-  double smooth_strip_cut = 0.001;
+  // A narrower face is taken for the strip a break leaves across a wall, unless it is smooth
+  // along its length: a vessel's lip or a moulded rim. Smoothness: the median RMS residual
+  // (mm) of quadrics fitted over the face's own points within strip_radius spacings. A face
+  // is smooth when that is under smooth_strip_cut times the radius, or under
+  // noise_floor_factor times the fragment's noise floor: the same residual on its widest
+  // face, within 3 spacings (where a quadric fits any intact surface, so what is left is
+  // the scan's noise). Over 10 spacings, relative to the radius, a break strip gives 0.0078
+  // and more, the built-in amphora's lip 0.0013 on a mesh and 0.0036 with 0.03 mm of noise,
+  // where the noise floor sets the cut at 0.0047-0.0066.
+  double strip_radius = 10;
+  double smooth_strip_cut = 0.004;
+  double noise_floor_factor = 1.5;
   int smoothing_passes = 2;              // majority votes over the labels
   // A fragment whose fracture share comes out outside these bounds is not segmented (all of
   // it may take part in matching): the histogram had no second mode.

@@ -26,17 +26,20 @@ AnalysedFragment FromMesh(const TriangleMesh& m) {
   return f;
 }
 
-// The amphora (a 5 mm wall) broken in four: each piece's sample points are on a break
-// when they are off the original surface.
-TEST(FragmentAnalysis, FindsTheBreaksOfAVesselWall) {
+// The amphora (a 5 mm wall) broken in four, as meshes or as scanner-like clouds: each
+// piece's sample points are on a break when they are off the original surface.
+void CheckBreaksOfAVesselWall(bool clouds) {
   const TriangleMesh solid = MakeAmphora();
   FractureOptions o;
   o.pieces = 4;
   o.voxel_mm = 0.6;
+  o.points = 200000, o.views = 40;
   const auto pieces = FractureMesh(solid, o);
   const MeshDistance original(solid);
+  std::mt19937 rng(5);
   for (std::size_t p = 0; p < pieces.size(); ++p) {
     AnalysedFragment f = FromMesh(pieces[p].mesh);
+    if (clouds) f.mesh = {}, f.input = ScanLikeSample(pieces[p].mesh, o, rng);
     AnalyseFragment(&f);
     const auto d = original.Distances(f.sample.positions);
     long tp = 0, fp = 0, fn = 0, lip = 0, lip_fracture = 0;
@@ -44,10 +47,11 @@ TEST(FragmentAnalysis, FindsTheBreaksOfAVesselWall) {
       const bool on_break = d[i] > 0.3;
       tp += on_break && f.fracture[i], fp += !on_break && f.fracture[i], fn += on_break && !f.fracture[i];
       // The lip: the flat annulus of the mouth at z = 150, as wide as the wall.
-      const bool on_lip = !on_break && f.sample.positions[i].z() > 149.9f && f.sample.normals[i].z() > 0.9f;
+      const bool on_lip = !on_break && f.sample.positions[i].z() > 149.8f && f.sample.normals[i].z() > 0.9f;
       lip += on_lip, lip_fracture += on_lip && f.fracture[i];
     }
-    // A narrow face, like a break strip, but smooth between its creases: intact.
+    // A narrow face, like a break strip, but smooth along its length, up to the scan's
+    // noise: intact.
     if (lip > 100) {
       std::printf("piece %zu: %ld lip points, %ld taken for fracture\n", p, lip, lip_fracture);
       EXPECT_LT(lip_fracture, lip / 5) << p;
@@ -57,8 +61,9 @@ TEST(FragmentAnalysis, FindsTheBreaksOfAVesselWall) {
                 recall, precision, f.fracture_faces);
     EXPECT_TRUE(f.segmented) << p;
     // Every break is found: matching needs them all. Some intact surface comes along (the
-    // foot ring, creases' edges), which matching tolerates.
-    EXPECT_GT(recall, 0.95) << p;
+    // foot ring, creases' edges), which matching tolerates. Noise may hide a little of a
+    // break (0.917 on one piece of the clouds a Clang build makes).
+    EXPECT_GT(recall, clouds ? 0.9 : 0.95) << p;
     EXPECT_GT(precision, 0.2) << p;
     EXPECT_GE(f.fracture_faces, 1) << p;
     long lines = 0;
@@ -66,6 +71,11 @@ TEST(FragmentAnalysis, FindsTheBreaksOfAVesselWall) {
     EXPECT_GT(lines, 50) << p;
   }
 }
+
+TEST(FragmentAnalysis, FindsTheBreaksOfAVesselWall) { CheckBreaksOfAVesselWall(false); }
+
+// With 0.03 mm of noise, as the scanner gives.
+TEST(FragmentAnalysis, FindsTheBreaksOfAVesselWallInNoisyClouds) { CheckBreaksOfAVesselWall(true); }
 
 TEST(FragmentAnalysis, CurvatureOfASphereAndNormalsForABareCloud) {
   // A sphere of radius 20 mm as a bare cloud (no normals): normals come out pointing

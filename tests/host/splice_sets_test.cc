@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Splicing on the harder sets: the amphora in ten pieces, as meshes and as scanner-like
-// point clouds, with two pieces missing, and a real fracture (Breaking Bad's
-// DrinkBottle/fractured_62). Each takes tens of seconds, so they carry the `slow` label
+// point clouds, seven pieces as partial clouds, with two pieces missing, and a real
+// fracture (Breaking Bad's DrinkBottle/fractured_62). Each takes tens of seconds, so they carry the `slow` label
 // (release builds only).
 #include <gtest/gtest.h>
 
@@ -37,6 +37,16 @@ TEST(SpliceSets, ReassemblesScannerLikeCloudsOfTenPieces) {
   // neighbours on a rough break, left a mean splicing error of 0.20 mm here.
   const json e = sherd::testing::SpliceAndEvaluate({"builtin:amphora", 10, 2, 0, 0, 330000, 40}, dir);
   sherd::testing::ExpectSolved(e, 10);
+  fs::remove_all(dir);
+}
+
+TEST(SpliceSets, ReassemblesPartialCloudsOfSevenPieces) {
+  // Seven pieces of 200 000 points seen from 8 sides (90-100 % coverage). The piece with
+  // the amphora's mouth needs its lip found intact through the noise: with a fixed
+  // smoothness cut for narrow faces, it was left out.
+  const fs::path dir = sherd::testing::ScratchDir("sherd_splice_partial7");
+  const json e = sherd::testing::SpliceAndEvaluate({"builtin:amphora", 7, 2, 0, 0, 200000, 8}, dir);
+  sherd::testing::ExpectSolved(e, 7);
   fs::remove_all(dir);
 }
 
