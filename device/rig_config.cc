@@ -24,9 +24,11 @@ name = "virtual rig"
 # calibration = "calibration.json"   # relative to this file; the virtual rig knows its own
 
 [camera]
-backend = "sim"        # sim | v4l2
+backend = "sim"        # sim | v4l2 | libcamera (CSI cameras behind an ISP)
 # device = "/dev/video0"   # v4l2: the capture node (`sherd-scan devices` lists them)
-# pixel_format = "GREY"    # v4l2: empty picks the best of Y16 GREY YUYV UYVY RGB3 BGR3 MJPG
+# id = "..."               # libcamera: the camera's id (`sherd-scan devices`); empty: the first
+# pixel_format = "GREY"    # v4l2: empty picks the best of Y16 GREY YUYV UYVY RGB3 BGR3 MJPG;
+#                          # libcamera: R8 YUYV UYVY BGR888 RGB888 MJPEG NV12 NV21 YUV420
 fps = 60
 exposure_us = 16000    # per pattern; at most 1e6 / fps
 gain = 1.0
@@ -209,6 +211,7 @@ json RigConfig::BackendParams() const {
     const auto& t = turntable;
     return {{"camera",
              {{"device", camera_device.device},
+              {"id", camera_device.id},
               {"pixel_format", camera_device.pixel_format},
               {"buffers", camera_device.buffers},
               {"strict_controls", camera_device.strict_controls}}},
@@ -279,6 +282,7 @@ RigConfig RigConfigFromJson(const json& j) {
   cam.Get("width", &c.camera.width);
   cam.Get("height", &c.camera.height);
   cam.Get("device", &c.camera_device.device);
+  cam.Get("id", &c.camera_device.id);
   cam.Get("pixel_format", &c.camera_device.pixel_format);
   cam.Get("buffers", &c.camera_device.buffers);
   cam.Get("strict_controls", &c.camera_device.strict_controls);

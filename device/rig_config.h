@@ -42,7 +42,8 @@ struct TurntableSettings {
 
 // A real camera's node and how to stream from it (the v4l2 backend).
 struct CameraDevice {
-  std::string device = "/dev/video0";
+  std::string device = "/dev/video0";  // v4l2: the capture node
+  std::string id;                      // libcamera: the camera's id; empty: the first camera
   std::string pixel_format;  // empty: the best grey-convertible format offered
   int buffers = 4;
   bool strict_controls = false;  // a missing exposure/gain control fails instead of warning

@@ -1,14 +1,16 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "drivers/devices.h"
 
+#include <time.h>
+
 #include <cmath>
 #include <mutex>
 #include <sstream>
-#include <time.h>
 
 #include "drivers/dlpc350/dlpc350_projector.h"
 #include "drivers/gpio/gpio_turntable.h"
 #include "drivers/kms/kms_projector.h"
+#include "drivers/libcamera/libcamera_camera.h"
 #include "drivers/sim/sim_rig.h"
 #include "drivers/v4l2/v4l2_camera.h"
 
@@ -56,6 +58,7 @@ void RegisterBuiltins() {
   std::call_once(once, [] {
     sim::RegisterBackends();
     v4l2::RegisterBackend();
+    libcam::RegisterBackend();
     gpio::RegisterBackend();
     kms::RegisterBackend();
     dlpc350::RegisterBackend();
@@ -134,6 +137,20 @@ std::string DescribeHardware() {
     out << "    controls:";
     for (const auto& c : d.controls) out << " [" << c << ']';
     out << '\n';
+  }
+  try {
+    const auto lcams = libcam::ListCameras();
+    out << "libcamera cameras:" << (lcams.empty() ? " none" : "") << '\n';
+    for (const auto& c : lcams) {
+      out << "  " << c.id << (c.model.empty() ? "" : ": " + c.model) << '\n';
+      for (const auto& m : c.modes)
+        out << "    " << m.pixel_format << ' ' << m.width << 'x' << m.height << " up to " << m.max_fps << " fps\n";
+      out << "    controls:";
+      for (const auto& n : c.controls) out << " [" << n << ']';
+      out << '\n';
+    }
+  } catch (const DeviceFault& e) {
+    out << "libcamera cameras: " << e.what() << '\n';
   }
   const auto outputs = kms::ListOutputs();
   out << "DRM outputs (kms projector):" << (outputs.empty() ? " none" : "") << '\n';

@@ -4,17 +4,18 @@
 # in (under qemu-user): the -dev packages the device program needs, extracted with mmdebstrap
 # from this machine's own apt sources, so the libraries match what the board installs.
 # Multiarch alone cannot do it: libopencv-dev:arm64 does not install beside the amd64 one.
-# Usage: arm64-sysroot.sh DIR   (does nothing if DIR/.complete exists; about 1.1 GB)
+# Usage: arm64-sysroot.sh DIR   (does nothing if DIR was made with the same packages; about 1.1 GB)
 set -euo pipefail
 root=$(realpath -m "$1")
-[ -e "$root/.complete" ] && exit 0
 
 PACKAGES=(
   libc6-dev libstdc++-12-dev
   libeigen3-dev libembree-dev libnanoflann-dev libtbb-dev libopencv-dev
   nlohmann-json3-dev libcli11-dev libtoml11-dev libgtest-dev libgmock-dev
-  libgpiod-dev libdrm-dev libusb-1.0-0-dev
+  libgpiod-dev libdrm-dev libusb-1.0-0-dev libcamera-dev
 )
+# Made already, with these packages: nothing to do.
+[ -e "$root/.complete" ] && [ "$(cat "$root/.complete")" = "${PACKAGES[*]}" ] && exit 0
 
 # The machine's sources (one-line or deb822 files) as mmdebstrap mirrors, security updates
 # included: the sysroot must hold the versions an up-to-date board has.
@@ -59,5 +60,5 @@ for deb in "$root"/var/cache/apt/archives/*.deb; do
 done
 rm -rf "$control"
 rm -f "$root"/var/cache/apt/archives/*.deb
-touch "$root/.complete"
+echo "${PACKAGES[*]}" > "$root/.complete"
 echo "arm64 sysroot ready: $root ($(du -sh "$root" | cut -f1))"

@@ -16,6 +16,7 @@ PACKAGES=(
   libgpiod-dev                                 # the GPIO turntable (libgpiod 1.6)
   libdrm-dev                                   # the KMS projector
   libusb-1.0-0-dev                             # the DLPC350 projector
+  libcamera-dev libcamera-ipa                  # the libcamera camera (0.0.3); its vimc IPA for tests/kernel
   qemu-system-x86 busybox-static cpio kmod     # the hardware backends' tests in a real kernel (tests/kernel)
   dpkg-dev file systemd                        # the .deb packages (dpkg-shlibdeps; cpack finds programs with file) and their service's check
 )

@@ -2,13 +2,13 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Fetches the kernel the hardware backends are tested against (tests/kernel/run.sh):
 # Debian 12's own 6.1 kernel with its modules (vivid, dummy_hcd, bochs ...), and builds the
-# one simulator Debian does not ship as a module, gpio-sim, out of tree from Debian's
-# kernel source against the matching headers. Everything lands in DIR (default
+# two simulators Debian does not ship as modules, gpio-sim and vimc, out of tree from
+# Debian's kernel source against the matching headers. Everything lands in DIR (default
 # build/test-kernel); a second run does nothing. Needs apt (root or sudo) for the headers.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 dir=$(realpath -m "${1:-build/test-kernel}")
-[ -f "$dir/ready" ] && exit 0
+[ -f "$dir/ready" ] && [ -f "$dir/vimc/vimc.ko" ] && exit 0
 mkdir -p "$dir" && cd "$dir"
 
 SUDO=""
@@ -39,6 +39,15 @@ sed -i 's/handle_simple_irq(irq_to_desc(irqnum))/generic_handle_irq(irqnum)/' gp
 grep -q 'generic_handle_irq(irqnum)' gpio-sim/irq_sim.c || { echo "test-kernel: irq_sim.c changed; patch it by hand" >&2; exit 1; }
 printf 'obj-m := gpio-sim.o\ngpio-sim-y := gpio-sim-core.o irq_sim.o\n' > gpio-sim/Kbuild
 make -s -C "/usr/src/linux-headers-$abi" M="$dir/gpio-sim" modules >/dev/null
+
+# vimc, the virtual camera pipeline libcamera's vimc handler drives (not built into
+# Debian's kernel either); everything it needs is.
+rm -rf vimc && mkdir vimc
+dpkg-deb --fsys-tarfile linux-source-6.1_*.deb | tar -xO ./usr/src/linux-source-6.1.tar.xz |
+  tar -xJ -C vimc --strip-components=5 linux-source-6.1/drivers/media/test-drivers/vimc
+sed -i 's/^obj-$(CONFIG_VIDEO_VIMC)/obj-m/' vimc/Makefile
+grep -q '^obj-m' vimc/Makefile || { echo "test-kernel: vimc's Makefile changed; adapt it by hand" >&2; exit 1; }
+make -s -C "/usr/src/linux-headers-$abi" M="$dir/vimc" modules >/dev/null
 rm -f ./*.deb
 echo "$abi" > ready
 echo "test kernel ready in $dir"

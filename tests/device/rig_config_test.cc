@@ -180,4 +180,11 @@ TEST(RigConfig, RealBackendsGetTheirDeviceAndWiring) {
   EXPECT_EQ(p["turntable"]["microstep_lines"], nlohmann::json::array({4, 5, 6}));
   EXPECT_EQ(p["turntable"]["steps_per_turn"], 200 * 16 * 9);
   EXPECT_FALSE(p.contains("object"));
+  // A libcamera camera is picked by its id, from the rig file.
+  const sherd::RigConfig lc = sherd::ParseRigToml(
+      "calibration = \"cal.json\"\n[camera]\nbackend = \"libcamera\"\nid = \"/base/soc/i2c0mux/imx477@1a\"\n"
+      "[projector]\nbackend = \"kms\"\n[turntable]\nbackend = \"gpio\"\n",
+      "rig.toml");
+  EXPECT_EQ(lc.camera_backend, "libcamera");
+  EXPECT_EQ(lc.BackendParams()["camera"]["id"], "/base/soc/i2c0mux/imx477@1a");
 }

@@ -15,6 +15,7 @@
 #include <numbers>
 #include <thread>
 
+#include "tests/drivers/fault_util.h"
 #include "tests/drivers/gpio_sim.h"
 
 namespace sherd::gpio {
@@ -44,16 +45,7 @@ double Deg(double d) { return d * std::numbers::pi / 180; }
   SimChip chip;                \
   if (!chip.ok()) GTEST_SKIP() << "no gpio-sim (configfs " << kConfigfs << "); runs in tests/kernel/run.sh"
 
-FaultKind KindOf(const std::function<void()>& f, std::string* what = nullptr) {
-  try {
-    f();
-  } catch (const DeviceFault& e) {
-    if (what) *what = e.what();
-    return e.kind();
-  }
-  ADD_FAILURE() << "no DeviceFault";
-  return FaultKind::kIo;
-}
+using sherd::testing::KindOf;
 
 TEST(GpioTurntable, HomesAndMovesByCountedSteps) {
   REQUIRE_GPIO_SIM(chip);

@@ -12,6 +12,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "tests/drivers/fault_util.h"
+
 namespace sherd::v4l2 {
 namespace {
 
@@ -48,15 +50,7 @@ CameraConfig Vga(double fps = 25) {  // vivid's webcam input runs 640x480 at 25 
   return c;
 }
 
-FaultKind KindOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const DeviceFault& e) {
-    return e.kind();
-  }
-  ADD_FAILURE() << "no DeviceFault";
-  return FaultKind::kIo;
-}
+using sherd::testing::KindOf;
 
 TEST(V4l2Camera, ListsVividWithItsFormatsAndControls) {
   REQUIRE_VIVID(node);

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Runs test programs inside Debian's kernel under qemu-system-x86_64 (software emulation:
-# no KVM needed), against real kernel subsystems: vivid (V4L2 capture), gpio-sim (GPIO
-# chips, built by scripts/test-kernel.sh), bochs (KMS on qemu's standard VGA) and a USB
-# HID gadget on dummy_hcd (the DLPC350). The
+# no KVM needed), against real kernel subsystems: vivid (V4L2 capture), vimc (a camera
+# pipeline, through libcamera), gpio-sim (GPIO chips; it and vimc built by
+# scripts/test-kernel.sh), bochs (KMS on qemu's standard VGA) and a USB HID gadget on
+# dummy_hcd (the DLPC350). The
 # guest is a busybox initramfs holding the programs and the libraries they load; its init
 # loads the modules, runs every program and powers off. A program that fails, skips a test or never reports fails the run.
 #
@@ -23,7 +24,10 @@ done
 [ -n "$kernel" ] && [ -n "$work" ] && [ $# -gt 0 ] || { echo "usage: run.sh --kernel DIR --work DIR PROGRAM..." >&2; exit 2; }
 
 missing=""
-[ -f "$kernel/ready" ] || missing="the test kernel ($kernel: run scripts/test-kernel.sh)"
+[ -f "$kernel/ready" ] && [ -f "$kernel/vimc/vimc.ko" ] || missing="the test kernel ($kernel: run scripts/test-kernel.sh)"
+# libcamera's vimc pipeline needs its IPA module (package libcamera-ipa), signed or not.
+ipa_dir="$(pkg-config --variable=libdir libcamera 2>/dev/null || true)/libcamera"
+[ -f "$ipa_dir/ipa_vimc.so" ] || missing="${missing:+$missing, }libcamera's vimc IPA module ($ipa_dir/ipa_vimc.so: libcamera-ipa)"
 for tool in qemu-system-x86_64 busybox cpio depmod; do
   command -v "$tool" >/dev/null || missing="${missing:+$missing, }$tool (scripts/install-deps.sh)"
 done
@@ -53,7 +57,7 @@ while [ ${#need[@]} -gt 0 ]; do
   for d in $(awk -v m="$m:" '$1 == m { $1 = ""; print }' "$mods/modules.dep"); do need+=("$d"); done
 done
 cp "$mods"/modules.{order,builtin,builtin.modinfo} "$root/lib/modules/$abi/" 2>/dev/null || true
-cp "$kernel/gpio-sim/gpio-sim.ko" "$root/lib/modules/$abi/extra/"
+cp "$kernel/gpio-sim/gpio-sim.ko" "$kernel/vimc/vimc.ko" "$root/lib/modules/$abi/extra/"
 depmod -b "$root" "$abi"
 
 # The programs and every shared library they load, at the same paths.
@@ -63,6 +67,15 @@ for prog in "$@"; do
     mkdir -p "$root$(dirname "$lib")"
     [ -e "$root$lib" ] || cp -L "$lib" "$root$lib"
   done
+done
+
+# libcamera's vimc IPA module, its signature, its configuration and what it loads.
+mkdir -p "$root$ipa_dir" "$root/usr/share/libcamera/ipa"
+cp "$ipa_dir"/ipa_vimc.so* "$root$ipa_dir/"
+cp -r /usr/share/libcamera/ipa/vimc "$root/usr/share/libcamera/ipa/"
+for lib in $(ldd "$ipa_dir/ipa_vimc.so" | awk '/=> \// { print $3 }'); do
+  mkdir -p "$root$(dirname "$lib")"
+  [ -e "$root$lib" ] || cp -L "$lib" "$root$lib"
 done
 
 cat > "$root/init" <<'INIT'
@@ -77,6 +90,13 @@ modprobe vivid n_devs=1 node_types=0x1 || echo "SHERD-GUEST: modprobe vivid fail
 modprobe gpio-sim || echo "SHERD-GUEST: modprobe gpio-sim failed"
 modprobe bochs || echo "SHERD-GUEST: modprobe bochs failed"
 modprobe dummy_hcd && modprobe usb_f_hid || echo "SHERD-GUEST: USB gadget modules failed"
+modprobe vimc || echo "SHERD-GUEST: modprobe vimc failed"
+# No udevd here: libcamera lists only the media and video devices udev has seen, so each
+# gets the record udevd would have written.
+mkdir -p /run/udev/data
+for d in /sys/bus/media/devices/* /sys/class/video4linux/*; do
+  [ -f "$d/dev" ] && echo "I:1" > "/run/udev/data/c$(cat "$d/dev")"
+done
 cd /tmp
 echo
 for t in /t/*; do

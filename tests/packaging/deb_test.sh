@@ -33,7 +33,7 @@ fi
 [ "$(dpkg-deb -f "$scan" Package)" = sherd-scan ] || fail "package name"
 [ "$(dpkg-deb -f "$scan" Architecture)" = "$arch" ] || fail "architecture $(dpkg-deb -f "$scan" Architecture)"
 depends=$(dpkg-deb -f "$scan" Depends)
-for lib in libc6 libgpiod2 libopencv; do
+for lib in libc6 libgpiod2 libopencv libcamera0; do
   grep -q "$lib" <<< "$depends" || fail "Depends lacks $lib: $depends"
 done
 dpkg-deb -I "$scan" postinst > /dev/null || fail "no postinst"
