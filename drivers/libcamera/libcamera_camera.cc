@@ -108,8 +108,9 @@ class LibcameraCamera final : public Camera {
       throw DeviceFault("libcamera camera '" + p_.id + "'", FaultKind::kDisconnected, "not found; cameras: " + known);
     }
     if (camera_->acquire() != 0) {
-      camera_.reset();
-      throw DeviceFault(Id(), FaultKind::kIo, "busy: another program holds it");
+      const std::string id = Id();
+      camera_.reset();  // not ours to release
+      throw DeviceFault(id, FaultKind::kIo, "busy: another program holds it");
     }
     camera_->disconnected.connect(this, &LibcameraCamera::OnDisconnected);
     camera_->requestCompleted.connect(this, &LibcameraCamera::OnRequestCompleted);

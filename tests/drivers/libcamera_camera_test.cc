@@ -159,7 +159,10 @@ TEST(LibcameraCamera, MissingControlsUnknownCamerasAndFormatsAreNamed) {
   LibcameraParams p;
   p.id = id;
   auto first = OpenCamera(p);
-  EXPECT_EQ(KindOf([&] { OpenCamera(p); }), FaultKind::kIo);
+  std::string busy;
+  EXPECT_EQ(KindOf([&] { OpenCamera(p); }, &busy), FaultKind::kIo);
+  EXPECT_NE(busy.find(id), std::string::npos) << busy;
+  EXPECT_NE(busy.find("busy"), std::string::npos) << busy;
   first.reset();
   p.id = "no such camera";
   try {

@@ -32,7 +32,7 @@ TEST(SimRig, FactoryKnowsSimAndNamesTheOthers) {
     MakeCamera("v4l3", {}, ctx);
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("known: sim"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("known: libcamera sim v4l2"), std::string::npos) << e.what();
   }
 }
 
