@@ -33,18 +33,32 @@ BreakEdges FindBreakEdges(const AnalysedFragment& f, const KnnIndex& sample_inde
   const KnnIndex line_index(line.positions);
   const float min_sin = float(std::sin(o.min_dihedral_deg * M_PI / 180));
   const float inner2 = float(o.side_inner * o.side_inner * s * s);
+  const float same_side = float(std::cos(45 * M_PI / 180));
   std::vector<std::uint32_t> nb;
   std::vector<float> d2;
   for (std::size_t k = 0; k < keys.size(); ++k) {
     const Eigen::Vector3f& p = keys.positions[k];
     sample_index.Radius(p, float(o.side_outer * s), &nb, &d2, false);
+    // Each side's normal: the mean over the side's points that face the way its nearest
+    // point does. Across a thin wall the ring reaches the other face of the wall too, whose
+    // normals would cancel the near face's (a wall of 4 spacings: 20-50 degrees off).
+    std::uint32_t near_wall = 0, near_face = 0;
+    float wall_d2 = 1e30f, face_d2 = 1e30f;
+    for (std::size_t q = 0; q < nb.size(); ++q) {
+      const std::uint32_t j = nb[q];
+      if (f.feature_line[j] || d2[q] < inner2) continue;
+      if (f.fracture[j] && d2[q] < face_d2) face_d2 = d2[q], near_face = j;
+      if (!f.fracture[j] && d2[q] < wall_d2) wall_d2 = d2[q], near_wall = j;
+    }
+    if (face_d2 == 1e30f || wall_d2 == 1e30f) continue;
     Eigen::Vector3f wall = Eigen::Vector3f::Zero(), face = Eigen::Vector3f::Zero();
     for (std::size_t q = 0; q < nb.size(); ++q) {
       const std::uint32_t j = nb[q];
       if (f.feature_line[j] || d2[q] < inner2) continue;
-      (f.fracture[j] ? face : wall) += f.sample.normals[j];
+      const Eigen::Vector3f& n = f.sample.normals[j];
+      if (f.fracture[j] && n.dot(f.sample.normals[near_face]) > same_side) face += n;
+      if (!f.fracture[j] && n.dot(f.sample.normals[near_wall]) > same_side) wall += n;
     }
-    if (face.squaredNorm() < 1e-12f || wall.squaredNorm() < 1e-12f) continue;
     wall.normalize(), face.normalize();
     if (wall.cross(face).norm() < min_sin) continue;
     // The line's direction: its points' principal axis, in the wall's tangent plane,

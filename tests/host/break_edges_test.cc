@@ -3,8 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include "amphora_pieces.h"
 #include "common/builtin_objects.h"
 #include "common/error.h"
 #include "host/fracture.h"
@@ -24,12 +26,7 @@ AnalysedFragment Analysed(const TriangleMesh& m) {
 // The amphora (a 5 mm wall) broken in four; one piece and a neighbour, the neighbour moved.
 class BreakEdgesTest : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    FractureOptions o;
-    o.pieces = 4;
-    o.voxel_mm = 0.6;
-    pieces_ = new std::vector<Fragment>(FractureMesh(MakeAmphora(), o));
-  }
+  static void SetUpTestSuite() { pieces_ = new std::vector<Fragment>(sherd::testing::AmphoraInFourPieces()); }
   static void TearDownTestSuite() { delete pieces_; }
   static std::vector<Fragment>* pieces_;
 };
@@ -49,6 +46,23 @@ TEST_F(BreakEdgesTest, EdgePointsHaveAWallAFaceAndADirection) {
     EXPECT_GT(e.wall[i].cross(e.tangent[i]).dot(e.points().normals[i]), 0);  // turned into the face
     EXPECT_LT(std::abs(e.wall[i].dot(e.points().normals[i])), std::cos(25 * M_PI / 180) + 1e-4);
   }
+  // The wall's normal is the vessel's own beside the edge: within a few degrees of the
+  // original surface's nearest normal (the ring around an edge point reaches the other
+  // face of the 5 mm wall too, whose normals must not be mixed in).
+  TriangleMesh original = MakeAmphora();
+  original.ComputeVertexNormals();
+  const KnnIndex vertices(original.vertices);
+  std::vector<double> off;
+  for (std::size_t i = 0; i < e.size(); ++i) {
+    const std::uint32_t v = vertices.Nearest(e.points().positions[i]);
+    off.push_back(std::acos(std::clamp(double(e.wall[i].dot(original.normals[v])), -1.0, 1.0)) * 180 / M_PI);
+  }
+  std::sort(off.begin(), off.end());
+  const double median = off[off.size() / 2], p90 = off[off.size() * 9 / 10];
+  std::printf("%zu edge points: wall normal off the vessel's by %.1f deg (median), %.1f (90th percentile)\n", e.size(),
+              median, p90);
+  EXPECT_LT(median, 5);
+  EXPECT_LT(p90, 15);
 }
 
 TEST_F(BreakEdgesTest, FindsTheTruePoseOfTwoNeighbours) {
