@@ -7,6 +7,7 @@
 
 #include "common/error.h"
 #include "common/icp.h"
+#include "host/open_breaks.h"
 
 namespace sherd {
 
@@ -48,8 +49,9 @@ bool Near(const Sphere& a, const Rigid3d& world_from_a, const Sphere& b, const R
 }  // namespace
 
 Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<FragmentFeatures>& feat,
-                  const std::vector<PairMatch>& matches, const AssemblyOptions& o) {
+                  const std::vector<PairMatch>& matches, const AssemblyOptions& o, const MatchOptions& match) {
   o.Check();
+  match.Check();
   const int n = int(f.size());
   SHERD_CHECK_INPUT(int(feat.size()) == n, "assembly: ", feat.size(), " feature sets for ", n, " fragments");
   Assembly out;
@@ -115,6 +117,50 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
     }
     members[std::size_t(moved_group)].clear();
     out.edge_use[e] = EdgeUse::kTree;
+  }
+
+  // Pieces that really meet: as the refinement below takes them.
+  auto meets = [&](int a, int b) {
+    if (!Near(sphere[std::size_t(a)], pose[std::size_t(a)], sphere[std::size_t(b)], pose[std::size_t(b)], 3 * s))
+      return false;
+    const Contact c = MeasureContact(f[std::size_t(a)], feat[std::size_t(a)], f[std::size_t(b)], feat[std::size_t(b)],
+                                     pose[std::size_t(b)].inverse() * pose[std::size_t(a)], o.contact * s, 4);
+    return c.contact_mm2 >= std::max(50 * s * s, o.min_contact_share * std::min(f[std::size_t(a)].fracture_area_mm2,
+                                                                                f[std::size_t(b)].fracture_area_mm2));
+  };
+
+  // Second chance for the pieces still alone, against each group's open breaks, largest
+  // group first; a group that gains a piece offers its open breaks anew.
+  for (bool placed = o.fill_gaps; placed;) {
+    placed = false;
+    std::vector<int> by_size;
+    for (int g = 0; g < n; ++g)
+      if (members[std::size_t(g)].size() >= 2) by_size.push_back(g);
+    std::stable_sort(by_size.begin(), by_size.end(),
+                     [&](int x, int y) { return members[std::size_t(x)].size() > members[std::size_t(y)].size(); });
+    for (int g : by_size) {
+      const AnalysedFragment open = OpenBreaks(f, feat, pose, members[std::size_t(g)], 1.5 * s);
+      const FragmentFeatures open_features = DescribeFragment(open, match);
+      for (int x = 0; x < n && !placed; ++x) {
+        if (members[std::size_t(group[std::size_t(x)])].size() != 1) continue;
+        const PairMatch m = MatchPair(f[std::size_t(x)], feat[std::size_t(x)], open, open_features, match);
+        if (!m.credible) continue;
+        bool clash = false;
+        for (int k : members[std::size_t(g)])
+          if ((clash = collides(x, m.b_from_a, k))) break;
+        if (clash) continue;
+        pose[std::size_t(x)] = m.b_from_a;
+        GapFill fill{x, m.contact, {}};
+        for (int k : members[std::size_t(g)])
+          if (meets(x, k)) fill.touches.push_back(k);
+        members[std::size_t(g)].push_back(x);
+        members[std::size_t(x)].clear();
+        group[std::size_t(x)] = g;
+        out.gap_fills.push_back(fill);
+        placed = true;
+      }
+      if (placed) break;
+    }
   }
 
   // Components: groups of two or more, largest first; singletons are not placed.

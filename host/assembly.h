@@ -10,6 +10,10 @@
 // that a missing piece keeps apart are reported as separate components. Finally every
 // placed piece is refined against all the pieces it touches at once: ICP on each contact,
 // then a pose graph over all of them (host/pose_graph).
+//
+// Before that, a piece still alone gets a second chance: it is matched against each group's
+// open breaks (host/open_breaks.h), where its contacts with all its placed neighbours count
+// together, and placed where that match is credible and collides with nothing.
 
 #include <string>
 #include <vector>
@@ -31,23 +35,34 @@ struct AssemblyOptions {
   int refine_rounds = 2;
   double contact = 0.3;             // spacings, as MatchOptions::contact
   double min_contact_share = 0.05;  // pieces meeting over less (MatchOptions's share) are not refined together
+  bool fill_gaps = true;            // the second chance above
   void Check() const;
 };
 
 enum class EdgeUse { kTree, kLoop, kInconsistent, kCollision, kNotCredible };
 const char* ToString(EdgeUse u);
 
+// A piece placed against a group's open breaks, and the placed pieces it meets there.
+struct GapFill {
+  int fragment = 0;
+  Contact contact;           // against the open breaks
+  std::vector<int> touches;  // pieces it meets over a contact the refinement would use
+};
+
 struct Assembly {
   std::vector<Rigid3d> assembly_from_fragment;
   std::vector<int> component;       // -1: not placed
   int components = 0;               // component 0 is the largest
   std::vector<EdgeUse> edge_use;    // per match, in the order given
+  std::vector<GapFill> gap_fills;   // in the order placed
   std::vector<PoseGraphReport> refinement;  // per component
   int contacts = 0;                 // contacts used by the refinement
 };
 
-// `matches` as MatchPair gives them (b_from_a maps a's file frame into b's).
+// `matches` as MatchPair gives them (b_from_a maps a's file frame into b's), with `match`
+// the options they were made with (the second chance matches with them too).
 Assembly Assemble(const std::vector<AnalysedFragment>& fragments, const std::vector<FragmentFeatures>& features,
-                  const std::vector<PairMatch>& matches, const AssemblyOptions& options = {});
+                  const std::vector<PairMatch>& matches, const AssemblyOptions& options = {},
+                  const MatchOptions& match = {});
 
 }  // namespace sherd

@@ -217,6 +217,10 @@ json EvaluateAssembly(const fs::path& assembly_file, const fs::path& truth_file,
     const std::string use = m.value("use", "tree");
     if (use == "tree" || use == "loop") used_pairs.insert(k);
   }
+  if (as.contains("gap_fills"))
+    for (const auto& g : as.at("gap_fills"))
+      for (const auto& t : g.at("touches"))
+        used_pairs.insert(key(g.at("fragment").get<std::string>(), t.get<std::string>()));
   long hit = 0;
   for (const auto& k : used_pairs) hit += true_pairs.count(k);
   // Retrieval: each true fragment ranks every other file by a score; mean average precision

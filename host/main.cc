@@ -141,6 +141,8 @@ int Run(int argc, char** argv) {
   splice->add_option("--min-contact", sp.match.min_contact_share,
                      "a credible match touches over this share of the smaller fracture area")
       ->capture_default_str();
+  splice->add_flag("!--no-gap-fill", sp.assembly.fill_gaps,
+                   "do not match the pieces left out against the assembled groups' open breaks");
   splice->add_flag("!--no-report", sp.report, "do not write report.html");
 
   auto* eval = app.add_subcommand("evaluate", "compare an assembly with the truth of a fracture set");

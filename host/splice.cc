@@ -91,7 +91,7 @@ SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) 
   AssemblyOptions as = o.assembly;
   as.contact = o.match.contact;
   as.min_contact_share = o.match.min_contact_share;
-  r.assembly = Assemble(r.fragments, r.features, r.matches, as);
+  r.assembly = Assemble(r.fragments, r.features, r.matches, as, o.match);
   r.seconds_assembly = seconds(t0);
   return r;
 }
@@ -135,16 +135,31 @@ json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions
                        {"use", ToString(as.edge_use[e])},
                        {"b_from_a", TransformToJson(m.b_from_a)}});
   }
-  const json doc = {{"format", "sherd-assembly/1"},
-                    {"units", "mm"},
-                    {"spacing_mm", r.fragments.front().spacing_mm},
-                    {"components", as.components},
-                    {"contacts_refined", as.contacts},
-                    {"seconds", {{"analysis", r.seconds_analysis}, {"matching", r.seconds_matching}, {"assembly", r.seconds_assembly}}},
-                    {"fragments", fragments},
-                    {"matches", matches},
-                    {"excluded", excluded},
-                    {"retrieval_baseline", baseline}};
+  // Pieces placed against a group's open breaks: no pairwise match placed them.
+  json gap_fills = json::array();
+  for (const GapFill& g : as.gap_fills) {
+    json touches = json::array();
+    for (int k : g.touches) touches.push_back(r.fragments[std::size_t(k)].name);
+    gap_fills.push_back({{"fragment", r.fragments[std::size_t(g.fragment)].name},
+                         {"contact_mm2", g.contact.contact_mm2},
+                         {"penetration_mm2", g.contact.penetration_mm2},
+                         {"continuous_mm2", g.contact.continuous_mm2},
+                         {"rms_mm", g.contact.rms_mm},
+                         {"touches", touches}});
+  }
+  const json doc = {
+      {"format", "sherd-assembly/1"},
+      {"units", "mm"},
+      {"spacing_mm", r.fragments.front().spacing_mm},
+      {"components", as.components},
+      {"contacts_refined", as.contacts},
+      {"seconds",
+       {{"analysis", r.seconds_analysis}, {"matching", r.seconds_matching}, {"assembly", r.seconds_assembly}}},
+      {"fragments", fragments},
+      {"matches", matches},
+      {"excluded", excluded},
+      {"gap_fills", gap_fills},
+      {"retrieval_baseline", baseline}};
   WriteFileAtomically(out / "assembly.json", doc.dump(2) + "\n");
 
   // assembled.ply: a mesh when every placed fragment is one, points otherwise.

@@ -114,6 +114,14 @@ std::string MatchGraphSvg(const SpliceResult& r) {
       << " - " << Escape(r.fragments[std::size_t(m.b)].name) << ": " << ToString(u) << ", score " << m.score
       << " mm2</title></line>\n";
   }
+  for (const GapFill& g : r.assembly.gap_fills)
+    for (int k : g.touches) {
+      const Eigen::Vector2d a = at(g.fragment), b = at(k);
+      s << "<line x1='" << a.x() << "' y1='" << a.y() << "' x2='" << b.x() << "' y2='" << b.y()
+        << "' stroke='#bf8700' stroke-width='3' stroke-dasharray='2 3'><title>"
+        << Escape(r.fragments[std::size_t(g.fragment)].name) << " - " << Escape(r.fragments[std::size_t(k)].name)
+        << ": placed against the open breaks</title></line>\n";
+    }
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector2d p = at(i);
     const bool placed = r.assembly.component[std::size_t(i)] >= 0;
@@ -168,8 +176,19 @@ void WriteSpliceReport(const SpliceResult& r, const fs::path& out) {
   }
 
   h << "<h2>Match graph</h2>\n<p>Green: spanning-tree edges; blue dashed: loops that agree; grey dashed: credible "
-       "matches rejected (collision or disagreement). Red rings: fragments not placed.</p>\n"
+       "matches rejected (collision or disagreement); amber dotted: a piece placed against a group's open breaks, "
+       "and the pieces it meets there. Red rings: fragments not placed.</p>\n"
     << MatchGraphSvg(r);
+  if (!as.gap_fills.empty()) {
+    h << "<p>Placed against the open breaks of the pieces already joined (no pairwise match placed them):</p>\n<ul>\n";
+    for (const GapFill& g : as.gap_fills) {
+      h << "<li>" << Escape(r.fragments[std::size_t(g.fragment)].name) << ": contact " << g.contact.contact_mm2
+        << " mm&sup2;, RMS " << g.contact.rms_mm << " mm; meets";
+      for (int k : g.touches) h << " " << Escape(r.fragments[std::size_t(k)].name);
+      h << "</li>\n";
+    }
+    h << "</ul>\n";
+  }
 
   h << "<h2>Fragments</h2>\n<table><tr><th>fragment</th><th>placed</th><th>component</th><th>sample points</th>"
        "<th>fracture share</th><th>fracture faces</th></tr>\n";

@@ -118,6 +118,21 @@ TEST_F(EvaluateTest, AdjacencyCountsOnlyTheMatchesUsed) {
   EXPECT_NEAR(e["adjacency_precision"].get<double>(), double(true_pairs - 1) / double(true_pairs), 1e-9);
 }
 
+TEST_F(EvaluateTest, APiecePlacedInAGapCountsTheNeighboursItMeets) {
+  json a = PerfectAssembly(*truth_, Rigid3d::Identity());
+  ASSERT_GE(a["matches"].size(), 2u);
+  const std::size_t true_pairs = a["matches"].size();
+  // The first match was not used; its piece went into the gap and meets the other there.
+  a["matches"][0]["use"] = "not credible";
+  a["gap_fills"] =
+      json::array({{{"fragment", a["matches"][0]["a"]}, {"touches", json::array({a["matches"][0]["b"]})}}});
+  EXPECT_NEAR(Evaluate(a)["adjacency_recall"].get<double>(), 1.0, 1e-9);
+  a["gap_fills"][0]["touches"].push_back("fragment_99");  // no neighbour of it
+  const json e = Evaluate(a);
+  EXPECT_NEAR(e["adjacency_recall"].get<double>(), 1.0, 1e-9);
+  EXPECT_NEAR(e["adjacency_precision"].get<double>(), double(true_pairs) / double(true_pairs + 1), 1e-9);
+}
+
 TEST_F(EvaluateTest, BadFilesAreNamed) {
   WriteFileAtomically(dir_ / "bad.json", "{\"format\": \"something-else\"}");
   try {

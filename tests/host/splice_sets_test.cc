@@ -50,20 +50,35 @@ TEST(SpliceSets, ReassemblesPartialCloudsOfSevenPieces) {
   fs::remove_all(dir);
 }
 
-TEST(SpliceSets, PlacesNothingWrongWithTwoPiecesMissing) {
-  // Seven pieces with two left out of the set. What holds: the missing pieces' neighbours
-  // are placed where they can be, nothing is placed wrong, and what cannot be placed is
-  // left out rather than forced. (One piece, whose remaining true neighbours share only
-  // small or hardly matched breaks with it, is left out: see docs/splicing.md.)
+TEST(SpliceSets, PlacesTheRestWithTwoPiecesMissing) {
+  // Seven pieces with two left out of the set: the five left are all placed, as one
+  // component. Fragment_00's one sizeable break with a piece still there (fragment_02)
+  // is a strip across the wall, which the break edges find only since each edge's wall
+  // normal is taken on the near face of the wall alone.
   const fs::path dir = sherd::testing::ScratchDir("sherd_splice_dropped");
   const json e = sherd::testing::SpliceAndEvaluate({"builtin:amphora", 7, 2, 0, 2}, dir);
-  EXPECT_GE(e["placed"].get<int>(), 4);
-  EXPECT_DOUBLE_EQ(e["adjacency_precision"].get<double>(), 1.0);
-  for (const auto& f : e["per_fragment"])
-    if (f["placed"].get<bool>()) {
-      EXPECT_TRUE(f["accurate"].get<bool>()) << f.dump();
-      EXPECT_LT(f["splicing_error_mm"].get<double>(), 0.2) << f.dump();
-    }
+  sherd::testing::ExpectSolved(e, 5);
+  EXPECT_EQ(ReadJsonFile(dir / "out" / "assembly.json")["components"].get<int>(), 1);
+  fs::remove_all(dir);
+}
+
+TEST(SpliceSets, FillsTheGapTwoMissingPiecesLeave) {
+  // Seed 3, two pieces missing: fragment_00 meets each of its placed neighbours over too
+  // little for a pairwise match, and is placed only against the open breaks of the group
+  // the others form. Without that second chance it is left out -- nothing placed wrong.
+  const fs::path dir = sherd::testing::ScratchDir("sherd_splice_gap");
+  const sherd::testing::Case c{"builtin:amphora", 7, 3, 0, 2};
+  SpliceOptions without;
+  without.assembly.fill_gaps = false;
+  const json alone = sherd::testing::SpliceAndEvaluate(c, dir, without);
+  EXPECT_EQ(alone["placed"].get<int>(), 4);
+  EXPECT_DOUBLE_EQ(alone["adjacency_precision"].get<double>(), 1.0);
+  const json e = sherd::testing::SpliceAndEvaluate(c, dir, {}, true);
+  sherd::testing::ExpectSolved(e, 5);
+  const json a = ReadJsonFile(dir / "out" / "assembly.json");
+  ASSERT_EQ(a["gap_fills"].size(), 1u);
+  EXPECT_EQ(a["gap_fills"][0]["fragment"], "fragment_00");
+  EXPECT_FALSE(a["gap_fills"][0]["touches"].empty());
   fs::remove_all(dir);
 }
 

@@ -23,17 +23,21 @@ struct Case {
   int views = 3;
 };
 
-inline nlohmann::json SpliceAndEvaluate(const Case& c, const std::filesystem::path& dir) {
-  std::filesystem::remove_all(dir);
-  FractureOptions fo;
-  fo.pieces = c.pieces;
-  fo.seed = c.seed;
-  fo.intruders = c.intruders;
-  fo.drop = c.drop;
-  fo.points = c.points;
-  fo.views = c.views;
-  WriteFractureSet(c.source, dir / "set", fo);
-  const SpliceResult r = Splice(ExpandFragmentPaths({(dir / "set").string()}));
+// With `reuse_set`, the set already written under dir/set is spliced again.
+inline nlohmann::json SpliceAndEvaluate(const Case& c, const std::filesystem::path& dir,
+                                        const SpliceOptions& options = {}, bool reuse_set = false) {
+  if (!reuse_set) {
+    std::filesystem::remove_all(dir);
+    FractureOptions fo;
+    fo.pieces = c.pieces;
+    fo.seed = c.seed;
+    fo.intruders = c.intruders;
+    fo.drop = c.drop;
+    fo.points = c.points;
+    fo.views = c.views;
+    WriteFractureSet(c.source, dir / "set", fo);
+  }
+  const SpliceResult r = Splice(ExpandFragmentPaths({(dir / "set").string()}), options);
   WriteSplice(r, dir / "out");
   nlohmann::json e = EvaluateAssembly(dir / "out" / "assembly.json", dir / "set" / "truth.json");
   std::printf(
