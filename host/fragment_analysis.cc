@@ -26,6 +26,8 @@ void AnalysisOptions::Check() const {
   SHERD_CHECK_INPUT(strip_radius >= 3, "fragment analysis: strip radius is in spacings, >= 3");
   SHERD_CHECK_INPUT(smooth_strip_cut >= 0 && noise_floor_factor >= 0,
                     "fragment analysis: smooth strip cut and noise floor factor must be >= 0");
+  SHERD_CHECK_INPUT(small_face_width >= 0 && small_face_points >= 0,
+                    "fragment analysis: small face width and points must be >= 0 (0: no small-face test)");
   SHERD_CHECK_INPUT(0 <= min_fracture_share && min_fracture_share < max_fracture_share && max_fracture_share <= 1,
                     "fragment analysis: need 0 <= min share < max share <= 1");
 }
@@ -307,7 +309,15 @@ std::vector<std::uint8_t> LabelFaces(const AnalysedFragment& f, const KnnIndex& 
     for (auto i : face) label[i] = 0;
     if (widest_intact < 0 || width[k] > width[std::size_t(widest_intact)]) widest_intact = int(k);
   }
-  if (narrow.empty()) return label;
+  // On a small fragment the walls are hardly wider than the breaks, and a break face can
+  // be as wide as the widest: every small face but the widest intact one must be smooth
+  // along its length too.
+  std::vector<std::size_t> small;
+  for (std::size_t k = 0; k < faces.size(); ++k)
+    if (int(k) != widest_intact && label[faces[k].front()] == 0 && width[k] < o.small_face_width &&
+        faces[k].size() < std::size_t(o.small_face_points))
+      small.push_back(k);
+  if (narrow.empty() && small.empty()) return label;
   const double radius = o.strip_radius * o.spacing_mm;
   double strip_cut = o.smooth_strip_cut * radius;
   if (widest_intact >= 0) {
@@ -318,6 +328,9 @@ std::vector<std::uint8_t> LabelFaces(const AnalysedFragment& f, const KnnIndex& 
   for (std::size_t k : narrow)
     if (OwnResidual(f, index, region, int(k), faces[k], radius) <= strip_cut)
       for (auto i : faces[k]) label[i] = 0;
+  for (std::size_t k : small)
+    if (OwnResidual(f, index, region, int(k), faces[k], radius) > strip_cut)
+      for (auto i : faces[k]) label[i] = 1;
   return label;
 }
 

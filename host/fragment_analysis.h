@@ -11,7 +11,8 @@
 // stop at creases (high surface variation); a face large or wide enough and smooth enough
 // (median roughness under a cut) is intact, every other point fracture (after Huang et
 // al., SIGGRAPH 2006: a break's faces are bounded by sharp creases). A narrow face is a break
-// strip unless it is smooth even between its creases (a lip). A majority vote over
+// strip unless it is smooth even between its creases (a lip); so, on a small fragment, is
+// any small face (its walls hardly wider than its breaks). A majority vote over
 // neighbours then cleans the labels up.
 
 #include <cstdint>
@@ -48,6 +49,15 @@ struct AnalysisOptions {
   double strip_radius = 10;
   double smooth_strip_cut = 0.004;
   double noise_floor_factor = 1.5;
+  // A small fragment's walls are hardly wider than its breaks: a face narrower than
+  // small_face_width spacings and of fewer than small_face_points points must be smooth
+  // along its length too, even if as wide as the widest (but for the widest intact face,
+  // the noise floor's). The built-in sherd (8 mm thick) in ten pieces: break faces give
+  // 0.06-0.2 mm over 10 spacings, its walls 0.0004-0.0075 mm; the amphora's intact faces
+  // that are less smooth than a quadric at that scale (0.13 mm at the neck) are all wider
+  // or larger.
+  int small_face_width = 16;
+  int small_face_points = 1000;
   int smoothing_passes = 2;              // majority votes over the labels
   // A fragment whose fracture share comes out outside these bounds is not segmented (all of
   // it may take part in matching): the histogram had no second mode.

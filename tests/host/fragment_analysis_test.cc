@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "../cli_util.h"
@@ -76,6 +77,50 @@ TEST(FragmentAnalysis, FindsTheBreaksOfAVesselWall) { CheckBreaksOfAVesselWall(f
 
 // With 0.03 mm of noise, as the scanner gives.
 TEST(FragmentAnalysis, FindsTheBreaksOfAVesselWallInNoisyClouds) { CheckBreaksOfAVesselWall(true); }
+
+// Recall and precision of each piece's breaks (points off the original surface labelled
+// fracture, and labelled points that are off it).
+std::vector<std::pair<double, double>> BreakRecall(const TriangleMesh& solid, const std::vector<Fragment>& pieces,
+                                                   const AnalysisOptions& o) {
+  const MeshDistance original(solid);
+  std::vector<std::pair<double, double>> out;
+  for (const auto& piece : pieces) {
+    AnalysedFragment f = FromMesh(piece.mesh);
+    AnalyseFragment(&f, o);
+    const auto d = original.Distances(f.sample.positions);
+    long tp = 0, on_break = 0, labelled = 0;
+    for (std::size_t i = 0; i < d.size(); ++i)
+      on_break += d[i] > 0.3, labelled += f.fracture[i], tp += d[i] > 0.3 && f.fracture[i];
+    out.emplace_back(double(tp) / double(std::max(1L, on_break)), double(tp) / double(std::max(1L, labelled)));
+  }
+  return out;
+}
+
+TEST(FragmentAnalysis, FindsTheWideBreaksOfSmallPieces) {
+  // The sherd (an 8 mm wall) in ten pieces of 1 000 - 2 500 sample points: a break face is
+  // as wide as the walls here, and only its roughness along its length tells them apart.
+  const TriangleMesh solid = MakeSherd();
+  FractureOptions fo;
+  fo.pieces = 10;
+  fo.seed = 2;
+  const auto pieces = FractureMesh(solid, fo);
+  AnalysisOptions without;
+  without.small_face_width = 0;
+  const auto with_rule = BreakRecall(solid, pieces, {}), without_rule = BreakRecall(solid, pieces, without);
+  double worst_without = 1;
+  for (std::size_t p = 0; p < pieces.size(); ++p) {
+    std::printf("piece %zu: break recall %.3f, precision %.3f (without the small-face test: %.3f, %.3f)\n", p,
+                with_rule[p].first, with_rule[p].second, without_rule[p].first, without_rule[p].second);
+    EXPECT_GT(with_rule[p].first, 0.85) << p;
+    // The sherd's own old edge is a rough break all round too, on the original surface:
+    // labelled fracture, rightly, it counts against precision here (0.27-0.78; 0.15-0.75
+    // without the test).
+    EXPECT_GT(with_rule[p].second, 0.25) << p;
+    worst_without = std::min(worst_without, without_rule[p].first);
+  }
+  // Without the test, some piece loses most of a break to its walls.
+  EXPECT_LT(worst_without, 0.7);
+}
 
 TEST(FragmentAnalysis, CurvatureOfASphereAndNormalsForABareCloud) {
   // A sphere of radius 20 mm as a bare cloud (no normals): normals come out pointing

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Splicing on the harder sets: the amphora in ten pieces, as meshes and as scanner-like
-// point clouds, seven pieces as partial clouds, with two pieces missing, and a real
+// point clouds, seven pieces as partial clouds, with two pieces missing, the sherd in
+// seven and ten pieces, and a real
 // fracture (Breaking Bad's DrinkBottle/fractured_62). Each takes tens of seconds, so they carry the `slow` label
 // (release builds only).
 #include <gtest/gtest.h>
@@ -47,6 +48,17 @@ TEST(SpliceSets, ReassemblesPartialCloudsOfSevenPieces) {
   const fs::path dir = sherd::testing::ScratchDir("sherd_splice_partial7");
   const json e = sherd::testing::SpliceAndEvaluate({"builtin:amphora", 7, 2, 0, 0, 200000, 8}, dir);
   sherd::testing::ExpectSolved(e, 7);
+  fs::remove_all(dir);
+}
+
+TEST(SpliceSets, ReassemblesASherdInSevenAndInTenPieces) {
+  // An 8 mm wall in small pieces (1 000 - 2 500 sample points): a break face is about as
+  // wide as the walls, so only its roughness along its length tells it from them. Before
+  // small faces had to be smooth too, 6 of 7 and 6 of 10 were placed.
+  const fs::path dir = sherd::testing::ScratchDir("sherd_splice_sherd710");
+  sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:sherd", 7, 2}, dir), 7);
+  // Ten pieces of about 1 500 points: the smallest are held by few contacts (0.45 deg).
+  sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:sherd", 10, 2}, dir), 10, 1.0);
   fs::remove_all(dir);
 }
 

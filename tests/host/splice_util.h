@@ -50,11 +50,11 @@ inline nlohmann::json SpliceAndEvaluate(const Case& c, const std::filesystem::pa
   return e;
 }
 
-inline void ExpectSolved(const nlohmann::json& e, int pieces) {
+inline void ExpectSolved(const nlohmann::json& e, int pieces, double max_rotation_rmse_deg = 0.2) {
   EXPECT_EQ(e["placed"], pieces);
   EXPECT_DOUBLE_EQ(e["part_accuracy"].get<double>(), 1.0);
   EXPECT_LT(e["splicing_error_mm"].get<double>(), 0.2);  // paper 000: 1.72 mm
-  EXPECT_LT(e["rotation_rmse_deg"].get<double>(), 0.2);
+  EXPECT_LT(e["rotation_rmse_deg"].get<double>(), max_rotation_rmse_deg);
   EXPECT_DOUBLE_EQ(e["adjacency_precision"].get<double>(), 1.0);
 }
 
