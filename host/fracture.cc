@@ -381,14 +381,25 @@ json WriteFractureSet(const std::string& source, const fs::path& dir, const Frac
                          {"neighbours", nb}});
   }
   if (o.intruders > 0) {
-    // Pieces of another object, broken the same way.
+    // Pieces of another object, broken the same way, that share no break with one another:
+    // strays that fit nothing in the set (two that fit each other would rightly be
+    // assembled, as a second object).
     const std::string other = source == "builtin:sherd" ? "builtin:amphora" : "builtin:sherd";
     FractureOptions io = o;
-    io.pieces = std::max(2, o.intruders + 1);
+    io.pieces = 3 * o.intruders + 1;
     io.seed = o.seed * 31u + 17u;
     io.drop = io.intruders = 0;
     const std::vector<Fragment> foreign = FractureMesh(LoadSolid(other), io);
-    for (int k = 0; k < o.intruders; ++k) {
+    std::vector<int> chosen;
+    for (int k = 0; k < int(foreign.size()) && int(chosen.size()) < o.intruders; ++k) {
+      bool apart = true;
+      for (int c : chosen)
+        for (int nb : foreign[std::size_t(k)].neighbours) apart = apart && nb != c;
+      if (apart) chosen.push_back(k);
+    }
+    SHERD_CHECK_INPUT(int(chosen.size()) == o.intruders, "fracture: ", other, " in ", io.pieces, " pieces has only ",
+                      chosen.size(), " that share no break; ask for fewer intruders");
+    for (int k : chosen) {
       TriangleMesh m = foreign[std::size_t(k)].mesh;
       RandomPose(&m, o.pose_shift_mm, rng);
       const std::string stem = name("fragment_", label[next++]);
