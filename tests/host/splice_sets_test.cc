@@ -62,6 +62,14 @@ TEST(SpliceSets, ReassemblesASherdInSevenAndInTenPieces) {
   fs::remove_all(dir);
 }
 
+TEST(SpliceSets, ReassemblesASherdFromPartialClouds) {
+  // The sherd's seven pieces as a scanner gives them: 60 000 points each, seen from 8
+  // sides, 0.03 mm of noise.
+  const fs::path dir = sherd::testing::ScratchDir("sherd_splice_sherd_clouds");
+  sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:sherd", 7, 2, 0, 0, 60000, 8}, dir), 7);
+  fs::remove_all(dir);
+}
+
 TEST(SpliceSets, PlacesTheRestWithTwoPiecesMissing) {
   // Seven pieces with two left out of the set: the five left are all placed, as one
   // component. Fragment_00's one sizeable break with a piece still there (fragment_02)
