@@ -119,7 +119,7 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
     out.edge_use[e] = EdgeUse::kTree;
   }
 
-  // Pieces that really meet: as the refinement below takes them.
+  // Pieces that really meet (break on break, over more than a graze), at their poses now.
   auto meets = [&](int a, int b) {
     if (!Near(sphere[std::size_t(a)], pose[std::size_t(a)], sphere[std::size_t(b)], pose[std::size_t(b)], 3 * s))
       return false;
@@ -190,17 +190,13 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
           for (std::size_t j = 0; j < mem.size(); ++j) {
             if (i == j) continue;
             const int a = mem[i], b = mem[j];
-            if (!Near(sphere[std::size_t(a)], pose[std::size_t(a)], sphere[std::size_t(b)], pose[std::size_t(b)], 3 * s)) continue;
             const FragmentFeatures& fa = feat[std::size_t(a)];
             const FragmentFeatures& fb = feat[std::size_t(b)];
             if (fa.fracture().size() < 30 || !fb.dense_index) continue;
-            const Rigid3d init = pose[std::size_t(b)].inverse() * pose[std::size_t(a)];
             // Only pieces that really meet, and only break against break: a neighbour's
             // intact wall a few millimetres off would pull the piece sideways.
-            const Contact meet = MeasureContact(f[std::size_t(a)], fa, f[std::size_t(b)], fb, init, o.contact * s, 4);
-            if (meet.contact_mm2 < std::max(50 * s * s, o.min_contact_share * std::min(f[std::size_t(a)].fracture_area_mm2,
-                                                                                  f[std::size_t(b)].fracture_area_mm2)))
-              continue;
+            if (!meets(a, b)) continue;
+            const Rigid3d init = pose[std::size_t(b)].inverse() * pose[std::size_t(a)];
             IcpOptions icp;
             icp.max_correspondence_mm = s;
             icp.kernel_scale_mm = 0.3 * s;

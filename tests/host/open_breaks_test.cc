@@ -150,6 +150,7 @@ TEST_F(OpenBreaksTest, BadArgumentsAreRefused) {
   const std::vector<Rigid3d> poses(4, Rigid3d::Identity());
   EXPECT_THROW(OpenBreaks(*fragments_, *features_, poses, {}, 1.5), InputError);
   EXPECT_THROW(OpenBreaks(*fragments_, *features_, {Rigid3d::Identity()}, {0, 1}, 1.5), InputError);
+  EXPECT_THROW(OpenBreaks(*fragments_, *features_, poses, {0, 4}, 1.5), InputError);
 }
 
 }  // namespace
