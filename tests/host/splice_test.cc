@@ -44,7 +44,7 @@ TEST(Splice, ReassemblesTheAmphoraInSevenPieces) {
   // Candidate retrieval: the match scores rank true neighbours first better than paper 000's
   // method and than the k-means curvature-word baseline (its Table 2: 82.3 % against
   // 62.5 %). The set differs in its last bits from one compiler to another: 0.894 from GCC,
-  // 0.875 from Clang.
+  // 0.931 from Clang.
   std::printf("retrieval mAP %.3f, k-means baseline %.3f\n", e["retrieval_map"].get<double>(),
               e["retrieval_map_kmeans"].get<double>());
   EXPECT_GT(e["retrieval_map"].get<double>(), 0.823);
@@ -65,18 +65,11 @@ TEST(Splice, LeavesOutPiecesOfAnotherObject) {
 
 TEST(Splice, ReassemblesAThickSherdInFourPieces) {
   // Small pieces (about 3 000 sample points) of an 8 mm wall whose old edge is rough all
-  // round: the set differs in its last bits from one compiler to another, and on some
-  // variants one piece's matches all fail. What must hold on every variant: nothing is
-  // placed wrong, and at most that one piece is left out.
+  // round. The set differs in its last bits from one compiler to another; before small
+  // faces had to be smooth along their length (a break face here is as wide as the
+  // walls), one piece's matches all failed on a Clang build.
   const fs::path dir = sherd::testing::ScratchDir("sherd_splice_sherd4");
-  const json e = sherd::testing::SpliceAndEvaluate({"builtin:sherd", 4, 3}, dir);
-  EXPECT_GE(e["placed"].get<int>(), 3);
-  EXPECT_DOUBLE_EQ(e["adjacency_precision"].get<double>(), 1.0);
-  for (const auto& f : e["per_fragment"])
-    if (f["placed"].get<bool>()) {
-      EXPECT_TRUE(f["accurate"].get<bool>()) << f.dump();
-      EXPECT_LT(f["splicing_error_mm"].get<double>(), 0.2) << f.dump();
-    }
+  sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:sherd", 4, 3}, dir), 4);
   fs::remove_all(dir);
 }
 
