@@ -14,7 +14,7 @@ namespace sherd {
 void AssemblyOptions::Check() const {
   SHERD_CHECK_INPUT(loop_rotation_deg > 0 && loop_translation > 0, "assembly: loop tolerances must be positive");
   SHERD_CHECK_INPUT(collision_share >= 0, "assembly: collision share must be >= 0");
-  SHERD_CHECK_INPUT(refine_rounds >= 0 && contact > 0, "assembly: bad refinement settings");
+  SHERD_CHECK_INPUT(refine_rounds >= 0, "assembly: refine rounds must be >= 0");
 }
 
 const char* ToString(EdgeUse u) {
@@ -73,7 +73,7 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
     const Rigid3d& world_from_k = pose[std::size_t(k)];
     if (!Near(sphere[std::size_t(m)], world_from_m, sphere[std::size_t(k)], world_from_k, 3 * s)) return false;
     const Contact c = MeasureContact(f[std::size_t(m)], feat[std::size_t(m)], f[std::size_t(k)], feat[std::size_t(k)],
-                                     world_from_k.inverse() * world_from_m, o.contact * s, 4);
+                                     world_from_k.inverse() * world_from_m, match.contact * s, 4);
     const double smaller = std::min(f[std::size_t(m)].area_mm2, f[std::size_t(k)].area_mm2);
     return c.penetration_mm2 > o.collision_share * smaller + 0.15 * c.contact_mm2;
   };
@@ -124,9 +124,10 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
     if (!Near(sphere[std::size_t(a)], pose[std::size_t(a)], sphere[std::size_t(b)], pose[std::size_t(b)], 3 * s))
       return false;
     const Contact c = MeasureContact(f[std::size_t(a)], feat[std::size_t(a)], f[std::size_t(b)], feat[std::size_t(b)],
-                                     pose[std::size_t(b)].inverse() * pose[std::size_t(a)], o.contact * s, 4);
-    return c.contact_mm2 >= std::max(50 * s * s, o.min_contact_share * std::min(f[std::size_t(a)].fracture_area_mm2,
-                                                                                f[std::size_t(b)].fracture_area_mm2));
+                                     pose[std::size_t(b)].inverse() * pose[std::size_t(a)], match.contact * s, 4);
+    return c.contact_mm2 >=
+           std::max(50 * s * s, match.min_contact_share *
+                                    std::min(f[std::size_t(a)].fracture_area_mm2, f[std::size_t(b)].fracture_area_mm2));
   };
 
   // Second chance for the pieces still alone, against each group's open breaks, largest

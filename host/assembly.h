@@ -33,8 +33,6 @@ struct AssemblyOptions {
   double collision_share = 0.03;
   bool refine = true;
   int refine_rounds = 2;
-  double contact = 0.3;             // spacings, as MatchOptions::contact
-  double min_contact_share = 0.05;  // pieces meeting over less (MatchOptions's share) are not refined together
   bool fill_gaps = true;            // the second chance above
   void Check() const;
 };
@@ -60,7 +58,8 @@ struct Assembly {
 };
 
 // `matches` as MatchPair gives them (b_from_a maps a's file frame into b's), with `match`
-// the options they were made with (the second chance matches with them too).
+// the options they were made with: the second chance matches with them too, and their
+// contact tolerance and share decide which placed pieces meet.
 Assembly Assemble(const std::vector<AnalysedFragment>& fragments, const std::vector<FragmentFeatures>& features,
                   const std::vector<PairMatch>& matches, const AssemblyOptions& options = {},
                   const MatchOptions& match = {});

@@ -88,10 +88,7 @@ SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) 
   r.seconds_matching = seconds(t0);
 
   t0 = Clock::now();
-  AssemblyOptions as = o.assembly;
-  as.contact = o.match.contact;
-  as.min_contact_share = o.match.min_contact_share;
-  r.assembly = Assemble(r.fragments, r.features, r.matches, as, o.match);
+  r.assembly = Assemble(r.fragments, r.features, r.matches, o.assembly, o.match);
   r.seconds_assembly = seconds(t0);
   return r;
 }
