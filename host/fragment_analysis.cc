@@ -336,6 +336,29 @@ std::vector<std::uint8_t> LabelFaces(const AnalysedFragment& f, const KnnIndex& 
 
 }  // namespace
 
+std::vector<std::uint8_t> FindRims(const PointCloud& s, const KnnIndex& index, int neighbours, double gap_deg) {
+  SHERD_CHECK_INPUT(s.HasNormals(), "rims: the sample has no normals");
+  std::vector<std::uint8_t> rim(s.size(), 0);
+  const float gap = float(gap_deg * M_PI / 180);
+  tbb::parallel_for(std::size_t(0), s.size(), [&](std::size_t i) {
+    std::vector<std::uint32_t> nb;
+    std::vector<float> d2, angle;
+    index.Knn(s.positions[i], neighbours + 1, &nb, &d2);
+    const Eigen::Vector3f n = s.normals[i].normalized(), u = n.unitOrthogonal(), v = n.cross(u);
+    for (auto j : nb) {
+      const Eigen::Vector3f d = s.positions[j] - s.positions[i];
+      const float x = d.dot(u), y = d.dot(v);
+      if (x * x + y * y > 1e-12f) angle.push_back(std::atan2(y, x));
+    }
+    if (angle.size() < 3) return;
+    std::sort(angle.begin(), angle.end());
+    float widest = angle.front() + float(2 * M_PI) - angle.back();
+    for (std::size_t k = 1; k < angle.size(); ++k) widest = std::max(widest, angle[k] - angle[k - 1]);
+    rim[i] = widest > gap;
+  });
+  return rim;
+}
+
 void AnalyseFragment(AnalysedFragment* f, const AnalysisOptions& o) {
   o.Check();
   f->spacing_mm = o.spacing_mm;
@@ -423,6 +446,7 @@ void AnalyseFragment(AnalysedFragment* f, const AnalysisOptions& o) {
     }
     f->fracture_faces += size >= 20;
   }
+  f->rim = FindRims(f->sample, index);
   const double cell = o.spacing_mm * o.spacing_mm;
   f->area_mm2 = double(n) * cell;
   f->fracture_area_mm2 = double(std::accumulate(label.begin(), label.end(), 0L)) * cell;

@@ -75,6 +75,7 @@ struct AnalysedFragment {
   std::vector<float> roughness;       // surface variation averaged over the scales
   std::vector<std::uint8_t> fracture; // 1 = on a fracture face
   std::vector<std::uint8_t> feature_line;  // fracture points next to intact surface
+  std::vector<std::uint8_t> rim;           // 1 = on the edge of a hole in the data (an unscanned patch)
   int fracture_faces = 0;             // connected fracture regions
   double threshold = 0;               // Otsu's cut on roughness
   bool segmented = true;              // false: no split found, `fracture` is all ones
@@ -93,6 +94,14 @@ void AnalyseFragment(AnalysedFragment* f, const AnalysisOptions& options = {});
 // Points evenly spread over a mesh's surface, about `spacing_mm` apart, with the
 // triangles' (outward) normals. Deterministic.
 PointCloud SampleSurface(const TriangleMesh& mesh, double spacing_mm);
+
+// Which points of an evenly spaced sample with normals lie on the edge of a hole in it --
+// where a scan saw nothing -- rather than inside its surface: seen from the point, in its
+// tangent plane, its `neighbours` nearest leave a gap wider than `gap_deg` (after PCL's
+// boundary estimation). Across a crease the other face's points fill the directions, so
+// only open edges are found; a closed mesh's sample has none.
+std::vector<std::uint8_t> FindRims(const PointCloud& sample, const KnnIndex& index, int neighbours = 16,
+                                   double gap_deg = 135);
 
 // A spacing that gives about `points_per_fragment` sample points per fragment on average.
 double AutoSpacing(const std::vector<AnalysedFragment>& fragments, int points_per_fragment);

@@ -51,6 +51,7 @@ AnalysedFragment OpenBreaks(const std::vector<AnalysedFragment>& f, const std::v
       g.sample.normals.push_back(r * a.sample.normals[i]);
       g.k1.push_back(a.k1[i]), g.k2.push_back(a.k2[i]), g.roughness.push_back(a.roughness[i]);
       g.fracture.push_back(a.fracture[i]), g.feature_line.push_back(a.feature_line[i]);
+      g.rim.push_back(a.rim.empty() ? 0 : a.rim[i]);
     }
     // Dense points where the sample's are kept: on the member's open breaks.
     const FragmentFeatures& fx = feat[std::size_t(x)];

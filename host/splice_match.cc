@@ -89,11 +89,12 @@ struct Tally {
 // those flagged in `touching`, or all), which lie inside it.
 // Touching: a fracture point within `near_mm` of a fracture point of the other and within `tolerance_mm` of its
 // tangent plane (a point-to-point test would mostly measure the samples' spacing), facing
-// the other way. Inside: more than `inside_mm` behind the nearest point's tangent plane.
+// the other way. Inside: more than `inside_mm` behind the nearest point's tangent plane
+// (where that point is not on a rim of `to`'s sample: see FindRims).
 Tally Meet(const PointCloud& from, const std::vector<std::uint8_t>* touching, const PointCloud& to,
-           const std::vector<std::uint8_t>& to_fracture, const KnnIndex& to_index,
-           const Rigid3d& to_from_from, double tolerance_mm, double near_mm, double inside_mm, double reach_mm,
-           std::size_t stride = 1) {
+           const std::vector<std::uint8_t>& to_fracture, const std::vector<std::uint8_t>& to_rim,
+           const KnnIndex& to_index, const Rigid3d& to_from_from, double tolerance_mm, double near_mm, double inside_mm,
+           double reach_mm, std::size_t stride = 1) {
   const float reach2 = float(reach_mm * reach_mm), near2 = float(near_mm * near_mm);
   const Eigen::Matrix3f r = to_from_from.linear().cast<float>();
   const Eigen::Vector3f t = to_from_from.translation().cast<float>();
@@ -108,7 +109,11 @@ Tally Meet(const PointCloud& from, const std::vector<std::uint8_t>* touching, co
           const float depth = -(p - to.positions[j]).dot(to.normals[j]);
           // Behind the tangent plane, and mostly straight behind it: beyond the edge of a
           // curved wall, its continuation dips behind the edge's tangent plane sideways.
-          if (depth > float(inside_mm) && depth * depth > 0.5f * d2) ++s.inside;
+          // Not behind the edge of a hole in the other's scan, though: the surface that
+          // would have faced the point there was not seen, and a break face meeting an
+          // unscanned one lies between the other's walls.
+          const bool rim = !to_rim.empty() && to_rim[j];
+          if (depth > float(inside_mm) && depth * depth > 0.5f * d2 && !rim) ++s.inside;
           if ((!touching || (*touching)[i]) && to_fracture[j] && d2 <= near2 && std::abs(depth) <= float(tolerance_mm) &&
               (r * from.normals[i]).dot(to.normals[j]) < -0.5f) {
             ++s.contact;
@@ -326,8 +331,10 @@ Contact MeasureContact(const AnalysedFragment& a, const FragmentFeatures& fa, co
                        const FragmentFeatures& fb, const Rigid3d& b_from_a, double contact_mm, int stride) {
   const double s = std::max(a.spacing_mm, b.spacing_mm);
   const std::size_t k = std::size_t(std::max(1, stride));
-  Tally ab = Meet(a.sample, &a.fracture, b.sample, b.fracture, *fb.sample_index, b_from_a, contact_mm, 1.5 * s, s, 4 * s, k);
-  Tally ba = Meet(b.sample, &b.fracture, a.sample, a.fracture, *fa.sample_index, b_from_a.inverse(), contact_mm, 1.5 * s, s, 4 * s, k);
+  Tally ab = Meet(a.sample, &a.fracture, b.sample, b.fracture, b.rim, *fb.sample_index, b_from_a, contact_mm, 1.5 * s,
+                  s, 4 * s, k);
+  Tally ba = Meet(b.sample, &b.fracture, a.sample, a.fracture, a.rim, *fa.sample_index, b_from_a.inverse(), contact_mm,
+                  1.5 * s, s, 4 * s, k);
   Continuity(fa.intact(), fb.intact(), fb.intact_index.get(), b_from_a, 6 * s, &ab, k);
   Continuity(fb.intact(), fa.intact(), fa.intact_index.get(), b_from_a.inverse(), 6 * s, &ba, k);
   Contact c;
@@ -411,7 +418,7 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
     } catch (const Error&) {
       continue;  // the pose lost touch with B
     }
-    const Tally ab = Meet(fa.keys, nullptr, b.sample, b.fracture, *fb.sample_index, t, tol, 1.5 * s, s, 4 * s);
+    const Tally ab = Meet(fa.keys, nullptr, b.sample, b.fracture, b.rim, *fb.sample_index, t, tol, 1.5 * s, s, 4 * s);
     Tally walls;
     const std::size_t stride = 4;
     Continuity(fa.intact(), fb.intact(), fb.intact_index.get(), t, 6 * s, &walls, stride);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <numeric>
 #include <random>
 
 #include "../cli_util.h"
@@ -13,6 +14,7 @@
 #include "common/mesh_distance.h"
 #include "common/ply.h"
 #include "host/fracture.h"
+#include "mesh_checks.h"
 
 namespace sherd {
 namespace {
@@ -148,6 +150,57 @@ TEST(FragmentAnalysis, CurvatureOfASphereAndNormalsForABareCloud) {
   EXPECT_NEAR(k2 / n, 1.0 / 20, 0.01);
   EXPECT_FALSE(f.segmented);
   EXPECT_EQ(f.fracture_faces, 1);
+}
+
+TEST(FragmentAnalysis, FindsTheEdgesOfUnscannedPatchesOnly) {
+  // A slab 40 x 30 x 8 mm like a sherd's piece: closed, its creases are no rims. Then the
+  // scan misses one 8 mm side and a disc of radius 6 mm on top: the points along those
+  // holes' edges are rims, the rest are not.
+  auto analyse = [](const PointCloud& cloud) {
+    AnalysedFragment f;
+    f.input = cloud;
+    AnalyseFragment(&f);
+    EXPECT_EQ(f.rim.size(), f.sample.size());
+    return f;
+  };
+  const PointCloud whole = SampleSurface(sherd::testing::Box(40, 30, 8), 0.5);
+  // Only its sharp corners, where the two other faces fill but a quarter of the directions,
+  // may pass for rims.
+  const AnalysedFragment closed = analyse(whole);
+  for (std::size_t i = 0; i < closed.sample.size(); ++i) {
+    if (!closed.rim[i]) continue;
+    const Eigen::Vector3f p = closed.sample.positions[i];
+    const Eigen::Vector3f corner(p.x() < 20 ? 0 : 40, p.y() < 15 ? 0 : 30, p.z() < 4 ? 0 : 8);
+    EXPECT_LT((p - corner).norm(), 2.0f) << p.transpose();
+  }
+
+  auto missing = [](const Eigen::Vector3f& p) {
+    return p.x() > 39.99f || (p.z() > 7.99f && (p.head<2>() - Eigen::Vector2f(20, 15)).norm() < 6);
+  };
+  PointCloud seen, unseen;
+  for (std::size_t i = 0; i < whole.size(); ++i) {
+    PointCloud& to = missing(whole.positions[i]) ? unseen : seen;
+    to.positions.push_back(whole.positions[i]), to.normals.push_back(whole.normals[i]);
+  }
+  const AnalysedFragment holed = analyse(seen);
+  // By how far a sample point is from what was not seen.
+  const KnnIndex unseen_index(unseen.positions);
+  long edge = 0, edge_found = 0, inner = 0, inner_found = 0;
+  for (std::size_t i = 0; i < holed.sample.size(); ++i) {
+    std::vector<std::uint32_t> nb;
+    std::vector<float> d2;
+    unseen_index.Knn(holed.sample.positions[i], 1, &nb, &d2);
+    const float d = std::sqrt(d2[0]);
+    if (d < 1.0f) ++edge, edge_found += holed.rim[i];
+    if (d > 3.0f) ++inner, inner_found += holed.rim[i];
+  }
+  ASSERT_GT(edge, 50);
+  EXPECT_GT(double(edge_found) / double(edge), 0.7) << edge_found << " of " << edge;
+  EXPECT_LT(double(inner_found) / double(inner), 0.002) << inner_found << " of " << inner;
+
+  PointCloud bare = seen;
+  bare.normals.clear();
+  EXPECT_THROW(FindRims(bare, KnnIndex(bare.positions)), InputError);
 }
 
 TEST(FragmentAnalysis, SampleSurfaceIsEvenAndBadFilesAreNamed) {

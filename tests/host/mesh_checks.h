@@ -1,12 +1,21 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
-// Checks on meshes shared by the host tests (and the mesh benchmark).
+// Checks on meshes, and simple shapes, shared by the host tests (and the mesh benchmark).
 #include <map>
 #include <utility>
 
 #include "common/geometry.h"
 
 namespace sherd::testing {
+
+// A closed box from the origin to (x, y, z), its triangles wound outward.
+inline TriangleMesh Box(float x, float y, float z) {
+  TriangleMesh m;
+  for (int i = 0; i < 8; ++i) m.vertices.push_back({i & 1 ? x : 0, i & 2 ? y : 0, i & 4 ? z : 0});
+  m.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                 {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  return m;
+}
 
 // Watertight: every edge is shared by exactly two triangles, in opposite directions.
 inline bool Watertight(const TriangleMesh& m) {

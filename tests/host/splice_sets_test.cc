@@ -67,6 +67,12 @@ TEST(SpliceSets, ReassemblesASherdFromPartialClouds) {
   // sides, 0.03 mm of noise.
   const fs::path dir = sherd::testing::ScratchDir("sherd_splice_sherd_clouds");
   sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:sherd", 7, 2, 0, 0, 60000, 8}, dir), 7);
+  // Ten pieces of 40 000 points. One side of fragment_00's break with fragment_09 was not
+  // seen; fragment_09's face there lies between fragment_00's walls, which was taken for a
+  // collision (and fragment_09 left out) until the edges of unscanned patches were told
+  // from the surface.
+  sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:sherd", 10, 2, 0, 0, 40000, 8}, dir), 10,
+                               0.5);
   fs::remove_all(dir);
 }
 
