@@ -25,6 +25,13 @@ endif()
 if(SHERD_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
+  # Line tables are all a sanitizer's report needs; full debug information made the build
+  # a fifth slower.
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    add_compile_options(-gline-tables-only)
+  else()
+    add_compile_options(-g1)
+  endif()
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -1,7 +1,10 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # One test program per source file, mirroring the module folders.
+# WHOLE: the program is one test, not one per case -- for those whose cases share an
+# expensive fixture (a scan, a fractured vessel), which each case's own process would
+# otherwise build again.
 function(sherd_test name source)
-  cmake_parse_arguments(T "" "" "LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "WHOLE" "" "LIBS;LABELS" ${ARGN})
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main sherd_warnings)
   # A cross build's programs are run through the emulator (binfmt need not be set up).
@@ -14,6 +17,11 @@ function(sherd_test name source)
     SHERD_SCAN_EXE="${emulator}$<TARGET_FILE:sherd-scan>")
   if(TARGET sherd)
     target_compile_definitions(${name} PRIVATE SHERD_SHERD_EXE="$<TARGET_FILE:sherd>")
+  endif()
+  if(T_WHOLE)
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
+    return()
   endif()
   # Labels are set by a file CTest includes after the discovered tests: passed through
   # gtest_discover_tests' PROPERTIES, a list of labels is split into property names.
@@ -81,7 +89,7 @@ add_dependencies(capture_test sherd-scan)
 sherd_test(structured_light_test common/structured_light_test.cc LIBS sherd_common LABELS "integration;virtual-rig")
 sherd_test(rig_config_test device/rig_config_test.cc LIBS sherd_device LABELS unit)
 sherd_test(scan_test device/scan_test.cc LIBS sherd_device LABELS "integration;virtual-rig")
-sherd_test(denoise_rig_test device/denoise_rig_test.cc LIBS sherd_device LABELS "integration;virtual-rig")
+sherd_test(denoise_rig_test device/denoise_rig_test.cc WHOLE LIBS sherd_device LABELS "integration;virtual-rig")
 sherd_test(scan_accuracy_test device/scan_accuracy_test.cc LIBS sherd_device LABELS "integration;virtual-rig;slow")
 add_dependencies(scan_test sherd-scan)
 sherd_test(denoise_test common/denoise_test.cc LIBS sherd_common LABELS unit)
@@ -91,7 +99,7 @@ sherd_test(denoise_pipeline_test common/denoise_pipeline_test.cc LIBS sherd_comm
 if(SHERD_BUILD_HOST)
   sherd_test(info_test host/info_test.cc LIBS sherd_host LABELS "integration;cli")
   add_dependencies(info_test sherd)
-  sherd_test(decode_test host/decode_test.cc LIBS sherd_host LABELS "integration;cli;virtual-rig")
+  sherd_test(decode_test host/decode_test.cc WHOLE LIBS sherd_host LABELS "integration;cli;virtual-rig")
   add_dependencies(decode_test sherd sherd-scan)
   add_dependencies(denoise_test sherd)
   sherd_test(align_test host/align_test.cc LIBS sherd_host LABELS "integration;cli")
@@ -111,8 +119,8 @@ if(SHERD_BUILD_HOST)
   sherd_test(evaluate_test host/evaluate_test.cc LIBS sherd_host LABELS unit)
   sherd_test(fragment_analysis_test host/fragment_analysis_test.cc LIBS sherd_host LABELS unit)
   sherd_test(ppf_test host/ppf_test.cc LIBS sherd_host LABELS unit)
-  sherd_test(break_edges_test host/break_edges_test.cc LIBS sherd_host LABELS unit)
-  sherd_test(open_breaks_test host/open_breaks_test.cc LIBS sherd_host LABELS unit)
+  sherd_test(break_edges_test host/break_edges_test.cc WHOLE LIBS sherd_host LABELS unit)
+  sherd_test(open_breaks_test host/open_breaks_test.cc WHOLE LIBS sherd_host LABELS unit)
   sherd_test(splice_match_test host/splice_match_test.cc LIBS sherd_host LABELS unit)
   sherd_test(splice_test host/splice_test.cc LIBS sherd_host LABELS "integration;cli")
   add_dependencies(splice_test sherd)
