@@ -36,6 +36,8 @@ gain = 1.0
 [projector]
 backend = "sim"        # sim | kms (an HDMI projector on the board's display output) | dlpc350
 # connector = "HDMI-A-1"   # kms: the output (`sherd-scan devices` lists them); card, width, height too
+# usb_bus = 1              # dlpc350: which LightCrafter, when several are plugged in
+# usb_address = 4          # (`sherd-scan devices` lists them); unset: the first found
 
 [turntable]
 backend = "sim"        # sim | gpio
@@ -219,7 +221,9 @@ json RigConfig::BackendParams() const {
              {{"card", projector_device.card},
               {"connector", projector_device.connector},
               {"width", projector_device.width},
-              {"height", projector_device.height}}},
+              {"height", projector_device.height},
+              {"bus", projector_device.usb_bus},
+              {"address", projector_device.usb_address}}},
             {"turntable",
              {{"gpio_chip", t.gpio_chip},
               {"step_line", t.step_line},
@@ -302,12 +306,19 @@ RigConfig RigConfigFromJson(const json& j) {
   proj.Get("connector", &c.projector_device.connector);
   proj.Get("width", &c.projector_device.width);
   proj.Get("height", &c.projector_device.height);
+  proj.Get("usb_bus", &c.projector_device.usb_bus);
+  proj.Get("usb_address", &c.projector_device.usb_address);
   proj.Done();
   proj.Check("", [&] {
     const auto& d = c.projector_device;
     SHERD_CHECK_INPUT(d.width >= 0 && d.height >= 0 && (d.width == 0) == (d.height == 0),
                       "width and height: both 0 (the preferred mode) or both set");
   });
+  for (const char* key : {"usb_bus", "usb_address"})
+    proj.Check(key, [&] {
+      const int v = std::string(key) == "usb_bus" ? c.projector_device.usb_bus : c.projector_device.usb_address;
+      SHERD_CHECK_INPUT(v >= -1 && v <= 255, v, " is not a USB bus or address (1..255; -1: the first found)");
+    });
 
   Section tt(j, "turntable");
   auto& t = c.turntable;

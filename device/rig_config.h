@@ -54,6 +54,7 @@ struct ProjectorDevice {
   std::string card;       // "/dev/dri/card0"; empty: the first card with a connected output
   std::string connector;  // "HDMI-A-1"; empty: the first connected
   int width = 0, height = 0;  // 0: the output's preferred mode
+  int usb_bus = -1, usb_address = -1;  // dlpc350: which LightCrafter 4500 (-1: the first found)
 };
 
 struct RigConfig {

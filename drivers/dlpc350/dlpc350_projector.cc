@@ -142,7 +142,8 @@ class Projector final : public Dlpc350Projector {
     libusb_free_device_list(list, 1);
     if (!found)
       throw DeviceFault("projector DLPC350", FaultKind::kDisconnected,
-                        Cat("no USB device 0451:6401", p_.bus >= 0 ? Cat(" on bus ", p_.bus) : "", " (is it powered and plugged in?)"));
+                        Cat("no USB device 0451:6401", p_.bus >= 0 ? Cat(" on bus ", p_.bus) : "",
+                            p_.address >= 0 ? Cat(" at address ", p_.address) : "", " (is it powered and plugged in?)"));
     libusb_set_auto_detach_kernel_driver(handle_, 1);  // the kernel's usbhid takes it otherwise
     if (int r = libusb_claim_interface(handle_, interface_); r != 0)
       throw Fault(FaultKind::kIo, Cat("claiming interface ", interface_, ": ", libusb_error_name(r)));

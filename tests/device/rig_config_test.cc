@@ -187,4 +187,21 @@ TEST(RigConfig, RealBackendsGetTheirDeviceAndWiring) {
       "rig.toml");
   EXPECT_EQ(lc.camera_backend, "libcamera");
   EXPECT_EQ(lc.BackendParams()["camera"]["id"], "/base/soc/i2c0mux/imx477@1a");
+  // A LightCrafter is picked by its USB bus and address; unset, the first found.
+  const std::string dlp = "calibration = \"cal.json\"\n[camera]\nbackend = \"v4l2\"\n[turntable]\nbackend = \"gpio\"\n"
+                          "[projector]\nbackend = \"dlpc350\"\n";
+  const auto first = sherd::ParseRigToml(dlp, "rig.toml").BackendParams()["projector"];
+  EXPECT_EQ(first["bus"], -1);
+  EXPECT_EQ(first["address"], -1);
+  const auto chosen = sherd::ParseRigToml(dlp + "usb_bus = 3\nusb_address = 7\n", "rig.toml").BackendParams()["projector"];
+  EXPECT_EQ(chosen["bus"], 3);
+  EXPECT_EQ(chosen["address"], 7);
+  try {
+    sherd::ParseRigToml(dlp + "usb_address = 300\n", "rig.toml");
+    FAIL() << "address 300 taken";
+  } catch (const sherd::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("rig.toml:8: projector.usb_address: 300 is not a USB bus or address"),
+              std::string::npos)
+        << e.what();
+  }
 }

@@ -11,10 +11,13 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <thread>
+
+#include "common/error.h"
 
 namespace sherd::dlpc350 {
 namespace {
@@ -220,6 +223,29 @@ TEST(Dlpc350Projector, TimingTheControllerCannotDoIsRefusedHere) {
   t.period_us = 8100;  // exposure neither equal nor 230 us shorter
   EXPECT_THROW(proj->StartSequence(t), DeviceFault);
   EXPECT_TRUE(controller.Log().empty()) << "nothing sent for a timing that cannot work";
+}
+
+TEST(Dlpc350Projector, TheUnitIsChosenByBusAndAddress) {
+  REQUIRE_GADGET(gadget);
+  Responder controller;
+  const std::vector<std::string> units = ListUnits();
+  ASSERT_EQ(units.size(), 1u);
+  int bus = 0, address = 0;
+  ASSERT_EQ(std::sscanf(units[0].c_str(), "bus %d address %d", &bus, &address), 2) << units[0];
+  {
+    // As the rig file's projector.usb_bus and usb_address reach the backend.
+    auto proj = OpenProjector(Dlpc350Params::FromJson({{"bus", bus}, {"address", address}}));
+    EXPECT_EQ(proj->Id(), Cat("projector DLPC350 (USB bus ", bus, " address ", address, ")"));
+  }
+  try {
+    OpenProjector(Dlpc350Params::FromJson({{"bus", bus}, {"address", address + 1}}));
+    FAIL() << "opened a unit at an address where there is none";
+  } catch (const DeviceFault& e) {
+    EXPECT_EQ(e.kind(), FaultKind::kDisconnected);
+    EXPECT_NE(std::string(e.what()).find(Cat("no USB device 0451:6401 on bus ", bus, " at address ", address + 1)),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(Dlpc350Projector, AbsentIsADisconnect) {
