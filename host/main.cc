@@ -135,6 +135,11 @@ int Run(int argc, char** argv) {
   splice->add_option("--out", sp_out, "directory for assembly.json, assembled.ply and report.html")->required();
   splice->add_option("--spacing", sp.spacing_mm, "sample spacing, mm (0: about --points per fragment)")->capture_default_str();
   splice->add_option("--points", sp.points_per_fragment, "sample points per fragment, on average")->capture_default_str();
+  splice
+      ->add_option(
+          "--small-points", sp.small_points,
+          "fewer sample points per fragment than this, on average: sample again at 0.8 x the spacing (0: never)")
+      ->capture_default_str();
   splice->add_option("--kind", sp_kind, "match kind: ppf (point pair features) | fpfh | curvature (paper 000's principal curvatures)")
       ->check(CLI::IsMember({"ppf", "fpfh", "curvature"}))
       ->capture_default_str();

@@ -21,6 +21,8 @@ using json = nlohmann::json;
 void SpliceOptions::Check() const {
   SHERD_CHECK_INPUT(spacing_mm >= 0, "splice: spacing must be >= 0 (0 = automatic)");
   SHERD_CHECK_INPUT(points_per_fragment >= 500, "splice: at least 500 points per fragment");
+  SHERD_CHECK_INPUT(small_points >= 0, "splice: small_points must be >= 0 (0: never sample finer)");
+  SHERD_CHECK_INPUT(small_spacing > 0 && small_spacing <= 1, "splice: small_spacing must be in (0, 1]");
   match.Check();
   assembly.Check();
 }
@@ -65,11 +67,19 @@ SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) 
   tbb::parallel_for(std::size_t(0), files.size(), [&](std::size_t k) { r.fragments[k] = ReadFragment(files[k]); });
   AnalysisOptions ao = o.analysis;
   ao.spacing_mm = o.spacing_mm > 0 ? o.spacing_mm : AutoSpacing(r.fragments, o.points_per_fragment);
+  auto analyse = [&] {
+    tbb::parallel_for(std::size_t(0), files.size(), [&](std::size_t k) { AnalyseFragment(&r.fragments[k], ao); });
+  };
+  analyse();
+  std::size_t points = 0;
+  for (const auto& f : r.fragments) points += f.sample.size();
+  if (o.small_points > 0 && points < std::size_t(o.small_points) * r.fragments.size()) {
+    ao.spacing_mm *= o.small_spacing;
+    analyse();
+  }
   r.features.resize(files.size());
-  tbb::parallel_for(std::size_t(0), files.size(), [&](std::size_t k) {
-    AnalyseFragment(&r.fragments[k], ao);
-    r.features[k] = DescribeFragment(r.fragments[k], o.match);
-  });
+  tbb::parallel_for(std::size_t(0), files.size(),
+                    [&](std::size_t k) { r.features[k] = DescribeFragment(r.fragments[k], o.match); });
   r.seconds_analysis = seconds(t0);
 
   t0 = Clock::now();

@@ -52,13 +52,22 @@ TEST(SpliceSets, ReassemblesPartialCloudsOfSevenPieces) {
 }
 
 TEST(SpliceSets, ReassemblesASherdInSevenAndInTenPieces) {
-  // An 8 mm wall in small pieces (1 000 - 2 500 sample points): a break face is about as
-  // wide as the walls, so only its roughness along its length tells it from them. Before
-  // small faces had to be smooth too, 6 of 7 and 6 of 10 were placed.
+  // An 8 mm wall in small pieces (1 000 - 2 500 sample points at 1 mm): a break face is
+  // about as wide as the walls, so only its roughness along its length tells it from them.
+  // Before small faces had to be smooth too, 6 of 7 and 6 of 10 were placed.
   const fs::path dir = sherd::testing::ScratchDir("sherd_splice_sherd710");
   sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:sherd", 7, 2}, dir), 7);
-  // Ten pieces of about 1 500 points: the smallest are held by few contacts (0.45 deg).
-  sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:sherd", 10, 2}, dir), 10, 1.0);
+  // Ten pieces, three seeds. Such small pieces are sampled at 0.8 mm; at 1 mm seed 2 was
+  // solved less well (0.45 deg), seed 1 placed 8 and seed 3 placed one wrong.
+  for (unsigned seed : {1u, 2u, 3u}) {
+    SCOPED_TRACE(seed);
+    sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:sherd", 10, seed}, dir), 10);
+  }
+  // The last set again (seed 3), at 1 mm.
+  SpliceOptions coarse;
+  coarse.small_points = 0;
+  const json e = sherd::testing::SpliceAndEvaluate({"builtin:sherd", 10, 3}, dir, coarse, true);
+  EXPECT_LT(e["part_accuracy"].get<double>(), 1.0) << "seed 3 at 1 mm";
   fs::remove_all(dir);
 }
 
@@ -69,10 +78,9 @@ TEST(SpliceSets, ReassemblesASherdFromPartialClouds) {
   sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:sherd", 7, 2, 0, 0, 60000, 8}, dir), 7);
   // Ten pieces of 40 000 points. One side of fragment_00's break with fragment_09 was not
   // seen; fragment_09's face there lies between fragment_00's walls, which was taken for a
-  // collision (and fragment_09 left out) until the edges of unscanned patches were told
-  // from the surface.
-  sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:sherd", 10, 2, 0, 0, 40000, 8}, dir), 10,
-                               0.5);
+  // collision (at 1 mm: fragment_09 left out) until the edges of unscanned patches were
+  // told from the surface.
+  sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:sherd", 10, 2, 0, 0, 40000, 8}, dir), 10);
   fs::remove_all(dir);
 }
 
