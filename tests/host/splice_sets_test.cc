@@ -51,6 +51,15 @@ TEST(SpliceSets, ReassemblesPartialCloudsOfSevenPieces) {
   fs::remove_all(dir);
 }
 
+TEST(SpliceSets, ReassemblesFourPiecesAsPartialClouds) {
+  // The four-piece sets as a scanner gives them (8 sides, 0.03 mm noise): the amphora's
+  // pieces of 100 000 points, the sherd's of 40 000.
+  const fs::path dir = sherd::testing::ScratchDir("sherd_splice_four_clouds");
+  sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:amphora", 4, 2, 0, 0, 100000, 8}, dir), 4);
+  sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:sherd", 4, 3, 0, 0, 40000, 8}, dir), 4);
+  fs::remove_all(dir);
+}
+
 TEST(SpliceSets, ReassemblesASherdInSevenAndInTenPieces) {
   // An 8 mm wall in small pieces (1 000 - 2 500 sample points at 1 mm): a break face is
   // about as wide as the walls, so only its roughness along its length tells it from them.
