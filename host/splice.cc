@@ -73,7 +73,7 @@ SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) 
   analyse();
   std::size_t points = 0;
   for (const auto& f : r.fragments) points += f.sample.size();
-  if (o.small_points > 0 && points < std::size_t(o.small_points) * r.fragments.size()) {
+  if (o.spacing_mm > 0 && o.small_points > 0 && points < std::size_t(o.small_points) * r.fragments.size()) {
     ao.spacing_mm *= o.small_spacing;
     analyse();
   }

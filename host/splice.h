@@ -20,12 +20,14 @@ struct SpliceOptions {
   // 3 mm and more); 0: chosen for about points_per_fragment sample points instead.
   double spacing_mm = 1.0;
   int points_per_fragment = 12000;
-  // Small fragments are sampled finer: when the sample gives the fragments fewer than
-  // small_points points on average, they are sampled again at small_spacing times the
-  // spacing. The built-in sherd's pieces (8 mm wall; 1 000 - 3 000 points at 1 mm) in 4, 7
-  // and 10 pieces, meshes and clouds: at 1 mm three of nine sets failed (8 of 10 placed,
-  // or one wrong), at 0.8 mm all are solved. (0.6 and 0.7 did worse again: the
-  // segmentation's scales, in spacings, then span less of a break's roughness.) 0: never.
+  // Small fragments are sampled finer: when the sample at spacing_mm gives the fragments
+  // fewer than small_points points on average, they are sampled again at small_spacing
+  // times it (not when the spacing is chosen from points_per_fragment). The built-in
+  // sherd's pieces (8 mm wall; 1 000 - 3 000 points at 1 mm) in 4, 7 and 10 pieces, meshes
+  // and clouds: at 1 mm three of nine sets failed (8 of 10 placed, or one wrong), at 0.8 mm
+  // all are solved. Finer did not do better: at 0.7 mm one of seed 3's ten was left out,
+  // at 0.6 mm seed 1 placed 6 (the segmentation's scales are in spacings, and likely span
+  // too little of a break's roughness there). 0: never.
   int small_points = 4000;
   double small_spacing = 0.8;
   AnalysisOptions analysis;      // its spacing is set from the above
