@@ -314,11 +314,13 @@ RigConfig RigConfigFromJson(const json& j) {
     SHERD_CHECK_INPUT(d.width >= 0 && d.height >= 0 && (d.width == 0) == (d.height == 0),
                       "width and height: both 0 (the preferred mode) or both set");
   });
-  for (const char* key : {"usb_bus", "usb_address"})
+  auto usb = [&](const char* key, int v) {
     proj.Check(key, [&] {
-      const int v = std::string(key) == "usb_bus" ? c.projector_device.usb_bus : c.projector_device.usb_address;
       SHERD_CHECK_INPUT(v >= -1 && v <= 255, v, " is not a USB bus or address (1..255; -1: the first found)");
     });
+  };
+  usb("usb_bus", c.projector_device.usb_bus);
+  usb("usb_address", c.projector_device.usb_address);
 
   Section tt(j, "turntable");
   auto& t = c.turntable;
