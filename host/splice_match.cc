@@ -85,16 +85,18 @@ struct Tally {
   double sq = 0;
 };
 
-// `from` points moved by b_from_a against `to`'s sample: which touch it facing it (only
-// those flagged in `touching`, or all), which lie inside it.
+// `from` points moved by to_from_from against the other fragment's sample: which touch it
+// facing it (only those flagged in `touching`, or all), which lie inside it.
 // Touching: a fracture point within `near_mm` of a fracture point of the other and within `tolerance_mm` of its
 // tangent plane (a point-to-point test would mostly measure the samples' spacing), facing
 // the other way. Inside: more than `inside_mm` behind the nearest point's tangent plane
-// (where that point is not on a rim of `to`'s sample: see FindRims).
-Tally Meet(const PointCloud& from, const std::vector<std::uint8_t>* touching, const PointCloud& to,
-           const std::vector<std::uint8_t>& to_fracture, const std::vector<std::uint8_t>& to_rim,
+// (where that point is not on a rim of the other's sample: see FindRims).
+Tally Meet(const PointCloud& from, const std::vector<std::uint8_t>* touching, const AnalysedFragment& other,
            const KnnIndex& to_index, const Rigid3d& to_from_from, double tolerance_mm, double near_mm, double inside_mm,
            double reach_mm, std::size_t stride = 1) {
+  const PointCloud& to = other.sample;
+  const std::vector<std::uint8_t>& to_fracture = other.fracture;
+  const std::vector<std::uint8_t>& to_rim = other.rim;
   const float reach2 = float(reach_mm * reach_mm), near2 = float(near_mm * near_mm);
   const Eigen::Matrix3f r = to_from_from.linear().cast<float>();
   const Eigen::Vector3f t = to_from_from.translation().cast<float>();
@@ -331,10 +333,8 @@ Contact MeasureContact(const AnalysedFragment& a, const FragmentFeatures& fa, co
                        const FragmentFeatures& fb, const Rigid3d& b_from_a, double contact_mm, int stride) {
   const double s = std::max(a.spacing_mm, b.spacing_mm);
   const std::size_t k = std::size_t(std::max(1, stride));
-  Tally ab = Meet(a.sample, &a.fracture, b.sample, b.fracture, b.rim, *fb.sample_index, b_from_a, contact_mm, 1.5 * s,
-                  s, 4 * s, k);
-  Tally ba = Meet(b.sample, &b.fracture, a.sample, a.fracture, a.rim, *fa.sample_index, b_from_a.inverse(), contact_mm,
-                  1.5 * s, s, 4 * s, k);
+  Tally ab = Meet(a.sample, &a.fracture, b, *fb.sample_index, b_from_a, contact_mm, 1.5 * s, s, 4 * s, k);
+  Tally ba = Meet(b.sample, &b.fracture, a, *fa.sample_index, b_from_a.inverse(), contact_mm, 1.5 * s, s, 4 * s, k);
   Continuity(fa.intact(), fb.intact(), fb.intact_index.get(), b_from_a, 6 * s, &ab, k);
   Continuity(fb.intact(), fa.intact(), fa.intact_index.get(), b_from_a.inverse(), 6 * s, &ba, k);
   Contact c;
@@ -418,7 +418,7 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
     } catch (const Error&) {
       continue;  // the pose lost touch with B
     }
-    const Tally ab = Meet(fa.keys, nullptr, b.sample, b.fracture, b.rim, *fb.sample_index, t, tol, 1.5 * s, s, 4 * s);
+    const Tally ab = Meet(fa.keys, nullptr, b, *fb.sample_index, t, tol, 1.5 * s, s, 4 * s);
     Tally walls;
     const std::size_t stride = 4;
     Continuity(fa.intact(), fb.intact(), fb.intact_index.get(), t, 6 * s, &walls, stride);
