@@ -19,13 +19,12 @@ Rigid3d FacingCamera(double tilt_rad, double center_z) {
   return t;
 }
 
-void PlaceOnPlatter(TriangleMesh& m) {
-  const BoundingBox b = m.Bounds();
-  const Eigen::Vector3f shift(float(-(b.min.x() + b.max.x()) / 2), float(-(b.min.y() + b.max.y()) / 2), float(-b.min.z()));
-  for (auto& v : m.vertices) v += shift;
-}
-
 }  // namespace
+
+Eigen::Vector3d PlatterShift(const TriangleMesh& m) {
+  const BoundingBox b = m.Bounds();
+  return {-(b.min.x() + b.max.x()) / 2, -(b.min.y() + b.max.y()) / 2, -b.min.z()};
+}
 
 ObjectScene MakeObjectScene(const std::string& spec, const ObjectSceneOptions& o) {
   ObjectScene out;
@@ -61,7 +60,8 @@ ObjectScene MakeObjectScene(const std::string& spec, const ObjectSceneOptions& o
     TriangleMesh m = ReadMesh(spec);
     SHERD_CHECK_INPUT(!m.triangles.empty(), spec, ": has no faces; the virtual rig needs a triangle mesh");
     m.Check();
-    PlaceOnPlatter(m);
+    const Eigen::Vector3f shift = PlatterShift(m).cast<float>();
+    for (auto& v : m.vertices) v += shift;
     object.use_vertex_colors = !m.colors.empty();
     out.scene.AddMesh(m, Rigid3d::Identity(), object);
     out.mesh = std::move(m);

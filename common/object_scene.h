@@ -25,6 +25,10 @@ struct ObjectScene {
   std::optional<TriangleMesh> mesh;
 };
 
+// What a mesh file's vertices are moved by to lay it on the platter: the object frame is
+// the file's plus this shift.
+Eigen::Vector3d PlatterShift(const TriangleMesh& mesh);
+
 // Throws InputError for an unknown builtin name or an unreadable mesh.
 ObjectScene MakeObjectScene(const std::string& spec, const ObjectSceneOptions& options = {});
 

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 add_library(sherd_host align.cc assembly.cc ppf.cc decode.cc evaluate.cc fusion.cc global_registration.cc info.cc multiview.cc pose_graph.cc
-  fracture.cc fragment_analysis.cc open_breaks.cc poisson_mesh.cc register.cc session.cc splice.cc splice_match.cc break_edges.cc splice_report.cc
+  fracture.cc fragment_analysis.cc open_breaks.cc poisson_mesh.cc register.cc scan_pieces.cc session.cc splice.cc splice_match.cc break_edges.cc splice_report.cc
   marching_tetrahedra.cc screened_poisson.cc surface_nets.cc)
 # CGAL (header-only) for Poisson surface reconstruction; only poisson_mesh.cc includes it.
 find_package(CGAL 5.5 REQUIRED)

@@ -14,11 +14,15 @@
 #include "common/calibration.h"
 #include "common/error.h"
 #include "common/file_util.h"
+#include "common/knn.h"
 #include "common/mesh_distance.h"
 #include "common/obj.h"
 #include "common/object_scene.h"
 #include "common/ply.h"
+#include "common/progress.h"
 #include "common/scene.h"
+#include "host/scan_pieces.h"
+#include "host/session.h"
 #include "host/surface_nets.h"
 
 namespace sherd {
@@ -33,6 +37,9 @@ void FractureOptions::Check() const {
   SHERD_CHECK_INPUT(drop >= 0 && drop <= pieces - 2, "fracture: can drop 0..", pieces - 2, " of ", pieces, " pieces, not ", drop);
   SHERD_CHECK_INPUT(intruders >= 0 && intruders <= 16, "fracture: intruders must be 0..16");
   SHERD_CHECK_INPUT(points >= 0 && views >= 1 && noise_mm >= 0, "fracture: points >= 0, views >= 1, noise >= 0");
+  SHERD_CHECK_INPUT(!(scan && points > 0),
+                    "fracture: scanning on the virtual rig and sampling points exclude each other");
+  SHERD_CHECK_INPUT(scan_views >= 0, "fracture: scan views must be >= 0");
 }
 
 namespace {
@@ -333,6 +340,24 @@ PointCloud ScanLikeSample(const TriangleMesh& m, const FractureOptions& o, std::
   return out;
 }
 
+namespace {
+
+// The share of the piece's surface that the scan saw: its mesh's vertices (Surface Nets
+// spreads them evenly) within 1 mm of a scanned point.
+double ScanCoverage(const TriangleMesh& mesh, const PointCloud& scan, const Rigid3d& mesh_from_scan) {
+  if (mesh.vertices.empty() || scan.positions.empty()) return 0;
+  PointCloud moved = scan;
+  for (auto& p : moved.positions) p = (mesh_from_scan * p.cast<double>()).cast<float>();
+  const KnnIndex index(moved.positions);
+  long seen = 0;
+  std::uint32_t nearest = 0;
+  float sq = 0;
+  for (const auto& v : mesh.vertices) seen += index.NearestWithin(v, 1.0f, &nearest, &sq);
+  return double(seen) / double(mesh.vertices.size());
+}
+
+}  // namespace
+
 json WriteFractureSet(const std::string& source, const fs::path& dir, const FractureOptions& o) {
   o.Check();
   const TriangleMesh solid = LoadSolid(source);
@@ -355,11 +380,52 @@ json WriteFractureSet(const std::string& source, const fs::path& dir, const Frac
   std::size_t next = 0;
   for (std::size_t k = 0; k < pieces.size(); ++k)
     piece_name[k] = dropped.count(k) ? name("missing_", k) : name("fragment_", label[next++]);
-  auto write = [&](const TriangleMesh& m, const std::string& stem, double* coverage) {
-    if (o.points > 0)
-      WritePly(dir / (stem + ".ply"), ScanLikeSample(m, o, rng, coverage));
-    else
-      WritePly(dir / (stem + ".ply"), m);
+  fs::create_directories(dir / "truth");
+  if (o.scan) {
+    // Scans take minutes: run again with the same arguments, an interrupted set continues
+    // with the sessions it has. Sessions of another set must not be taken for this one's.
+    const json key = {{"source", source},
+                      {"pieces", o.pieces},
+                      {"seed", o.seed},
+                      {"voxel_mm", o.voxel_mm},
+                      {"roughness_mm", o.roughness_mm},
+                      {"wavelength_mm", o.wavelength_mm},
+                      {"pose_shift_mm", o.pose_shift_mm},
+                      {"drop", o.drop},
+                      {"intruders", o.intruders},
+                      {"scan_views", o.scan_views}};
+    const fs::path recorded = dir / "scans" / "set.json";
+    if (fs::exists(recorded)) {
+      SHERD_CHECK_INPUT(ReadJsonFile(recorded) == key, recorded.string(),
+                        ": the sessions here were scanned for another set (", ReadJsonFile(recorded).dump(),
+                        "); give a new --out");
+    } else {
+      fs::create_directories(dir / "scans");
+      WriteFileAtomically(recorded, key.dump(2) + "\n");
+    }
+  }
+  ProgressBar bar("fracture", o.quiet || !o.scan);
+  long scanned = 0;
+  // Writes one piece's file; returns mesh_from_file, which is not the identity only for a
+  // scan (the registered cloud has the rig's frame).
+  auto write = [&](const TriangleMesh& m, const std::string& stem, double* coverage) -> Rigid3d {
+    const fs::path file = dir / (stem + ".ply");
+    if (o.points > 0) {
+      WritePly(file, ScanLikeSample(m, o, rng, coverage));
+      return Rigid3d::Identity();
+    }
+    if (!o.scan) {
+      WritePly(file, m);
+      return Rigid3d::Identity();
+    }
+    bar.Update(scanned++, long(files), Cat("scanning ", stem, " on the virtual rig"));
+    const fs::path mesh_file = dir / "truth" / (stem + ".ply");
+    WritePly(mesh_file, m);
+    const PieceScan scan = ScanPiece(mesh_file, dir / "scans" / stem, dir / "scans" / (stem + ".ply"),
+                                     {.scanner = o.scanner, .views = o.scan_views});
+    fs::rename(dir / "scans" / (stem + ".ply"), file);
+    if (coverage) *coverage = ScanCoverage(m, ReadPointCloud(file), scan.mesh_from_model);
+    return scan.mesh_from_model;
   };
   for (std::size_t k = 0; k < pieces.size(); ++k) {
     TriangleMesh m = pieces[k].mesh;
@@ -369,12 +435,12 @@ json WriteFractureSet(const std::string& source, const fs::path& dir, const Frac
       continue;
     }
     double coverage = 1;
-    write(m, piece_name[k], &coverage);
+    const Rigid3d mesh_from_file = write(m, piece_name[k], &coverage);
     json nb = json::array();
     for (int j : pieces[k].neighbours) nb.push_back(piece_name[std::size_t(j)]);
     fragments.push_back({{"file", piece_name[k] + ".ply"},
                          {"name", piece_name[k]},
-                         {"original_from_fragment", TransformToJson(original_from_fragment)},
+                         {"original_from_fragment", TransformToJson(original_from_fragment * mesh_from_file)},
                          {"volume_mm3", pieces[k].volume_mm3},
                          {"triangles", m.triangles.size()},
                          {"coverage", coverage},
@@ -415,14 +481,15 @@ json WriteFractureSet(const std::string& source, const fs::path& dir, const Frac
                       {"voxel_mm", o.voxel_mm},
                       {"roughness_mm", o.roughness_mm},
                       {"original_volume_mm3", SignedVolume(solid)},
-                      {"representation", o.points > 0 ? "points" : "mesh"},
+                      {"representation", o.scan         ? "scans"
+                                         : o.points > 0 ? "points"
+                                                        : "mesh"},
                       {"noise_mm", o.points > 0 ? o.noise_mm : 0.0},
                       {"fragments", fragments},
                       {"dropped", dropped_names},
                       {"intruders", intruders}};
   // The uncut solid goes into a folder of its own: the set's folder holds only the puzzle,
   // and `sherd splice DIR` takes every PLY and OBJ in it.
-  fs::create_directories(dir / "truth");
   WritePly(dir / "truth" / "original.ply", solid);
   WriteFileAtomically(dir / "truth.json", truth.dump(2) + "\n");
   return truth;

@@ -39,6 +39,12 @@ struct FractureOptions {
   int points = 0;
   int views = 3;
   double noise_mm = 0.03;
+  // Or scan each piece on the virtual rig (host/scan_pieces.h): its session goes under
+  // scans/, its registered cloud is the fragment file, its clean mesh goes under truth/.
+  bool scan = false;
+  int scan_views = 0;   // 0: the rig's plan
+  std::string scanner;  // the sherd-scan program (empty: FindScanner's choice)
+  bool quiet = true;    // no progress bar
   void Check() const;
 };
 

@@ -125,6 +125,12 @@ int Run(int argc, char** argv) {
   frac->add_option("--views", fr.views, "--points: directions the pieces are seen from (partial coverage)")
       ->capture_default_str();
   frac->add_option("--noise", fr.noise_mm, "--points: noise along the normal, mm")->capture_default_str();
+  frac->add_flag("--scan", fr.scan,
+                 "scan each piece on the virtual rig with sherd-scan and register it; the cloud is the fragment "
+                 "(sessions under scans/)");
+  frac->add_option("--scan-views", fr.scan_views, "--scan: views over one turn (0: the rig's plan)")
+      ->capture_default_str();
+  frac->add_option("--scanner", fr.scanner, "--scan: the sherd-scan program (default: beside sherd, or on PATH)");
 
   auto* splice = app.add_subcommand("splice", "reassemble the fragments of a broken object");
   std::vector<std::string> sp_in;
@@ -212,6 +218,7 @@ int Run(int argc, char** argv) {
   if (*frac) {
     if (fr_source.rfind("builtin:", 0) != 0 && !std::filesystem::exists(fr_source))
       throw sherd::InputError(fr_source + ": no such file");
+    fr.quiet = quiet;
     const auto truth = sherd::WriteFractureSet(fr_source, fr_out, fr);
     if (!quiet) {
       std::cerr << "wrote " << truth["fragments"].size() << " fragments to " << fr_out << ":";

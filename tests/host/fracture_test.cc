@@ -168,6 +168,22 @@ TEST(Fracture, CommandLine) {
   r = sherd::testing::RunCommand(exe + " fracture " + (dir / "missing.ply").string() + " --out " + (dir / "bad").string());
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("missing.ply"), std::string::npos) << r.output;
+
+  // Scanning on the virtual rig (tests/host/scan_pieces_test.cc scans for real): a scanner
+  // that is not there is named; scans/set.json keeps another set's sessions from being
+  // taken for this one's; sampled points and scans exclude each other.
+  const std::string scan = exe + " fracture " + (dir / "source.ply").string() + " --pieces 2 --voxel 0.8 --scan";
+  r = sherd::testing::RunCommand(scan + " --scanner /nonexistent/sherd-scan --out " + (dir / "scanned").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("cannot run /nonexistent/sherd-scan"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "scanned" / "scans" / "set.json"));
+  r = sherd::testing::RunCommand(scan + " --seed 2 --scanner /nonexistent/sherd-scan --out " +
+                                 (dir / "scanned").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("scanned for another set"), std::string::npos) << r.output;
+  r = sherd::testing::RunCommand(scan + " --points 1000 --out " + (dir / "bad").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("exclude each other"), std::string::npos) << r.output;
   fs::remove_all(dir);
 }
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Splicing on the harder sets: the amphora in ten pieces, as meshes and as scanner-like
 // point clouds, seven pieces as partial clouds, with two pieces missing, the sherd in
-// seven and ten pieces, and a real
+// seven and ten pieces, pieces scanned on the virtual rig, and a real
 // fracture (Breaking Bad's DrinkBottle/fractured_62). Each takes tens of seconds, so they carry the `slow` label
 // (release builds only).
 #include <gtest/gtest.h>
@@ -57,6 +57,25 @@ TEST(SpliceSets, ReassemblesFourPiecesAsPartialClouds) {
   const fs::path dir = sherd::testing::ScratchDir("sherd_splice_four_clouds");
   sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:amphora", 4, 2, 0, 0, 100000, 8}, dir), 4);
   sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:sherd", 4, 3, 0, 0, 40000, 8}, dir), 4);
+  fs::remove_all(dir);
+}
+
+TEST(SpliceSets, ReassemblesPiecesScannedOnTheVirtualRig) {
+  // As a conservator would: each of the amphora's four pieces laid on the platter, scanned
+  // by sherd-scan over 24 views (the projector's occlusions, the camera's noise, the
+  // platter hiding what it touches), registered, and the four clouds spliced.
+  const fs::path dir = sherd::testing::ScratchDir("sherd_splice_scanned");
+  sherd::testing::Case scanned{"builtin:amphora", 4, 1};
+  scanned.scan = true;
+  const json e = sherd::testing::SpliceAndEvaluate(scanned, dir);
+  sherd::testing::ExpectSolved(e, 4);
+  const json truth = ReadJsonFile(dir / "set" / "truth.json");
+  EXPECT_EQ(truth["representation"], "scans");
+  for (const auto& f : truth["fragments"]) {
+    EXPECT_TRUE(fs::exists(dir / "set" / "scans" / f["name"].get<std::string>() / "session.json"));
+    EXPECT_GT(f["coverage"].get<double>(), 0.5);  // 0.87 - 0.97 measured
+    EXPECT_LT(f["coverage"].get<double>(), 1.0);
+  }
   fs::remove_all(dir);
 }
 

@@ -21,6 +21,7 @@ struct Case {
   int drop = 0;
   int points = 0;  // > 0: scanner-like clouds of this many points, seen from `views` sides
   int views = 3;
+  bool scan = false;  // each piece scanned on the virtual rig (24 views) and registered
 };
 
 // With `reuse_set`, the set already written under dir/set is spliced again.
@@ -35,6 +36,8 @@ inline nlohmann::json SpliceAndEvaluate(const Case& c, const std::filesystem::pa
     fo.drop = c.drop;
     fo.points = c.points;
     fo.views = c.views;
+    fo.scan = c.scan;
+    fo.scanner = SHERD_SCAN_EXE;
     WriteFractureSet(c.source, dir / "set", fo);
   }
   const SpliceResult r = Splice(ExpandFragmentPaths({(dir / "set").string()}), options);
