@@ -202,7 +202,8 @@ json RegisterSessions(const std::vector<fs::path>& dirs, const fs::path& out_mod
                  {"icp", {{"fitness", join.icp.fitness}, {"rmse_mm", join.icp.rmse_mm}, {"iterations", join.icp.iterations}}},
                  {"note", "the model is in session A's object frame"}};
   } else {
-    r["sessions"] = {SessionReport(sessions[0])};
+    // Not `= {x}`: from one json Clang copies x where GCC makes [x].
+    r["sessions"] = json::array({SessionReport(sessions[0])});
   }
   bar.Update(long(dirs.size()) * 2 - 1, steps, "fusing");
   FusionReport fr;
