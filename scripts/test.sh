@@ -2,8 +2,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # The whole test suite, from a fresh Debian 12 machine: install, build the release and
 # the asan (AddressSanitizer + UBSan, Clang) configurations with warnings as errors, and
-# run every test in both - except the tests labelled `slow` (the full 24-view accuracy
-# scan), which run in release only: the sanitizers see the same code in the short scans.
+# run every test in both - except the tests labelled `slow` (the 24-view accuracy scans,
+# the larger splicing sets, and cases whose code the sanitizers see in another case), which
+# run in release only.
 # The hardware backends' tests against real kernel subsystems (label `kernel`: V4L2 and
 # GPIO under Debian's kernel in qemu, tests/kernel/run.sh) run in release only too.
 # Last, the rig's program is cross-built for arm64 against a Debian arm64 sysroot, its unit
@@ -13,22 +14,37 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# Where the time goes, phase by phase (CI must stay well inside its limit).
+phase_start=$SECONDS
+phase() {
+  local now=$SECONDS
+  echo "--- $1: $(((now - phase_start) / 60)) min $(((now - phase_start) % 60)) s (total $((now / 60)) min)"
+  phase_start=$now
+}
+
 bash scripts/install-deps.sh --cross
+phase "dependencies"
 bash scripts/test-kernel.sh build/test-kernel
+phase "test kernel and initramfs"
 export SHERD_WERROR=ON
 for preset in release asan; do
   echo "=== $preset ==="
   cmake --preset "$preset" -DSHERD_BUILD_TESTS=ON >/dev/null
   cmake --build --preset "$preset"
+  phase "$preset build"
   if [ "$preset" = asan ]; then
     ctest --preset "$preset" --parallel 2 --output-on-failure --label-exclude "slow|kernel"
   else
     ctest --preset "$preset" --parallel 2 --output-on-failure
   fi
+  phase "$preset tests"
 done
 echo "=== aarch64 ==="
 bash scripts/arm64-sysroot.sh build/arm64-sysroot
+phase "arm64 sysroot"
 SHERD_SYSROOT="$PWD/build/arm64-sysroot" cmake --preset aarch64 -DSHERD_BUILD_TESTS=ON >/dev/null
 cmake --build --preset aarch64
+phase "aarch64 build"
 ctest --preset aarch64 --parallel 2 --output-on-failure --label-exclude "slow|virtual-rig"
 ctest --preset aarch64 --parallel 2 --output-on-failure --tests-regex '^Capture\.'
+phase "aarch64 tests"

@@ -1,10 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # One test program per source file, mirroring the module folders.
+# SLOW: cases that also carry the `slow` label (see below).
 # WHOLE: the program is one test, not one per case -- for those whose cases share an
 # expensive fixture (a scan, a fractured vessel), which each case's own process would
 # otherwise build again.
 function(sherd_test name source)
-  cmake_parse_arguments(T "WHOLE" "" "LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "WHOLE" "" "LIBS;LABELS;SLOW" ${ARGN})
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main sherd_warnings)
   # A cross build's programs are run through the emulator (binfmt need not be set up).
@@ -27,8 +28,16 @@ function(sherd_test name source)
   # gtest_discover_tests' PROPERTIES, a list of labels is split into property names.
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_LIST ${name}_TESTS)
   set(label_file "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
-  file(WRITE "${label_file}"
-       "if(DEFINED ${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${T_LABELS}\")\nendif()\n")
+  set(content "if(DEFINED ${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${T_LABELS}\")\n")
+  # SLOW cases also get `slow`: release runs them, the sanitizer build leaves them out. A
+  # case named here that the program does not have stops ctest, so the list cannot go stale.
+  foreach(t IN LISTS T_SLOW)
+    string(APPEND content "  list(FIND ${name}_TESTS \"${t}\" found)\n  if(found LESS 0)\n"
+                          "    message(FATAL_ERROR \"${name}: no test case ${t} (SLOW in tests/CMakeLists.txt)\")\n"
+                          "  endif()\n"
+                          "  set_tests_properties(\"${t}\" PROPERTIES LABELS \"${T_LABELS};slow\")\n")
+  endforeach()
+  file(WRITE "${label_file}" "${content}endif()\n")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${label_file}")
 endfunction()
 
@@ -88,7 +97,10 @@ sherd_test(capture_test device/capture_test.cc LIBS sherd_device LABELS "integra
 add_dependencies(capture_test sherd-scan)
 sherd_test(structured_light_test common/structured_light_test.cc LIBS sherd_common LABELS "integration;virtual-rig")
 sherd_test(rig_config_test device/rig_config_test.cc LIBS sherd_device LABELS unit)
-sherd_test(scan_test device/scan_test.cc LIBS sherd_device LABELS "integration;virtual-rig")
+# ViewsLieOnTheTrueSurface measures accuracy; the sanitizers see the same scan loop in the
+# fault cases.
+sherd_test(scan_test device/scan_test.cc LIBS sherd_device LABELS "integration;virtual-rig"
+  SLOW ScanTest.ViewsLieOnTheTrueSurface)
 sherd_test(denoise_rig_test device/denoise_rig_test.cc WHOLE LIBS sherd_device LABELS "integration;virtual-rig")
 sherd_test(scan_accuracy_test device/scan_accuracy_test.cc LIBS sherd_device LABELS "integration;virtual-rig;slow")
 add_dependencies(scan_test sherd-scan)
@@ -119,12 +131,14 @@ if(SHERD_BUILD_HOST)
   sherd_test(scan_pieces_test host/scan_pieces_test.cc LIBS sherd_host LABELS "integration;virtual-rig")
   add_dependencies(scan_pieces_test sherd-scan)
   sherd_test(evaluate_test host/evaluate_test.cc LIBS sherd_host LABELS unit)
-  sherd_test(fragment_analysis_test host/fragment_analysis_test.cc LIBS sherd_host LABELS unit)
+  sherd_test(fragment_analysis_test host/fragment_analysis_test.cc LIBS sherd_host LABELS unit
+    SLOW FragmentAnalysis.FindsTheBreaksOfAVesselWall)  # the noisy clouds' case runs the same code
   sherd_test(ppf_test host/ppf_test.cc LIBS sherd_host LABELS unit)
   sherd_test(break_edges_test host/break_edges_test.cc WHOLE LIBS sherd_host LABELS unit)
   sherd_test(open_breaks_test host/open_breaks_test.cc WHOLE LIBS sherd_host LABELS unit)
   sherd_test(splice_match_test host/splice_match_test.cc LIBS sherd_host LABELS unit)
-  sherd_test(splice_test host/splice_test.cc LIBS sherd_host LABELS "integration;cli")
+  sherd_test(splice_test host/splice_test.cc LIBS sherd_host LABELS "integration;cli"
+    SLOW Splice.ReassemblesTheAmphoraInSevenPieces)  # the four pieces run the same code
   add_dependencies(splice_test sherd)
   sherd_test(splice_sets_test host/splice_sets_test.cc LIBS sherd_host LABELS "integration;slow")
   add_dependencies(splice_sets_test sherd-scan)
