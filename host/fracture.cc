@@ -445,6 +445,11 @@ json WriteFractureSet(const std::string& source, const fs::path& dir, const Frac
                          {"triangles", m.triangles.size()},
                          {"coverage", coverage},
                          {"neighbours", nb}});
+    if (o.scan) {  // the piece's own mesh, to measure the scan against
+      fragments.back()["session"] = "scans/" + piece_name[k];
+      fragments.back()["mesh"] = "truth/" + piece_name[k] + ".ply";
+      fragments.back()["mesh_from_fragment"] = TransformToJson(mesh_from_file);
+    }
   }
   if (o.intruders > 0) {
     // Pieces of another object, broken the same way, that share no break with one another:

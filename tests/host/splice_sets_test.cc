@@ -7,11 +7,14 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "../cli_util.h"
 #include "common/calibration.h"
+#include "common/mesh_distance.h"
+#include "common/obj.h"
 #include "common/ply.h"
 #include "host/session.h"
 #include "host/splice.h"
@@ -75,6 +78,15 @@ TEST(SpliceSets, ReassemblesPiecesScannedOnTheVirtualRig) {
     EXPECT_TRUE(fs::exists(dir / "set" / "scans" / f["name"].get<std::string>() / "session.json"));
     EXPECT_GT(f["coverage"].get<double>(), 0.5);  // 0.87 - 0.97 measured
     EXPECT_LT(f["coverage"].get<double>(), 1.0);
+    // The cloud lies on the piece's own mesh where truth.json says.
+    const MeshDistance mesh(ReadMesh(dir / "set" / f["mesh"].get<std::string>()));
+    const Rigid3d mesh_from_fragment = TransformFromJson(f["mesh_from_fragment"], "truth.json");
+    std::vector<Eigen::Vector3f> moved;
+    for (const auto& p : ReadPointCloud(dir / "set" / f["file"].get<std::string>()).positions)
+      moved.push_back((mesh_from_fragment * p.cast<double>()).cast<float>());
+    std::vector<double> d = mesh.Distances(moved);
+    std::nth_element(d.begin(), d.begin() + long(d.size() / 2), d.end());
+    EXPECT_LT(d[d.size() / 2], 0.05) << f["name"];
   }
   fs::remove_all(dir);
 }
