@@ -21,6 +21,7 @@
 #include "common/ply.h"
 #include "common/progress.h"
 #include "common/scene.h"
+#include "host/register.h"
 #include "host/scan_pieces.h"
 #include "host/session.h"
 #include "host/surface_nets.h"
@@ -344,11 +345,10 @@ namespace {
 
 // The share of the piece's surface that the scan saw: its mesh's vertices (Surface Nets
 // spreads them evenly) within 1 mm of a scanned point.
-double ScanCoverage(const TriangleMesh& mesh, const PointCloud& scan, const Rigid3d& mesh_from_scan) {
+double ScanCoverage(const TriangleMesh& mesh, PointCloud scan, const Rigid3d& mesh_from_scan) {
   if (mesh.vertices.empty() || scan.positions.empty()) return 0;
-  PointCloud moved = scan;
-  for (auto& p : moved.positions) p = (mesh_from_scan * p.cast<double>()).cast<float>();
-  const KnnIndex index(moved.positions);
+  TransformCloud(&scan, mesh_from_scan);
+  const KnnIndex index(scan.positions);
   long seen = 0;
   std::uint32_t nearest = 0;
   float sq = 0;
@@ -396,9 +396,9 @@ json WriteFractureSet(const std::string& source, const fs::path& dir, const Frac
                       {"scan_views", o.scan_views}};
     const fs::path recorded = dir / "scans" / "set.json";
     if (fs::exists(recorded)) {
-      SHERD_CHECK_INPUT(ReadJsonFile(recorded) == key, recorded.string(),
-                        ": the sessions here were scanned for another set (", ReadJsonFile(recorded).dump(),
-                        "); give a new --out");
+      const json theirs = ReadJsonFile(recorded);
+      SHERD_CHECK_INPUT(theirs == key, recorded.string(), ": the sessions here were scanned for another set (",
+                        theirs.dump(), "); give a new --out");
     } else {
       fs::create_directories(dir / "scans");
       WriteFileAtomically(recorded, key.dump(2) + "\n");

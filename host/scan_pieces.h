@@ -10,7 +10,6 @@
 #include <string>
 #include <vector>
 
-#include "common/geometry.h"
 #include "common/transform.h"
 
 namespace sherd {

@@ -3,14 +3,13 @@
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
-
 #include "../cli_util.h"
 #include "common/error.h"
 #include "common/file_util.h"
 #include "common/mesh_distance.h"
 #include "common/obj.h"
 #include "common/ply.h"
+#include "host/register.h"
 #include "mesh_checks.h"
 
 namespace sherd {
@@ -66,9 +65,9 @@ TEST(ScanPiece, TheCloudLiesOnItsMeshUnderTheTransformGiven) {
   EXPECT_EQ(scan.registration["sessions"][0]["views"].size(), 12u);
   const MeshDistance distance(block);
   auto mean_distance = [&](const Rigid3d& mesh_from_model) {
-    std::vector<Eigen::Vector3f> moved;
-    for (const auto& p : cloud.positions) moved.push_back((mesh_from_model * p.cast<double>()).cast<float>());
-    return SummariseErrors(distance.Distances(moved), 0.2);
+    PointCloud moved = cloud;
+    TransformCloud(&moved, mesh_from_model);
+    return SummariseErrors(distance.Distances(moved.positions), 0.2);
   };
   const SurfaceErrorStats under_truth = mean_distance(scan.mesh_from_model);
   EXPECT_LT(under_truth.mean_mm, 0.05);  // 0.015 measured

@@ -16,6 +16,7 @@
 #include "common/mesh_distance.h"
 #include "common/obj.h"
 #include "common/ply.h"
+#include "host/register.h"
 #include "host/session.h"
 #include "host/splice.h"
 #include "splice_util.h"
@@ -81,10 +82,9 @@ TEST(SpliceSets, ReassemblesPiecesScannedOnTheVirtualRig) {
     // The cloud lies on the piece's own mesh where truth.json says.
     const MeshDistance mesh(ReadMesh(dir / "set" / f["mesh"].get<std::string>()));
     const Rigid3d mesh_from_fragment = TransformFromJson(f["mesh_from_fragment"], "truth.json");
-    std::vector<Eigen::Vector3f> moved;
-    for (const auto& p : ReadPointCloud(dir / "set" / f["file"].get<std::string>()).positions)
-      moved.push_back((mesh_from_fragment * p.cast<double>()).cast<float>());
-    std::vector<double> d = mesh.Distances(moved);
+    PointCloud cloud = ReadPointCloud(dir / "set" / f["file"].get<std::string>());
+    TransformCloud(&cloud, mesh_from_fragment);
+    std::vector<double> d = mesh.Distances(cloud.positions);
     std::nth_element(d.begin(), d.begin() + long(d.size() / 2), d.end());
     EXPECT_LT(d[d.size() / 2], 0.05) << f["name"];
   }
