@@ -3,7 +3,9 @@
 
 #include <tbb/parallel_for.h>
 
+#include <cmath>
 #include <memory>
+#include <optional>
 
 #include "common/cell_grid.h"
 #include "common/edge_points.h"
@@ -43,6 +45,27 @@ PointCloud SampleOnePerCell(const PointCloud& cloud, double cell_mm) {
   return out;
 }
 
+namespace {
+
+// Of two alignments of one pair, the one whose pairs lie closer, unless they lie about as
+// close: then the one that pairs more.
+bool Better(const IcpResult& a, const IcpResult& b) {
+  const double alike = 1.25;
+  if (a.rmse_mm > alike * b.rmse_mm) return false;
+  if (b.rmse_mm > alike * a.rmse_mm) return true;
+  return a.fitness >= b.fitness;
+}
+
+// How far `b` moves the points of `cloud` from where `a` puts them, at most.
+double Displacement(const Rigid3d& a, const Rigid3d& b, const PointCloud& cloud) {
+  const Rigid3d a_from_b = a.inverse() * b;
+  double d = 0;
+  for (const auto& p : cloud.positions) d = std::max(d, (a_from_b * p.cast<double>() - p.cast<double>()).squaredNorm());
+  return std::sqrt(d);
+}
+
+}  // namespace
+
 MultiviewResult RegisterViews(const std::vector<PointCloud>& views, const std::vector<Rigid3d>& init,
                               const MultiviewOptions& o) {
   o.Check();
@@ -72,12 +95,14 @@ MultiviewResult RegisterViews(const std::vector<PointCloud>& views, const std::v
       result.edges.push_back(e);
     }
   // Each edge: ICP of view j's sample onto view i, from the prior's relative pose.
+  const double final_mm = std::max(3 * o.icp.kernel_scale_mm, 0.5);
   tbb::parallel_for(std::size_t(0), result.edges.size(), [&](std::size_t k) {
     MultiviewEdge& e = result.edges[k];
-    Rigid3d t = init[std::size_t(e.i)].inverse() * init[std::size_t(e.j)];
-    IcpResult r;
-    try {
-      for (std::size_t s = 0; s <= o.schedule_mm.size(); ++s) {
+    const Rigid3d prior = init[std::size_t(e.i)].inverse() * init[std::size_t(e.j)];
+    auto align = [&](std::size_t first_stage) {
+      Rigid3d t = prior;
+      IcpResult r;
+      for (std::size_t s = first_stage; s <= o.schedule_mm.size(); ++s) {
         IcpOptions stage = o.icp;
         stage.prior_rotation_sigma_deg = o.prior_rotation_sigma_deg;
         stage.prior_translation_sigma_mm = o.prior_translation_sigma_mm;
@@ -86,16 +111,32 @@ MultiviewResult RegisterViews(const std::vector<PointCloud>& views, const std::v
           stage.kernel_scale_mm = o.schedule_mm[s] / 3;
           stage.convergence_mm = std::max(o.icp.convergence_mm, 1e-3);
         } else {
-          stage.max_correspondence_mm = std::max(3 * o.icp.kernel_scale_mm, 0.5);
+          stage.max_correspondence_mm = final_mm;
         }
         r = AlignPointToPlane(samples[std::size_t(e.j)], views[std::size_t(e.i)], *index[std::size_t(e.i)], t, stage,
                               &rim[std::size_t(e.i)]);
         t = r.target_from_source;
       }
+      return r;
+    };
+    std::optional<IcpResult> wide, fine;
+    try {
+      wide = align(0);
     } catch (const Error&) {
-      return;  // too little overlap from the prior: the edge stays unused
     }
-    e.i_from_j = t;
+    // From a good prior, the wide first stage can slide a thin wall or a flat break along
+    // itself into a pose that pairs more and is wrong; the fine stages alone, from the
+    // prior, keep to the right one. Where the wide stage barely moved, they would end
+    // where it did.
+    try {
+      if (o.schedule_mm.size() > 1 &&
+          (!wide || Displacement(prior, wide->target_from_source, samples[std::size_t(e.j)]) > final_mm / 2))
+        fine = align(1);
+    } catch (const Error&) {
+    }
+    if (!wide && !fine) return;  // too little overlap from the prior: the edge stays unused
+    const IcpResult& r = !fine ? *wide : !wide ? *fine : Better(*wide, *fine) ? *wide : *fine;
+    e.i_from_j = r.target_from_source;
     e.fitness = r.fitness;
     e.rmse_mm = r.rmse_mm;
     e.iterations = r.iterations;
@@ -109,8 +150,8 @@ MultiviewResult RegisterViews(const std::vector<PointCloud>& views, const std::v
     g.i = e.i, g.j = e.j, g.i_from_j = e.i_from_j;
     // The last stage's normal equations at the solution: how well the overlap pins each
     // direction of motion (a surface of revolution barely pins the turn about its axis).
-    g.information = IcpInformation(samples[std::size_t(e.j)], views[std::size_t(e.i)], *index[std::size_t(e.i)], e.i_from_j,
-                                   std::max(3 * o.icp.kernel_scale_mm, 0.5), o.icp, &rim[std::size_t(e.i)]);
+    g.information = IcpInformation(samples[std::size_t(e.j)], views[std::size_t(e.i)], *index[std::size_t(e.i)],
+                                   e.i_from_j, final_mm, o.icp, &rim[std::size_t(e.i)]);
     graph.push_back(g);
   }
   result.object_from_camera = init;

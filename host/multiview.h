@@ -16,7 +16,8 @@ struct MultiviewOptions {
   int neighbours = 2;        // edges from each view to the next k views (mod n)
   double sample_mm = 1.0;    // ICP moves one source point per cell of this size
   // Correspondence distance per ICP stage, coarse to fine; each stage's kernel scale is a
-  // third of it, the last stage's is icp.kernel_scale_mm.
+  // third of it, the last stage's is icp.kernel_scale_mm. Where the first stage moves a
+  // view, the others run again from the prior without it, and the closer fit is kept.
   std::vector<double> schedule_mm = {12, 5, 2};
   // How far the prior may be off (the ICP's soft prior, common/icp.h), per view pair.
   double prior_rotation_sigma_deg = 5;

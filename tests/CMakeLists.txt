@@ -128,7 +128,8 @@ if(SHERD_BUILD_HOST)
   sherd_test(surface_nets_test host/surface_nets_test.cc LIBS sherd_host LABELS unit)
   sherd_test(fracture_test host/fracture_test.cc LIBS sherd_host LABELS "unit;cli")
   add_dependencies(fracture_test sherd)
-  sherd_test(scan_pieces_test host/scan_pieces_test.cc LIBS sherd_host LABELS "integration;virtual-rig")
+  sherd_test(scan_pieces_test host/scan_pieces_test.cc LIBS sherd_host LABELS "integration;virtual-rig"
+    SLOW ScanPiece.AWallPieceStaysRegisteredOverTwelveViews)  # multiview_test runs the same code
   add_dependencies(scan_pieces_test sherd-scan)
   sherd_test(evaluate_test host/evaluate_test.cc LIBS sherd_host LABELS unit)
   sherd_test(fragment_analysis_test host/fragment_analysis_test.cc LIBS sherd_host LABELS unit
