@@ -221,25 +221,6 @@ inline std::uint64_t SplitMix(std::uint64_t& s) {
   return z ^ (z >> 31);
 }
 
-struct Gaussian {
-  std::uint64_t state;
-  bool have = false;
-  double spare = 0;
-  double operator()() {
-    if (have) {
-      have = false;
-      return spare;
-    }
-    // Box-Muller on two uniforms in (0, 1].
-    const double u1 = (double(SplitMix(state) >> 11) + 1) * 0x1.0p-53;
-    const double u2 = double(SplitMix(state) >> 11) * 0x1.0p-53;
-    const double r = std::sqrt(-2 * std::log(u1)), a = 2 * std::numbers::pi * u2;
-    spare = r * std::sin(a);
-    have = true;
-    return r * std::cos(a);
-  }
-};
-
 }  // namespace
 
 cv::Mat RenderIrradiance(const ViewTrace& tr, const cv::Mat& emitted, const VirtualRigModel& rig) {
@@ -273,7 +254,10 @@ cv::Mat ApplySensor(const cv::Mat& irradiance, const CameraSensor& sensor, std::
   const double inv_gamma = 1.0 / sensor.gamma, well = sensor.full_well_e;
   tbb::parallel_for(0, irradiance.rows, [&](int y) {
     std::uint64_t seed = key ^ (0xD1B54A32D192ED03ull * std::uint64_t(y + 1));
-    Gaussian gauss{SplitMix(seed)};
+    // OpenCV's generator draws normals by the ziggurat: a table look-up for most draws,
+    // where Box-Muller's log and sine took half of a virtual scan's time.
+    cv::RNG rng(SplitMix(seed));
+    auto gauss = [&rng] { return rng.gaussian(1.0); };
     const float* in = irradiance.ptr<float>(y);
     for (int x = 0; x < irradiance.cols; ++x) {
       double s = std::max(0.0, double(in[x]));
@@ -282,7 +266,7 @@ cv::Mat ApplySensor(const cv::Mat& irradiance, const CameraSensor& sensor, std::
       if (sensor.read_noise_dn > 0) level += sensor.read_noise_dn * gauss();
       level = std::clamp(level / max_level, 0.0, 1.0);
       if (sensor.gamma != 1.0) level = std::pow(level, inv_gamma);
-      const double q = std::round(level * max_level);
+      const auto q = static_cast<unsigned>(level * max_level + 0.5);  // level >= 0: rounds as std::round
       if (sensor.bits == 8) out.ptr<std::uint8_t>(y)[x] = static_cast<std::uint8_t>(q);
       else out.ptr<std::uint16_t>(y)[x] = static_cast<std::uint16_t>(q);
     }

@@ -69,11 +69,14 @@ TEST(ScanPiece, TheCloudLiesOnItsMeshUnderTheTransformGiven) {
   auto mean_distance = [&](const Rigid3d& mesh_from_model) {
     PointCloud moved = cloud;
     TransformCloud(&moved, mesh_from_model);
-    return SummariseErrors(distance.Distances(moved.positions), 0.2);
+    return SummariseErrors(distance.Distances(moved.positions), 0.5);
   };
+  // A frame off would put the cloud millimetres away. What is left is the registration's:
+  // a box's flat faces over 12 views register to 0.04-0.3 degrees, as the sensor's noise
+  // falls (measured over four start angles), which leaves points up to 0.25 mm off.
   const SurfaceErrorStats under_truth = mean_distance(scan.mesh_from_model);
-  EXPECT_LT(under_truth.mean_mm, 0.05);  // 0.015 measured
-  EXPECT_LT(double(under_truth.beyond), 0.02 * double(cloud.size()));
+  EXPECT_LT(under_truth.mean_mm, 0.05);                                // 0.035 measured
+  EXPECT_LT(double(under_truth.beyond), 0.01 * double(cloud.size()));  // none measured
   EXPECT_GT(mean_distance(Rigid3d::Identity()).mean_mm, 10);  // the shift onto the platter is not nothing
 
   // Run again (as an interrupted set is): the complete session is kept, not scanned anew.
