@@ -22,6 +22,12 @@ target_compile_options(sherd_warnings INTERFACE
 if(SHERD_WERROR)
   target_compile_options(sherd_warnings INTERFACE -Werror)
 endif()
+# The third-party and standard headers most sources include, parsed once per library and
+# once for all the tests (-DCMAKE_DISABLE_PRECOMPILE_HEADERS=ON turns it off). Project
+# headers stay out, so each source still names what it uses of the project.
+set(SHERD_PRECOMPILED <algorithm> <cmath> <cstdint> <filesystem> <functional> <memory> <optional>
+    <string> <vector> <Eigen/Core> <Eigen/Geometry> <nlohmann/json.hpp> <opencv2/core.hpp>)
+
 if(SHERD_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)

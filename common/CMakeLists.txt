@@ -9,4 +9,7 @@ target_link_libraries(sherd_common
   PRIVATE sherd_warnings embree TBB::tbb nanoflann::nanoflann)
 # The decoder's per-pixel loops vectorise only if sqrt need not set errno and a select may
 # evaluate both sides; nothing in it reads errno or traps on floating-point exceptions.
-set_source_files_properties(decode.cc PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+# A precompiled header must be built with the same math options, so this file parses its own.
+set_source_files_properties(decode.cc PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math"
+                            SKIP_PRECOMPILE_HEADERS ON)
+target_precompile_headers(sherd_common PRIVATE ${SHERD_PRECOMPILED})

@@ -11,3 +11,4 @@ add_library(sherd_drivers devices.cc sim/sim_rig.cc v4l2/pixel_format.cc v4l2/v4
   gpio/stepper_profile.cc gpio/gpio_turntable.cc kms/kms_projector.cc
   dlpc350/dlpc350_protocol.cc dlpc350/dlpc350_projector.cc)
 target_link_libraries(sherd_drivers PUBLIC sherd_common PRIVATE sherd_warnings PkgConfig::GPIOD PkgConfig::DRM PkgConfig::USB PkgConfig::LIBCAMERA)
+target_precompile_headers(sherd_drivers PRIVATE ${SHERD_PRECOMPILED})

@@ -4,21 +4,31 @@
 # WHOLE: the program is one test, not one per case -- for those whose cases share an
 # expensive fixture (a scan, a fractured vessel), which each case's own process would
 # otherwise build again.
-function(sherd_test name source)
-  cmake_parse_arguments(T "WHOLE" "" "LIBS;LABELS;SLOW" ${ARGN})
-  add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main sherd_warnings)
-  # A cross build's programs are run through the emulator (binfmt need not be set up).
-  list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " emulator)
-  if(emulator)
-    string(APPEND emulator " ")
-  endif()
+# Every test program is compiled with the same definitions, so all reuse one precompiled
+# header (SHERD_PRECOMPILED and GoogleTest's), built once for them.
+list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " emulator)  # a cross build's programs run through it
+if(emulator)
+  string(APPEND emulator " ")
+endif()
+function(sherd_test_definitions name)
   target_compile_definitions(${name} PRIVATE
     SHERD_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
     SHERD_SCAN_EXE="${emulator}$<TARGET_FILE:sherd-scan>")
   if(TARGET sherd)
     target_compile_definitions(${name} PRIVATE SHERD_SHERD_EXE="$<TARGET_FILE:sherd>")
   endif()
+endfunction()
+add_library(sherd_test_pch OBJECT precompiled.cc)
+target_link_libraries(sherd_test_pch PRIVATE sherd_common GTest::gtest sherd_warnings)
+sherd_test_definitions(sherd_test_pch)
+target_precompile_headers(sherd_test_pch PRIVATE ${SHERD_PRECOMPILED} <gtest/gtest.h>)
+
+function(sherd_test name source)
+  cmake_parse_arguments(T "WHOLE" "" "LIBS;LABELS;SLOW" ${ARGN})
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main sherd_warnings)
+  sherd_test_definitions(${name})
+  target_precompile_headers(${name} REUSE_FROM sherd_test_pch)
   if(T_WHOLE)
     add_test(NAME ${name} COMMAND ${name})
     set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
