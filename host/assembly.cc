@@ -130,37 +130,103 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
                                     std::min(f[std::size_t(a)].fracture_area_mm2, f[std::size_t(b)].fracture_area_mm2));
   };
 
+  // Simultaneous refinement: every touching pair of a group (not only the tree's edges)
+  // gives an ICP contact; a pose graph balances them all.
+  auto refine = [&](const std::vector<int>& mem) {
+    PoseGraphReport report;
+    int contacts = 0;
+    for (int round = 0; round < o.refine_rounds; ++round) {
+      std::vector<Rigid3d> nodes;
+      for (int x : mem) nodes.push_back(pose[std::size_t(x)]);
+      std::vector<PoseGraphEdge> edges;
+      for (std::size_t i = 0; i < mem.size(); ++i)
+        for (std::size_t j = 0; j < mem.size(); ++j) {
+          if (i == j) continue;
+          const int a = mem[i], b = mem[j];
+          const FragmentFeatures& fa = feat[std::size_t(a)];
+          const FragmentFeatures& fb = feat[std::size_t(b)];
+          if (fa.fracture().size() < 30 || !fb.dense_index) continue;
+          // Only pieces that really meet, and only break against break: a neighbour's
+          // intact wall a few millimetres off would pull the piece sideways.
+          if (!meets(a, b)) continue;
+          const Rigid3d init = pose[std::size_t(b)].inverse() * pose[std::size_t(a)];
+          IcpOptions icp;
+          icp.max_correspondence_mm = s;
+          icp.kernel_scale_mm = 0.3 * s;
+          icp.max_iterations = 15;
+          icp.max_normal_angle_deg = 60;
+          IcpResult r;
+          try {
+            r = AlignPointToPlane(fa.fracture(), fb.dense(), *fb.dense_index, init, icp);
+          } catch (const Error&) {
+            continue;
+          }
+          if (r.correspondences < 50) continue;
+          PoseGraphEdge edge;
+          edge.i = int(j), edge.j = int(i);
+          edge.i_from_j = r.target_from_source;
+          edge.information = IcpInformation(fa.fracture(), fb.dense(), *fb.dense_index, r.target_from_source,
+                                            icp.max_correspondence_mm, icp);
+          edges.push_back(edge);
+        }
+      if (edges.empty()) break;
+      PoseGraphOptions pg;
+      pg.fixed_node = 0;
+      report = OptimisePoseGraph(&nodes, edges, pg);
+      for (std::size_t i = 0; i < mem.size(); ++i) pose[std::size_t(mem[i])] = nodes[i];
+      if (round + 1 == o.refine_rounds) contacts = int(edges.size());
+    }
+    return std::make_pair(report, contacts);
+  };
+
   // Second chance for the pieces still alone, against each group's open breaks, largest
   // group first; a group that gains a piece offers its open breaks anew.
-  for (bool placed = o.fill_gaps; placed;) {
-    placed = false;
-    std::vector<int> by_size;
-    for (int g = 0; g < n; ++g)
-      if (members[std::size_t(g)].size() >= 2) by_size.push_back(g);
-    std::stable_sort(by_size.begin(), by_size.end(),
-                     [&](int x, int y) { return members[std::size_t(x)].size() > members[std::size_t(y)].size(); });
-    for (int g : by_size) {
-      const AnalysedFragment open = OpenBreaks(f, feat, pose, members[std::size_t(g)], 1.5 * s);
-      const FragmentFeatures open_features = DescribeFragment(open, match);
-      for (int x = 0; x < n && !placed; ++x) {
-        if (members[std::size_t(group[std::size_t(x)])].size() != 1) continue;
-        const PairMatch m = MatchPair(f[std::size_t(x)], feat[std::size_t(x)], open, open_features, match);
-        if (!m.credible) continue;
-        bool clash = false;
-        for (int k : members[std::size_t(g)])
-          if ((clash = collides(x, m.b_from_a, k))) break;
-        if (clash) continue;
-        pose[std::size_t(x)] = m.b_from_a;
-        GapFill fill{x, m.contact, {}};
-        for (int k : members[std::size_t(g)])
-          if (meets(x, k)) fill.touches.push_back(k);
-        members[std::size_t(g)].push_back(x);
-        members[std::size_t(x)].clear();
-        group[std::size_t(x)] = g;
-        out.gap_fills.push_back(fill);
-        placed = true;
+  auto fill_gaps = [&] {
+    for (bool placed = true; placed;) {
+      placed = false;
+      std::vector<int> by_size;
+      for (int g = 0; g < n; ++g)
+        if (members[std::size_t(g)].size() >= 2) by_size.push_back(g);
+      std::stable_sort(by_size.begin(), by_size.end(),
+                       [&](int x, int y) { return members[std::size_t(x)].size() > members[std::size_t(y)].size(); });
+      for (int g : by_size) {
+        const AnalysedFragment open = OpenBreaks(f, feat, pose, members[std::size_t(g)], 1.5 * s);
+        const FragmentFeatures open_features = DescribeFragment(open, match);
+        for (int x = 0; x < n && !placed; ++x) {
+          if (members[std::size_t(group[std::size_t(x)])].size() != 1) continue;
+          const PairMatch m = MatchPair(f[std::size_t(x)], feat[std::size_t(x)], open, open_features, match);
+          if (!m.credible) continue;
+          bool clash = false;
+          for (int k : members[std::size_t(g)])
+            if ((clash = collides(x, m.b_from_a, k))) break;
+          if (clash) continue;
+          pose[std::size_t(x)] = m.b_from_a;
+          GapFill fill{x, m.contact, {}};
+          for (int k : members[std::size_t(g)])
+            if (meets(x, k)) fill.touches.push_back(k);
+          members[std::size_t(g)].push_back(x);
+          members[std::size_t(x)].clear();
+          group[std::size_t(x)] = g;
+          out.gap_fills.push_back(fill);
+          placed = true;
+        }
+        if (placed) break;
       }
-      if (placed) break;
+    }
+  };
+  auto alone = [&] {
+    return std::any_of(members.begin(), members.end(), [](const std::vector<int>& m) { return m.size() == 1; });
+  };
+  if (o.fill_gaps) {
+    fill_gaps();
+    // Matched against a group's breaks all at once, a piece's residual reads every
+    // member's small error together: on the amphora scanned in ten pieces, 0.114 mm at the
+    // tree's poses, over the 0.104 mm limit, and 0.089 mm once the group's poses agree. So
+    // where a piece is still alone, the groups are refined and it is tried again.
+    if (o.refine && alone()) {
+      for (int g = 0; g < n; ++g)
+        if (members[std::size_t(g)].size() >= 2) refine(members[std::size_t(g)]);
+      fill_gaps();
     }
   }
 
@@ -177,54 +243,11 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
   for (int c = 0; c < out.components; ++c)
     for (int x : members[std::size_t(groups[std::size_t(c)])]) out.component[std::size_t(x)] = c;
 
-  // Simultaneous refinement: every touching pair of a component (not only the tree's
-  // edges) gives an ICP contact; a pose graph balances them all.
   if (o.refine)
     for (int c = 0; c < out.components; ++c) {
-      const std::vector<int>& mem = members[std::size_t(groups[std::size_t(c)])];
-      PoseGraphReport report;
-      for (int round = 0; round < o.refine_rounds; ++round) {
-        std::vector<Rigid3d> nodes;
-        for (int x : mem) nodes.push_back(pose[std::size_t(x)]);
-        std::vector<PoseGraphEdge> edges;
-        for (std::size_t i = 0; i < mem.size(); ++i)
-          for (std::size_t j = 0; j < mem.size(); ++j) {
-            if (i == j) continue;
-            const int a = mem[i], b = mem[j];
-            const FragmentFeatures& fa = feat[std::size_t(a)];
-            const FragmentFeatures& fb = feat[std::size_t(b)];
-            if (fa.fracture().size() < 30 || !fb.dense_index) continue;
-            // Only pieces that really meet, and only break against break: a neighbour's
-            // intact wall a few millimetres off would pull the piece sideways.
-            if (!meets(a, b)) continue;
-            const Rigid3d init = pose[std::size_t(b)].inverse() * pose[std::size_t(a)];
-            IcpOptions icp;
-            icp.max_correspondence_mm = s;
-            icp.kernel_scale_mm = 0.3 * s;
-            icp.max_iterations = 15;
-            icp.max_normal_angle_deg = 60;
-            IcpResult r;
-            try {
-              r = AlignPointToPlane(fa.fracture(), fb.dense(), *fb.dense_index, init, icp);
-            } catch (const Error&) {
-              continue;
-            }
-            if (r.correspondences < 50) continue;
-            PoseGraphEdge edge;
-            edge.i = int(j), edge.j = int(i);
-            edge.i_from_j = r.target_from_source;
-            edge.information = IcpInformation(fa.fracture(), fb.dense(), *fb.dense_index, r.target_from_source,
-                                              icp.max_correspondence_mm, icp);
-            edges.push_back(edge);
-          }
-        if (edges.empty()) break;
-        PoseGraphOptions pg;
-        pg.fixed_node = 0;
-        report = OptimisePoseGraph(&nodes, edges, pg);
-        for (std::size_t i = 0; i < mem.size(); ++i) pose[std::size_t(mem[i])] = nodes[i];
-        if (round + 1 == o.refine_rounds) out.contacts += int(edges.size());
-      }
+      const auto [report, contacts] = refine(members[std::size_t(groups[std::size_t(c)])]);
       out.refinement.push_back(report);
+      out.contacts += contacts;
     }
 
   // The assembly frame is the largest component's first piece's own frame; other

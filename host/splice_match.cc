@@ -160,6 +160,14 @@ void Continuity(const PointCloud& from_intact, const PointCloud& to_intact, cons
 
 double Score(const Contact& c) { return c.contact_mm2 - 2 * c.penetration_mm2; }
 
+// Choosing among poses, the wall that carries on across the break counts up to six times
+// the break's contact: it lies along the break, so a true break bounds it (on the amphora
+// in ten pieces, scanned, the walls carry on over up to 4.4 times the contact; on the
+// sherd's, under once). A fragment laid on a wall finds wall beside wall all over: matched
+// against an assembled vessel's open breaks (host/open_breaks), such poses scored thousands
+// of mm^2 of "continuity" and beat the true pose whatever their penetration.
+double WallBonus(double wall_mm2, double contact_mm2) { return std::min(wall_mm2, 6 * contact_mm2); }
+
 struct Hypothesis {
   long inliers;
   Rigid3d t;
@@ -422,8 +430,10 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
     Tally walls;
     const std::size_t stride = 4;
     Continuity(fa.intact(), fb.intact(), fb.intact_index.get(), t, 6 * s, &walls, stride);
-    const double score = (double(ab.contact) - ab.sq / (tol * tol) - 2 * double(ab.inside)) * cell +
-                         o.continuity_weight * double(walls.continuous - walls.reversed) * double(stride) * s * s;
+    const double contact_mm2 = double(ab.contact) * cell;
+    const double score = contact_mm2 - (ab.sq / (tol * tol) + 2 * double(ab.inside)) * cell +
+                         o.continuity_weight *
+                             WallBonus(double(walls.continuous - walls.reversed) * double(stride) * s * s, contact_mm2);
     cand.push_back({t, score, h.inliers});
   }
   if (cand.empty()) return m;
@@ -454,7 +464,8 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
     }
     const Contact contact = MeasureContact(a, fa, b, fb, t, tol, 4);
     const bool credible = Credible(contact, smaller, s, walls, o);
-    const double judge = Score(contact) + o.continuity_weight * (contact.continuous_mm2 - contact.reversed_mm2);
+    const double judge = Score(contact) + o.continuity_weight * WallBonus(contact.continuous_mm2 - contact.reversed_mm2,
+                                                                          contact.contact_mm2);
     if (tried.size() == 1 || (credible && !m.credible) || (credible == m.credible && judge > chosen)) {
       m.b_from_a = t, m.inliers = c.votes, m.credible = credible, chosen = judge;
     }
