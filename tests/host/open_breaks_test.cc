@@ -4,11 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <random>
 
 #include "amphora_pieces.h"
+#include "perturbation.h"
 #include "common/builtin_objects.h"
 #include "common/error.h"
 #include "common/mesh_distance.h"
+#include "host/assembly.h"
 #include "host/fracture.h"
 
 namespace sherd {
@@ -144,6 +147,48 @@ TEST_F(OpenBreaksTest, AllPiecesTogetherLeaveLittleOpenAndTheFrameIsTheGroups) {
   }
   EXPECT_LT(worst, 1e-3);
   EXPECT_LT(worst_normal, 1e-5);
+}
+
+// A piece that no pairwise match placed is matched against a group's open breaks, and its
+// residual there reads every member it meets at once: at the tree's poses, which carry
+// each match's error, a true fit can fail the residual test. The group's poses must agree
+// first. Here each match is 0.5 degrees and 0.3 mm off. On this coarse fixture the lone
+// piece's break closes to 0.081 mm at the true poses and 0.093 mm at the tree's; the limit
+// is set between them (0.088 mm), where a noisier scan's residuals sit against the default
+// (the amphora scanned in ten pieces: 0.089 mm refined, 0.114 mm at the tree's poses,
+// against 0.104 mm).
+TEST_F(OpenBreaksTest, APieceLeftAloneIsPlacedOnceTheGroupsPosesAgree) {
+  const auto& f = *fragments_;
+  const int alone = 3;
+  std::mt19937 rng(5);
+  std::vector<PairMatch> matches;
+  int joins = 0;
+  for (int p = 0; p < 4; ++p)
+    for (int q = p + 1; q < 4; ++q) {
+      PairMatch m;
+      m.a = p, m.b = q;
+      // The pieces lie in the original's frame, so the true b_from_a is the identity.
+      m.b_from_a = sherd::testing::Perturbation(rng, 0.5, 0.3);
+      m.credible = p != alone && q != alone && Count(OnBreakWith(p, q, 1.0)) > 200;
+      m.score = m.credible ? 100 : 0;
+      joins += m.credible;
+      matches.push_back(m);
+    }
+  ASSERT_GE(joins, 2);  // the other three make one group
+  MatchOptions match;
+  match.max_rms_share = 0.51;
+  const Assembly as = Assemble(f, *features_, matches, {}, match);
+  ASSERT_EQ(as.components, 1);
+  for (int p = 0; p < 4; ++p) EXPECT_EQ(as.component[std::size_t(p)], 0) << "piece " << p;
+  ASSERT_EQ(as.gap_fills.size(), 1u);
+  EXPECT_EQ(as.gap_fills[0].fragment, alone);
+  std::printf("the lone piece against the group's open breaks: residual %.4f mm\n", as.gap_fills[0].contact.rms_mm);
+  const Eigen::Vector3d centre(0, 0, 75);
+  for (int p = 1; p < 4; ++p) {
+    const Rigid3d error = as.assembly_from_fragment[0].inverse() * as.assembly_from_fragment[std::size_t(p)];
+    EXPECT_LT(RotationAngle(error) * 180 / M_PI, 0.1) << "piece " << p;
+    EXPECT_LT((error * centre - centre).norm(), 0.1) << "piece " << p;
+  }
 }
 
 TEST_F(OpenBreaksTest, BadArgumentsAreRefused) {
