@@ -359,15 +359,23 @@ std::vector<std::uint8_t> FindRims(const PointCloud& s, const KnnIndex& index, i
   return rim;
 }
 
+namespace {
+
+PointCloud Sample(const AnalysedFragment& f, double spacing_mm) {
+  if (!f.mesh.empty()) return SampleSurface(f.mesh, spacing_mm);
+  PointCloud s = SampleOnePerCell(f.input, spacing_mm);
+  s.colors.clear(), s.quality.clear();
+  return s;
+}
+
+}  // namespace
+
+std::size_t SampleSize(const AnalysedFragment& f, double spacing_mm) { return Sample(f, spacing_mm).size(); }
+
 void AnalyseFragment(AnalysedFragment* f, const AnalysisOptions& o) {
   o.Check();
   f->spacing_mm = o.spacing_mm;
-  if (!f->mesh.empty()) {
-    f->sample = SampleSurface(f->mesh, o.spacing_mm);
-  } else {
-    f->sample = SampleOnePerCell(f->input, o.spacing_mm);
-    f->sample.colors.clear(), f->sample.quality.clear();
-  }
+  f->sample = Sample(*f, o.spacing_mm);
   SHERD_CHECK_INPUT(f->sample.size() >= 50, f->file.string(), ": only ", f->sample.size(), " points at ", o.spacing_mm,
                     " mm spacing; the fragment is too small for that spacing");
   const KnnIndex index(f->sample.positions);

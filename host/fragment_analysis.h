@@ -91,6 +91,10 @@ AnalysedFragment ReadFragment(const std::filesystem::path& file);
 // Samples, orients, measures curvature and segments `f` in place.
 void AnalyseFragment(AnalysedFragment* f, const AnalysisOptions& options = {});
 
+// How many points AnalyseFragment's sample of `f` would hold at `spacing_mm` (the same
+// sample, without the analysis).
+std::size_t SampleSize(const AnalysedFragment& f, double spacing_mm);
+
 // Points evenly spread over a mesh's surface, about `spacing_mm` apart, with the
 // triangles' (outward) normals. Deterministic.
 PointCloud SampleSurface(const TriangleMesh& mesh, double spacing_mm);

@@ -6,11 +6,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numeric>
 
+#include "common/calibration.h"
 #include "common/error.h"
 #include "common/file_util.h"
 #include "common/ply.h"
-#include "common/calibration.h"
 #include "host/splice_report.h"
 
 namespace sherd {
@@ -67,16 +68,16 @@ SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) 
   tbb::parallel_for(std::size_t(0), files.size(), [&](std::size_t k) { r.fragments[k] = ReadFragment(files[k]); });
   AnalysisOptions ao = o.analysis;
   ao.spacing_mm = o.spacing_mm > 0 ? o.spacing_mm : AutoSpacing(r.fragments, o.points_per_fragment);
-  auto analyse = [&] {
-    tbb::parallel_for(std::size_t(0), files.size(), [&](std::size_t k) { AnalyseFragment(&r.fragments[k], ao); });
-  };
-  analyse();
-  std::size_t points = 0;
-  for (const auto& f : r.fragments) points += f.sample.size();
-  if (o.spacing_mm > 0 && o.small_points > 0 && points < std::size_t(o.small_points) * r.fragments.size()) {
-    ao.spacing_mm *= o.small_spacing;
-    analyse();
+  // Small fragments are sampled finer (SpliceOptions): counted on the sample alone, so
+  // that they are analysed once.
+  if (o.spacing_mm > 0 && o.small_points > 0) {
+    std::vector<std::size_t> points(files.size());
+    tbb::parallel_for(std::size_t(0), files.size(),
+                      [&](std::size_t k) { points[k] = SampleSize(r.fragments[k], ao.spacing_mm); });
+    if (std::accumulate(points.begin(), points.end(), std::size_t(0)) < std::size_t(o.small_points) * files.size())
+      ao.spacing_mm *= o.small_spacing;
   }
+  tbb::parallel_for(std::size_t(0), files.size(), [&](std::size_t k) { AnalyseFragment(&r.fragments[k], ao); });
   r.features.resize(files.size());
   tbb::parallel_for(std::size_t(0), files.size(),
                     [&](std::size_t k) { r.features[k] = DescribeFragment(r.fragments[k], o.match); });

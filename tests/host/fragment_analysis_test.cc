@@ -211,6 +211,22 @@ TEST(FragmentAnalysis, SampleSurfaceIsEvenAndBadFilesAreNamed) {
   EXPECT_NEAR(double(s.size()), 900, 120);  // one per 1 mm cell
   for (const auto& nrm : s.normals) EXPECT_GT(nrm.z(), 0.999f);
 
+  // What splice counts to choose the spacing is the analysis's own sample, mesh or cloud.
+  for (const bool cloud : {false, true}) {
+    AnalysedFragment f;
+    f.mesh = square;
+    if (cloud) f.input = SampleSurface(square, 0.25), f.mesh = {};
+    for (const double spacing : {1.0, 0.8}) {
+      const std::size_t counted = SampleSize(f, spacing);
+      AnalysisOptions o;
+      o.spacing_mm = spacing;
+      AnalysedFragment g = f;
+      AnalyseFragment(&g, o);
+      EXPECT_EQ(counted, g.sample.size()) << (cloud ? "cloud" : "mesh") << " at " << spacing << " mm";
+      EXPECT_GT(counted, std::size_t(600 / (spacing * spacing)));
+    }
+  }
+
   const fs::path dir = sherd::testing::ScratchDir("sherd_fragment_analysis_test");
   fs::create_directories(dir);
   PointCloud few;
