@@ -11,6 +11,9 @@ option(SHERD_WERROR "Treat compiler warnings as errors" OFF)
 option(SHERD_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(SHERD_BUILD_TESTS "Build the test suite" ON)
 option(SHERD_BUILD_BENCH "Build the benchmarks" OFF)
+# Test programs whose every case is labelled `slow`: the sanitizer and arm64 runs leave
+# those cases out, so their builds need not compile them.
+option(SHERD_BUILD_SLOW_TESTS "Build the test programs whose every case is labelled slow" ON)
 option(SHERD_BUILD_HOST "Build the host tool (off for a device-only cross build)" ON)
 
 # Every target of the project gets the same warning set; third-party headers are

@@ -29,7 +29,9 @@ phase "test kernel and initramfs"
 export SHERD_WERROR=ON
 for preset in release asan; do
   echo "=== $preset ==="
-  cmake --preset "$preset" -DSHERD_BUILD_TESTS=ON >/dev/null
+  slow=ON
+  if [ "$preset" = asan ]; then slow=OFF; fi
+  cmake --preset "$preset" -DSHERD_BUILD_TESTS=ON -DSHERD_BUILD_SLOW_TESTS=$slow >/dev/null
   cmake --build --preset "$preset"
   phase "$preset build"
   if [ "$preset" = asan ]; then
@@ -42,7 +44,7 @@ done
 echo "=== aarch64 ==="
 bash scripts/arm64-sysroot.sh build/arm64-sysroot
 phase "arm64 sysroot"
-SHERD_SYSROOT="$PWD/build/arm64-sysroot" cmake --preset aarch64 -DSHERD_BUILD_TESTS=ON >/dev/null
+SHERD_SYSROOT="$PWD/build/arm64-sysroot" cmake --preset aarch64 -DSHERD_BUILD_TESTS=ON -DSHERD_BUILD_SLOW_TESTS=OFF >/dev/null
 cmake --build --preset aarch64
 phase "aarch64 build"
 ctest --preset aarch64 --parallel 2 --output-on-failure --label-exclude "slow|virtual-rig"
