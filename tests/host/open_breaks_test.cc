@@ -7,12 +7,12 @@
 #include <random>
 
 #include "amphora_pieces.h"
-#include "perturbation.h"
 #include "common/builtin_objects.h"
 #include "common/error.h"
 #include "common/mesh_distance.h"
 #include "host/assembly.h"
 #include "host/fracture.h"
+#include "perturbation.h"
 
 namespace sherd {
 namespace {
