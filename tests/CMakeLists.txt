@@ -144,7 +144,8 @@ if(SHERD_BUILD_HOST)
   sherd_test(fracture_test host/fracture_test.cc LIBS sherd_host LABELS "unit;cli")
   add_dependencies(fracture_test sherd)
   sherd_test(scan_pieces_test host/scan_pieces_test.cc LIBS sherd_host LABELS "integration;virtual-rig"
-    SLOW ScanPiece.AWallPieceStaysRegisteredOverTwelveViews)  # multiview_test runs the same code
+    # multiview_test runs the same registration; RunProgram's cases the same spawning
+    SLOW ScanPiece.AWallPieceStaysRegisteredOverTwelveViews ScanPiece.TheCloudLiesOnItsMeshUnderTheTransformGiven)
   add_dependencies(scan_pieces_test sherd-scan)
   sherd_test(evaluate_test host/evaluate_test.cc LIBS sherd_host LABELS unit)
   sherd_test(fragment_analysis_test host/fragment_analysis_test.cc LIBS sherd_host LABELS unit
@@ -154,7 +155,8 @@ if(SHERD_BUILD_HOST)
   sherd_test(open_breaks_test host/open_breaks_test.cc WHOLE LIBS sherd_host LABELS unit)
   sherd_test(splice_match_test host/splice_match_test.cc LIBS sherd_host LABELS unit)
   sherd_test(splice_test host/splice_test.cc LIBS sherd_host LABELS "integration;cli"
-    SLOW Splice.ReassemblesTheAmphoraInSevenPieces)  # the four pieces run the same code
+    # the four pieces run the same code; open_breaks_test the second chance that intruders take
+    SLOW Splice.ReassemblesTheAmphoraInSevenPieces Splice.LeavesOutPiecesOfAnotherObject)
   add_dependencies(splice_test sherd)
   sherd_test(splice_sets_test host/splice_sets_test.cc LIBS sherd_host LABELS "integration;slow")
   if(TARGET splice_sets_test)
