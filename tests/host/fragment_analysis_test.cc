@@ -214,8 +214,10 @@ TEST(FragmentAnalysis, SampleSurfaceIsEvenAndBadFilesAreNamed) {
   // What splice counts to choose the spacing is the analysis's own sample, mesh or cloud.
   for (const bool cloud : {false, true}) {
     AnalysedFragment f;
-    f.mesh = square;
-    if (cloud) f.input = SampleSurface(square, 0.25), f.mesh = {};
+    if (cloud)
+      f.input = SampleSurface(square, 0.25);
+    else
+      f.mesh = square;
     for (const double spacing : {1.0, 0.8}) {
       const std::size_t counted = SampleSize(f, spacing);
       AnalysisOptions o;
