@@ -81,7 +81,7 @@ cv::Mat AsMat(const std::vector<std::vector<float>>& rows) {
 }
 
 struct Tally {
-  long contact = 0, inside = 0, continuous = 0, reversed = 0;
+  long contact = 0, inside = 0, continuous = 0, reversed = 0, unseen = 0;
   double sq = 0;
 };
 
@@ -126,7 +126,7 @@ Tally Meet(const PointCloud& from, const std::vector<std::uint8_t>* touching, co
       },
       [](Tally x, const Tally& y) {
         x.contact += y.contact, x.inside += y.inside, x.sq += y.sq;
-        x.continuous += y.continuous, x.reversed += y.reversed;
+        x.continuous += y.continuous, x.reversed += y.reversed, x.unseen += y.unseen;
         return x;
       });
 }
@@ -142,17 +142,25 @@ PpfOptions PpfFor(const MatchOptions& o, double spacing) {
 
 // Where an intact surface comes near the other's intact surface along the break, it should
 // carry on the same way (outer wall into outer wall); a break matched the wrong way round
-// -- a wall's strip turned over -- joins an outer wall to an inner one.
+// -- a wall's strip turned over -- joins an outer wall to an inner one. With `to` given, a
+// wall that meets none of the other's but runs into the edge of a hole in its scan counts
+// as unseen: a piece on the rig's platter shows no wall on the side it rests on.
 void Continuity(const PointCloud& from_intact, const PointCloud& to_intact, const KnnIndex* to_index,
-                const Rigid3d& to_from_from, double radius_mm, Tally* t, std::size_t stride) {
+                const Rigid3d& to_from_from, double radius_mm, Tally* t, std::size_t stride,
+                const AnalysedFragment* to = nullptr, const KnnIndex* to_sample_index = nullptr) {
   if (!to_index || from_intact.empty()) return;
+  const bool holes = to && to_sample_index && !to->rim.empty();
   const Eigen::Matrix3f r = to_from_from.linear().cast<float>();
   const Eigen::Vector3f tr = to_from_from.translation().cast<float>();
   const float r2 = float(radius_mm * radius_mm);
   for (std::size_t i = 0; i < from_intact.size(); i += stride) {
     float d2 = 0;
     std::uint32_t j = 0;
-    if (!to_index->NearestWithin(r * from_intact.positions[i] + tr, r2, &j, &d2)) continue;
+    const Eigen::Vector3f p = r * from_intact.positions[i] + tr;
+    if (!to_index->NearestWithin(p, r2, &j, &d2)) {
+      t->unseen += holes && to_sample_index->NearestWithin(p, r2, &j, &d2) && to->rim[j];
+      continue;
+    }
     const float along = (r * from_intact.normals[i]).dot(to_intact.normals[j]);
     t->continuous += along > 0.5f, t->reversed += along < -0.5f;
   }
@@ -343,8 +351,9 @@ Contact MeasureContact(const AnalysedFragment& a, const FragmentFeatures& fa, co
   const std::size_t k = std::size_t(std::max(1, stride));
   Tally ab = Meet(a.sample, &a.fracture, b, *fb.sample_index, b_from_a, contact_mm, 1.5 * s, s, 4 * s, k);
   Tally ba = Meet(b.sample, &b.fracture, a, *fa.sample_index, b_from_a.inverse(), contact_mm, 1.5 * s, s, 4 * s, k);
-  Continuity(fa.intact(), fb.intact(), fb.intact_index.get(), b_from_a, 6 * s, &ab, k);
-  Continuity(fb.intact(), fa.intact(), fa.intact_index.get(), b_from_a.inverse(), 6 * s, &ba, k);
+  Continuity(fa.intact(), fb.intact(), fb.intact_index.get(), b_from_a, 6 * s, &ab, k, &b, fb.sample_index.get());
+  Continuity(fb.intact(), fa.intact(), fa.intact_index.get(), b_from_a.inverse(), 6 * s, &ba, k, &a,
+             fa.sample_index.get());
   Contact c;
   // Each point stands for stride cells of the sample.
   const double cell_a = double(k) * a.spacing_mm * a.spacing_mm, cell_b = double(k) * b.spacing_mm * b.spacing_mm;
@@ -353,26 +362,29 @@ Contact MeasureContact(const AnalysedFragment& a, const FragmentFeatures& fa, co
   c.penetration_mm2 = double(ab.inside) * cell_a + double(ba.inside) * cell_b;
   c.continuous_mm2 = 0.5 * (double(ab.continuous) * cell_a + double(ba.continuous) * cell_b);
   c.reversed_mm2 = 0.5 * (double(ab.reversed) * cell_a + double(ba.reversed) * cell_b);
+  c.unseen_mm2 = 0.5 * (double(ab.unseen) * cell_a + double(ba.unseen) * cell_b);
   const long n = ab.contact + ba.contact;
   c.rms_mm = n ? std::sqrt((ab.sq + ba.sq) / double(n)) : 0;
   return c;
 }
 
-namespace {
-
-// Whether a measured pose passes as a break: see MatchOptions.
-// `walls`: both fragments have intact surface whose continuity across the break can be
-// measured (not a fragment that is all fracture, such as a shell thinner than the sampling).
-bool Credible(const Contact& c, double smaller_fracture_mm2, double s, bool walls, const MatchOptions& o) {
+bool Credible(const Contact& c, const AnalysedFragment& a, const FragmentFeatures& fa, const AnalysedFragment& b,
+              const FragmentFeatures& fb, const MatchOptions& o) {
+  const double s = std::max(a.spacing_mm, b.spacing_mm);
+  // Continuity is asked only of fragments with intact surface to carry on (not one that is
+  // all fracture, such as a shell thinner than the sampling).
+  const bool walls = a.segmented && b.segmented && fa.intact_index && fb.intact_index;
   // A true break closes to within the surfaces' own noise, so its contact residual is well
   // under that of a pose that merely grazes, whose residuals fill the tolerance evenly
   // (RMS = tolerance / sqrt 3).
   const bool closes = c.rms_mm <= o.max_rms_share * o.contact * s / std::sqrt(3.0);
-  return closes && c.contact_mm2 >= o.min_contact_share * smaller_fracture_mm2 &&
+  return closes && c.contact_mm2 >= o.min_contact_share * std::min(a.fracture_area_mm2, b.fracture_area_mm2) &&
          c.reversed_mm2 <= c.continuous_mm2 + 10 * s * s &&
-         (!walls || c.continuous_mm2 >= o.min_continuity_share * c.contact_mm2) &&
+         (!walls || c.continuous_mm2 + c.unseen_mm2 >= o.min_continuity_share * c.contact_mm2) &&
          c.penetration_mm2 <= o.max_penetration_share * c.contact_mm2 && Score(c) > 0;
 }
+
+namespace {
 
 struct Candidate {
   Rigid3d t;
@@ -443,8 +455,6 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
   // credible before not, then by score and continuity.
   const Eigen::Vector3d centre = Centroid(fa.keys.positions);
   std::vector<Rigid3d> tried;
-  const double smaller = std::min(a.fracture_area_mm2, b.fracture_area_mm2);
-  const bool walls = a.segmented && b.segmented && fa.intact_index && fb.intact_index;
   double chosen = 0;
   for (const Candidate& c : cand) {
     if (int(tried.size()) >= o.finalists) break;
@@ -463,7 +473,7 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
     } catch (const Error&) {
     }
     const Contact contact = MeasureContact(a, fa, b, fb, t, tol, 4);
-    const bool credible = Credible(contact, smaller, s, walls, o);
+    const bool credible = Credible(contact, a, fa, b, fb, o);
     const double judge = Score(contact) + o.continuity_weight * WallBonus(contact.continuous_mm2 - contact.reversed_mm2,
                                                                           contact.contact_mm2);
     if (tried.size() == 1 || (credible && !m.credible) || (credible == m.credible && judge > chosen)) {
@@ -482,7 +492,7 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
   }
   m.contact = MeasureContact(a, fa, b, fb, m.b_from_a, tol);
   m.score = Score(m.contact);
-  m.credible = Credible(m.contact, smaller, s, walls, o);
+  m.credible = Credible(m.contact, a, fa, b, fb, o);
   return m;
 }
 

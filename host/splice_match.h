@@ -51,7 +51,8 @@ struct MatchOptions {
   double min_contact_share = 0.05;
   double max_penetration_share = 0.15;
   double max_rms_share = 0.6;   // ... and a contact RMS under this share of an evenly filled tolerance's
-  // ... and the walls carrying on across the break over at least this share of the contact:
+  // ... and the walls carrying on across the break (or running into a hole in the other's
+  // scan, where its wall was not seen) over at least this share of the contact:
   // two breaks of one vessel can fit each other, but then its walls do not carry on.
   double min_continuity_share = 0.15;
   BreakEdgeOptions edges;       // poses from the break edges too (host/break_edges.h)
@@ -95,9 +96,16 @@ struct Contact {
   // Intact surface meeting intact surface at the break's edges: carrying on the same way,
   // or turned against it (a break matched the wrong way round).
   double continuous_mm2 = 0, reversed_mm2 = 0;
+  // Intact surface that meets none of the other's but runs into the edge of a hole in its
+  // scan: the wall it would carry on into was not seen.
+  double unseen_mm2 = 0;
 };
 Contact MeasureContact(const AnalysedFragment& a, const FragmentFeatures& fa, const AnalysedFragment& b,
                        const FragmentFeatures& fb, const Rigid3d& b_from_a, double contact_mm, int stride = 1);
+
+// Whether a measured contact passes as a break between A and B: see MatchOptions.
+bool Credible(const Contact& c, const AnalysedFragment& a, const FragmentFeatures& fa, const AnalysedFragment& b,
+              const FragmentFeatures& fb, const MatchOptions& options);
 
 struct PairMatch {
   int a = 0, b = 0;

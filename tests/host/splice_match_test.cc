@@ -11,8 +11,8 @@ namespace sherd {
 namespace {
 
 // Two halves of a slab 40 x 30 x 8 mm broken across at x = 20, each in its own frame
-// (both from the origin), the break faces labelled fracture by hand. `seen` says which of
-// B's points the scan got.
+// (both from the origin), the break faces labelled fracture by hand. `seen_of_a` and
+// `seen_of_b` say which points the scans got.
 struct Halves {
   AnalysedFragment a, b;
   FragmentFeatures fa, fb;
@@ -23,16 +23,21 @@ void Analyse(AnalysedFragment* f, const PointCloud& cloud, bool (*on_break)(cons
   f->input = cloud;
   AnalyseFragment(f);
   for (std::size_t i = 0; i < f->sample.size(); ++i) f->fracture[i] = on_break(f->sample.positions[i]);
+  f->segmented = true;
 }
 
-void MakeHalves(Halves* h, bool (*seen_of_b)(const Eigen::Vector3f&)) {
+bool All(const Eigen::Vector3f&) { return true; }
+
+void MakeHalves(Halves* h, bool (*seen_of_b)(const Eigen::Vector3f&), bool (*seen_of_a)(const Eigen::Vector3f&) = All) {
   const PointCloud half = SampleSurface(sherd::testing::Box(20, 30, 8), 0.5);
-  PointCloud b;
-  for (std::size_t i = 0; i < half.size(); ++i)
+  PointCloud a, b;
+  for (std::size_t i = 0; i < half.size(); ++i) {
+    if (seen_of_a(half.positions[i])) a.positions.push_back(half.positions[i]), a.normals.push_back(half.normals[i]);
     if (seen_of_b(half.positions[i])) b.positions.push_back(half.positions[i]), b.normals.push_back(half.normals[i]);
+  }
   h->a.name = "half_a";
   h->b.name = "half_b";
-  Analyse(&h->a, half, [](const Eigen::Vector3f& p) { return p.x() > 19.5f; });
+  Analyse(&h->a, a, [](const Eigen::Vector3f& p) { return p.x() > 19.5f; });
   Analyse(&h->b, b, [](const Eigen::Vector3f& p) { return p.x() < 0.5f; });
   const MatchOptions o;
   h->fa = DescribeFragment(h->a, o);
@@ -42,7 +47,7 @@ void MakeHalves(Halves* h, bool (*seen_of_b)(const Eigen::Vector3f&)) {
 TEST(MeasureContact, AHoleInOneScanIsNoPenetration) {
   const double tolerance = MatchOptions().contact;
   Halves whole;
-  MakeHalves(&whole, [](const Eigen::Vector3f&) { return true; });
+  MakeHalves(&whole, All);
   const Contact fit = MeasureContact(whole.a, whole.fa, whole.b, whole.fb, whole.b_from_a, tolerance);
   EXPECT_GT(fit.contact_mm2, 0.8 * 8 * 30);
   EXPECT_LT(fit.penetration_mm2, 5);
@@ -67,6 +72,37 @@ TEST(MeasureContact, AHoleInOneScanIsNoPenetration) {
     const Contact c = MeasureContact(h->a, h->fa, h->b, h->fb, overlap, tolerance);
     EXPECT_GT(c.penetration_mm2, 0.5 * fit.contact_mm2);
   }
+}
+
+TEST(Credible, AWallTheScanDidNotSeeIsNoWantOfContinuity) {
+  const MatchOptions o;
+  Halves whole;
+  MakeHalves(&whole, All);
+  const Contact fit = MeasureContact(whole.a, whole.fa, whole.b, whole.fb, whole.b_from_a, o.contact);
+  EXPECT_GT(fit.continuous_mm2, o.min_continuity_share * fit.contact_mm2);
+  EXPECT_TRUE(Credible(fit, whole.a, whole.fa, whole.b, whole.fb, o));
+
+  // A lay on its face (z = 0) and B on its back (z = 8), and neither scan saw the slab's
+  // ends (y = 0, 30): no wall of one meets a wall of the other across the break.
+  Halves laid;
+  MakeHalves(
+      &laid, [](const Eigen::Vector3f& p) { return p.z() < 7.99f && p.y() > 0.01f && p.y() < 29.99f; },
+      [](const Eigen::Vector3f& p) { return p.z() > 0.01f && p.y() > 0.01f && p.y() < 29.99f; });
+  const Contact c = MeasureContact(laid.a, laid.fa, laid.b, laid.fb, laid.b_from_a, o.contact);
+  EXPECT_GT(c.contact_mm2, 0.8 * fit.contact_mm2);
+  EXPECT_LT(c.continuous_mm2, o.min_continuity_share * c.contact_mm2);
+  // Each wall runs into the edge of the other's scan, where the wall it carries on into
+  // was not seen: the break passes.
+  EXPECT_GT(c.unseen_mm2, o.min_continuity_share * c.contact_mm2);
+  EXPECT_TRUE(Credible(c, laid.a, laid.fa, laid.b, laid.fb, o));
+
+  // Not where the other's surface has no hole: walls that stop short of each other are a
+  // break matched out of place.
+  AnalysedFragment a = laid.a, b = laid.b;
+  a.rim.clear(), b.rim.clear();
+  const Contact blind = MeasureContact(a, laid.fa, b, laid.fb, laid.b_from_a, o.contact);
+  EXPECT_EQ(blind.unseen_mm2, 0);
+  EXPECT_FALSE(Credible(blind, a, laid.fa, b, laid.fb, o));
 }
 
 }  // namespace
