@@ -179,17 +179,22 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
     return std::make_pair(report, contacts);
   };
 
+  // Groups of two or more pieces, largest first (ties in index order).
+  auto groups_by_size = [&] {
+    std::vector<int> gs;
+    for (int g = 0; g < n; ++g)
+      if (members[std::size_t(g)].size() >= 2) gs.push_back(g);
+    std::stable_sort(gs.begin(), gs.end(),
+                     [&](int x, int y) { return members[std::size_t(x)].size() > members[std::size_t(y)].size(); });
+    return gs;
+  };
+
   // Second chance for the pieces still alone, against each group's open breaks, largest
   // group first; a group that gains a piece offers its open breaks anew.
   auto fill_gaps = [&] {
     for (bool placed = true; placed;) {
       placed = false;
-      std::vector<int> by_size;
-      for (int g = 0; g < n; ++g)
-        if (members[std::size_t(g)].size() >= 2) by_size.push_back(g);
-      std::stable_sort(by_size.begin(), by_size.end(),
-                       [&](int x, int y) { return members[std::size_t(x)].size() > members[std::size_t(y)].size(); });
-      for (int g : by_size) {
+      for (int g : groups_by_size()) {
         const AnalysedFragment open = OpenBreaks(f, feat, pose, members[std::size_t(g)], 1.5 * s);
         const FragmentFeatures open_features = DescribeFragment(open, match);
         for (int x = 0; x < n && !placed; ++x) {
@@ -230,14 +235,59 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
     }
   }
 
+  // Groups that no match joined, matched as wholes: one group's open breaks against the
+  // other's, so that every break between them counts together. Pairwise, each of those
+  // breaks may be too small, or too little seen, for its pose to be found or believed (the
+  // sherd scanned in ten pieces ended in four groups, each right). Largest groups first; a
+  // join offers the joined group's open breaks anew.
+  auto join_groups = [&] {
+    for (bool joined = true; joined;) {
+      joined = false;
+      const std::vector<int> gs = groups_by_size();
+      if (gs.size() < 2) return;
+      // Reserved: the features' indices refer to their fragment's points in place.
+      std::vector<AnalysedFragment> open;
+      std::vector<FragmentFeatures> open_features;
+      open.reserve(gs.size()), open_features.reserve(gs.size());
+      for (int g : gs) {
+        open.push_back(OpenBreaks(f, feat, pose, members[std::size_t(g)], 1.5 * s));
+        open_features.push_back(DescribeFragment(open.back(), match));
+      }
+      for (std::size_t i = 0; i < gs.size() && !joined; ++i)
+        for (std::size_t j = i + 1; j < gs.size() && !joined; ++j) {
+          const PairMatch m = MatchPair(open[j], open_features[j], open[i], open_features[i], match);
+          if (!m.credible) continue;
+          const int kept = gs[i], moved = gs[j];
+          bool clash = false;
+          for (int x : members[std::size_t(moved)]) {
+            for (int k : members[std::size_t(kept)])
+              if ((clash = collides(x, m.b_from_a * pose[std::size_t(x)], k))) break;
+            if (clash) break;
+          }
+          if (clash) continue;
+          GroupJoin join{members[std::size_t(moved)], m.contact, {}};
+          for (int x : join.moved) pose[std::size_t(x)] = m.b_from_a * pose[std::size_t(x)];
+          for (int x : join.moved)
+            for (int k : members[std::size_t(kept)])
+              if (meets(x, k)) join.touches.emplace_back(x, k);
+          for (int x : join.moved) {
+            group[std::size_t(x)] = kept;
+            members[std::size_t(kept)].push_back(x);
+          }
+          members[std::size_t(moved)].clear();
+          out.group_joins.push_back(std::move(join));
+          joined = true;
+        }
+    }
+  };
+  if (o.join_groups) {
+    join_groups();
+    // A joined group has new open breaks where a piece still alone may fit.
+    if (o.fill_gaps && !out.group_joins.empty() && alone()) fill_gaps();
+  }
+
   // Components: groups of two or more, largest first; singletons are not placed.
-  std::vector<int> groups;
-  for (int g = 0; g < n; ++g)
-    if (members[std::size_t(g)].size() >= 2) groups.push_back(g);
-  std::sort(groups.begin(), groups.end(), [&](int x, int y) {
-    return members[std::size_t(x)].size() != members[std::size_t(y)].size() ? members[std::size_t(x)].size() > members[std::size_t(y)].size()
-                                                                            : x < y;
-  });
+  const std::vector<int> groups = groups_by_size();
   out.component.assign(std::size_t(n), -1);
   out.components = int(groups.size());
   for (int c = 0; c < out.components; ++c)

@@ -34,6 +34,7 @@ struct AssemblyOptions {
   bool refine = true;
   int refine_rounds = 2;
   bool fill_gaps = true;            // the second chance above
+  bool join_groups = true;          // groups left apart matched as wholes (below)
   void Check() const;
 };
 
@@ -47,12 +48,21 @@ struct GapFill {
   std::vector<int> touches;  // pieces it meets over a contact the refinement would use
 };
 
+// Two groups joined as wholes, the smaller one's open breaks against the larger one's: the
+// pieces moved, and the pairs (moved piece, kept piece) that meet there.
+struct GroupJoin {
+  std::vector<int> moved;
+  Contact contact;
+  std::vector<std::pair<int, int>> touches;
+};
+
 struct Assembly {
   std::vector<Rigid3d> assembly_from_fragment;
   std::vector<int> component;       // -1: not placed
   int components = 0;               // component 0 is the largest
   std::vector<EdgeUse> edge_use;    // per match, in the order given
   std::vector<GapFill> gap_fills;   // in the order placed
+  std::vector<GroupJoin> group_joins;       // in the order joined
   std::vector<PoseGraphReport> refinement;  // per component
   int contacts = 0;                 // contacts used by the refinement
 };

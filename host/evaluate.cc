@@ -221,6 +221,10 @@ json EvaluateAssembly(const fs::path& assembly_file, const fs::path& truth_file,
     for (const auto& g : as.at("gap_fills"))
       for (const auto& t : g.at("touches"))
         used_pairs.insert(key(g.at("fragment").get<std::string>(), t.get<std::string>()));
+  if (as.contains("group_joins"))
+    for (const auto& g : as.at("group_joins"))
+      for (const auto& t : g.at("touches"))
+        used_pairs.insert(key(t.at(0).get<std::string>(), t.at(1).get<std::string>()));
   long hit = 0;
   for (const auto& k : used_pairs) hit += true_pairs.count(k);
   // Retrieval: each true fragment ranks every other file by a score; mean average precision

@@ -154,6 +154,8 @@ int Run(int argc, char** argv) {
       ->capture_default_str();
   splice->add_flag("!--no-gap-fill", sp.assembly.fill_gaps,
                    "do not match the pieces left out against the assembled groups' open breaks");
+  splice->add_flag("!--no-group-join", sp.assembly.join_groups,
+                   "do not match the assembled groups against each other as wholes");
   splice->add_flag("!--no-report", sp.report, "do not write report.html");
 
   auto* eval = app.add_subcommand("evaluate", "compare an assembly with the truth of a fracture set");

@@ -104,6 +104,16 @@ SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) 
   return r;
 }
 
+namespace {
+
+// How a match's two sides meet, as assembly.json gives it.
+json ContactJson(const Contact& c, json j) {
+  j["contact_mm2"] = c.contact_mm2, j["penetration_mm2"] = c.penetration_mm2, j["rms_mm"] = c.rms_mm;
+  j["continuous_mm2"] = c.continuous_mm2, j["reversed_mm2"] = c.reversed_mm2, j["unseen_mm2"] = c.unseen_mm2;
+  return j;
+}
+
+}  // namespace
 
 json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions& o) {
   fs::create_directories(out);
@@ -130,30 +140,30 @@ json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions
       baseline.push_back({{"a", r.fragments[a].name}, {"b", r.fragments[b].name}, {"score", r.baseline[a * n + b]}});
   for (std::size_t e = 0; e < r.matches.size(); ++e) {
     const PairMatch& m = r.matches[e];
-    matches.push_back({{"a", r.fragments[std::size_t(m.a)].name},
-                       {"b", r.fragments[std::size_t(m.b)].name},
-                       {"score", m.score},
-                       {"kind", ToString(m.kind)},
-                       {"rms_mm", m.contact.rms_mm},
-                       {"contact_mm2", m.contact.contact_mm2},
-                       {"penetration_mm2", m.contact.penetration_mm2},
-                       {"continuous_mm2", m.contact.continuous_mm2},
-                       {"reversed_mm2", m.contact.reversed_mm2},
-                       {"credible", m.credible},
-                       {"use", ToString(as.edge_use[e])},
-                       {"b_from_a", TransformToJson(m.b_from_a)}});
+    matches.push_back(ContactJson(m.contact, {{"a", r.fragments[std::size_t(m.a)].name},
+                                              {"b", r.fragments[std::size_t(m.b)].name},
+                                              {"score", m.score},
+                                              {"kind", ToString(m.kind)},
+                                              {"credible", m.credible},
+                                              {"use", ToString(as.edge_use[e])},
+                                              {"b_from_a", TransformToJson(m.b_from_a)}}));
   }
   // Pieces placed against a group's open breaks: no pairwise match placed them.
   json gap_fills = json::array();
   for (const GapFill& g : as.gap_fills) {
     json touches = json::array();
     for (int k : g.touches) touches.push_back(r.fragments[std::size_t(k)].name);
-    gap_fills.push_back({{"fragment", r.fragments[std::size_t(g.fragment)].name},
-                         {"contact_mm2", g.contact.contact_mm2},
-                         {"penetration_mm2", g.contact.penetration_mm2},
-                         {"continuous_mm2", g.contact.continuous_mm2},
-                         {"rms_mm", g.contact.rms_mm},
-                         {"touches", touches}});
+    gap_fills.push_back(
+        ContactJson(g.contact, {{"fragment", r.fragments[std::size_t(g.fragment)].name}, {"touches", touches}}));
+  }
+  // Groups joined as wholes: no pairwise match joined them.
+  json group_joins = json::array();
+  for (const GroupJoin& g : as.group_joins) {
+    json moved = json::array(), touches = json::array();
+    for (int k : g.moved) moved.push_back(r.fragments[std::size_t(k)].name);
+    for (const auto& [x, k] : g.touches)
+      touches.push_back(json::array({r.fragments[std::size_t(x)].name, r.fragments[std::size_t(k)].name}));
+    group_joins.push_back(ContactJson(g.contact, {{"moved", moved}, {"touches", touches}}));
   }
   const json doc = {
       {"format", "sherd-assembly/1"},
@@ -167,6 +177,7 @@ json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions
       {"matches", matches},
       {"excluded", excluded},
       {"gap_fills", gap_fills},
+      {"group_joins", group_joins},
       {"retrieval_baseline", baseline}};
   WriteFileAtomically(out / "assembly.json", doc.dump(2) + "\n");
 

@@ -122,6 +122,14 @@ std::string MatchGraphSvg(const SpliceResult& r) {
         << Escape(r.fragments[std::size_t(g.fragment)].name) << " - " << Escape(r.fragments[std::size_t(k)].name)
         << ": placed against the open breaks</title></line>\n";
     }
+  for (const GroupJoin& g : r.assembly.group_joins)
+    for (const auto& [x, k] : g.touches) {
+      const Eigen::Vector2d a = at(x), b = at(k);
+      s << "<line x1='" << a.x() << "' y1='" << a.y() << "' x2='" << b.x() << "' y2='" << b.y()
+        << "' stroke='#8250df' stroke-width='3' stroke-dasharray='2 3'><title>"
+        << Escape(r.fragments[std::size_t(x)].name) << " - " << Escape(r.fragments[std::size_t(k)].name)
+        << ": met when their groups were joined</title></line>\n";
+    }
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector2d p = at(i);
     const bool placed = r.assembly.component[std::size_t(i)] >= 0;
@@ -177,7 +185,8 @@ void WriteSpliceReport(const SpliceResult& r, const fs::path& out) {
 
   h << "<h2>Match graph</h2>\n<p>Green: spanning-tree edges; blue dashed: loops that agree; grey dashed: credible "
        "matches rejected (collision or disagreement); amber dotted: a piece placed against a group's open breaks, "
-       "and the pieces it meets there. Red rings: fragments not placed.</p>\n"
+       "and the pieces it meets there; violet dotted: pieces that meet where two groups were joined as wholes. Red "
+       "rings: fragments not placed.</p>\n"
     << MatchGraphSvg(r);
   if (!as.gap_fills.empty()) {
     h << "<p>Placed against the open breaks of the pieces already joined (no pairwise match placed them):</p>\n<ul>\n";
@@ -185,6 +194,19 @@ void WriteSpliceReport(const SpliceResult& r, const fs::path& out) {
       h << "<li>" << Escape(r.fragments[std::size_t(g.fragment)].name) << ": contact " << g.contact.contact_mm2
         << " mm&sup2;, RMS " << g.contact.rms_mm << " mm; meets";
       for (int k : g.touches) h << " " << Escape(r.fragments[std::size_t(k)].name);
+      h << "</li>\n";
+    }
+    h << "</ul>\n";
+  }
+  if (!as.group_joins.empty()) {
+    h << "<p>Groups joined as wholes, one's open breaks against the other's (no pairwise match joined "
+         "them):</p>\n<ul>\n";
+    for (const GroupJoin& g : as.group_joins) {
+      h << "<li>";
+      for (int k : g.moved) h << Escape(r.fragments[std::size_t(k)].name) << " ";
+      h << "moved: contact " << g.contact.contact_mm2 << " mm&sup2;, RMS " << g.contact.rms_mm << " mm; meets";
+      for (const auto& [x, k] : g.touches)
+        h << " " << Escape(r.fragments[std::size_t(x)].name) << "&ndash;" << Escape(r.fragments[std::size_t(k)].name);
       h << "</li>\n";
     }
     h << "</ul>\n";

@@ -133,6 +133,22 @@ TEST_F(EvaluateTest, APiecePlacedInAGapCountsTheNeighboursItMeets) {
   EXPECT_NEAR(e["adjacency_precision"].get<double>(), double(true_pairs) / double(true_pairs + 1), 1e-9);
 }
 
+TEST_F(EvaluateTest, GroupsJoinedAsWholesCountThePairsThatMeet) {
+  json a = PerfectAssembly(*truth_, Rigid3d::Identity());
+  ASSERT_GE(a["matches"].size(), 2u);
+  const std::size_t true_pairs = a["matches"].size();
+  // The first match was not used: its pieces met when their groups were joined.
+  a["matches"][0]["use"] = "not credible";
+  EXPECT_LT(Evaluate(a)["adjacency_recall"].get<double>(), 1.0);
+  const json pair = json::array({a["matches"][0]["a"], a["matches"][0]["b"]});
+  a["group_joins"] = json::array({{{"moved", json::array({pair[0]})}, {"touches", json::array({pair})}}});
+  EXPECT_NEAR(Evaluate(a)["adjacency_recall"].get<double>(), 1.0, 1e-9);
+  a["group_joins"][0]["touches"].push_back(json::array({pair[0], "fragment_99"}));  // no neighbour of it
+  const json e = Evaluate(a);
+  EXPECT_NEAR(e["adjacency_recall"].get<double>(), 1.0, 1e-9);
+  EXPECT_NEAR(e["adjacency_precision"].get<double>(), double(true_pairs) / double(true_pairs + 1), 1e-9);
+}
+
 TEST_F(EvaluateTest, BadFilesAreNamed) {
   WriteFileAtomically(dir_ / "bad.json", "{\"format\": \"something-else\"}");
   try {

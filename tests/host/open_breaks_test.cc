@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <random>
 
 #include "amphora_pieces.h"
@@ -183,6 +184,48 @@ TEST_F(OpenBreaksTest, APieceLeftAloneIsPlacedOnceTheGroupsPosesAgree) {
   ASSERT_EQ(as.gap_fills.size(), 1u);
   EXPECT_EQ(as.gap_fills[0].fragment, alone);
   std::printf("the lone piece against the group's open breaks: residual %.4f mm\n", as.gap_fills[0].contact.rms_mm);
+  const Eigen::Vector3d centre(0, 0, 75);
+  for (int p = 1; p < 4; ++p) {
+    const Rigid3d error = as.assembly_from_fragment[0].inverse() * as.assembly_from_fragment[std::size_t(p)];
+    EXPECT_LT(RotationAngle(error) * 180 / M_PI, 0.1) << "piece " << p;
+    EXPECT_LT((error * centre - centre).norm(), 0.1) << "piece " << p;
+  }
+}
+
+// Two groups that no pairwise match joins -- every match between them left out, as
+// when each break between them is too small or too little seen to be believed alone --
+// are matched as wholes, one's open breaks against the other's, and joined.
+TEST_F(OpenBreaksTest, TwoGroupsThatNoMatchJoinsAreJoinedAsWholes) {
+  const auto& f = *fragments_;
+  auto meet = [&](int p, int q) { return Count(OnBreakWith(p, q, 1.0)) > 200; };
+  // Two pairs of neighbours that also meet each other.
+  std::vector<std::pair<int, int>> pairs;
+  for (const auto& [p, q, x, y] : std::vector<std::array<int, 4>>{{0, 1, 2, 3}, {0, 2, 1, 3}, {0, 3, 1, 2}})
+    if (meet(p, q) && meet(x, y) && (meet(p, x) || meet(p, y) || meet(q, x) || meet(q, y))) pairs = {{p, q}, {x, y}};
+  ASSERT_EQ(pairs.size(), 2u);
+  std::vector<PairMatch> matches;
+  for (int p = 0; p < 4; ++p)
+    for (int q = p + 1; q < 4; ++q) {
+      PairMatch m;
+      m.a = p, m.b = q;
+      m.b_from_a = Rigid3d::Identity();  // the pieces lie in the original's frame
+      m.credible = std::find(pairs.begin(), pairs.end(), std::make_pair(p, q)) != pairs.end();
+      m.score = m.credible ? 100 : 0;
+      matches.push_back(m);
+    }
+  AssemblyOptions apart;
+  apart.join_groups = false;
+  EXPECT_EQ(Assemble(f, *features_, matches, apart, {}).components, 2);
+
+  const Assembly as = Assemble(f, *features_, matches, {}, {});
+  ASSERT_EQ(as.components, 1);
+  ASSERT_EQ(as.group_joins.size(), 1u);
+  EXPECT_EQ(as.group_joins[0].moved.size(), 2u);
+  ASSERT_FALSE(as.group_joins[0].touches.empty());
+  for (const auto& [x, k] : as.group_joins[0].touches) EXPECT_TRUE(meet(x, k)) << x << " does not meet " << k;
+  std::printf("the groups against each other: contact %.0f mm2, residual %.4f mm, %zu pieces meet\n",
+              as.group_joins[0].contact.contact_mm2, as.group_joins[0].contact.rms_mm,
+              as.group_joins[0].touches.size());
   const Eigen::Vector3d centre(0, 0, 75);
   for (int p = 1; p < 4; ++p) {
     const Rigid3d error = as.assembly_from_fragment[0].inverse() * as.assembly_from_fragment[std::size_t(p)];
