@@ -155,13 +155,26 @@ void Continuity(const PointCloud& from_intact, const PointCloud& to_intact, cons
   const float r2 = float(radius_mm * radius_mm);
   for (std::size_t i = 0; i < from_intact.size(); i += stride) {
     float d2 = 0;
-    std::uint32_t j = 0;
+    std::uint32_t j = 0, k = 0;
     const Eigen::Vector3f p = r * from_intact.positions[i] + tr;
-    if (!to_index->NearestWithin(p, r2, &j, &d2)) {
-      t->unseen += holes && to_sample_index->NearestWithin(p, r2, &j, &d2) && to->rim[j];
-      continue;
+    // Most points lie far from the other fragment: with holes to look for, one query of
+    // its whole sample tells those apart, and its nearest point, if intact, is the
+    // nearest intact one.
+    bool near_rim = false;
+    const Eigen::Vector3f* other = nullptr;
+    if (holes) {
+      if (!to_sample_index->NearestWithin(p, r2, &k, &d2)) continue;
+      near_rim = to->rim[k];
+      if (!to->fracture[k]) other = &to->sample.normals[k];
     }
-    const float along = (r * from_intact.normals[i]).dot(to_intact.normals[j]);
+    if (!other) {
+      if (!to_index->NearestWithin(p, r2, &j, &d2)) {
+        t->unseen += near_rim;
+        continue;
+      }
+      other = &to_intact.normals[j];
+    }
+    const float along = (r * from_intact.normals[i]).dot(*other);
     t->continuous += along > 0.5f, t->reversed += along < -0.5f;
   }
 }
