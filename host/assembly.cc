@@ -229,9 +229,13 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
     // tree's poses, over the 0.104 mm limit, and 0.089 mm once the group's poses agree. So
     // where a piece is still alone, the groups are refined and it is tried again.
     if (o.refine && alone()) {
-      for (int g = 0; g < n; ++g)
-        if (members[std::size_t(g)].size() >= 2) refine(members[std::size_t(g)]);
+      const std::vector<Rigid3d> before = pose;
+      const std::size_t filled = out.gap_fills.size();
+      for (int g : groups_by_size()) refine(members[std::size_t(g)]);
       fill_gaps();
+      // Nothing placed: back to the poses the rest would have had without the lone pieces,
+      // so that a piece left out (an intruder) changes nothing else.
+      if (out.gap_fills.size() == filled) pose = before;
     }
   }
 

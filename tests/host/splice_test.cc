@@ -3,7 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+#include <set>
+
 #include "../cli_util.h"
+#include "common/calibration.h"
 #include "common/error.h"
 #include "common/file_util.h"
 #include "common/ply.h"
@@ -60,6 +64,38 @@ TEST(Splice, LeavesOutPiecesOfAnotherObject) {
   sherd::testing::ExpectSolved(e, 7);
   EXPECT_EQ(e["intruders"], 2);
   EXPECT_EQ(e["intruders_excluded"], 2);
+
+  // Nothing else changes: the seven alone are placed as they were among the intruders.
+  const json truth = ReadJsonFile(dir / "set" / "truth.json");
+  std::set<std::string> intruders;
+  for (const auto& x : truth["intruders"]) intruders.insert(x["name"].get<std::string>());
+  std::vector<fs::path> files;
+  for (const auto& path : ExpandFragmentPaths({(dir / "set").string()}))
+    if (!intruders.count(path.stem().string())) files.push_back(path);
+  ASSERT_EQ(files.size(), 7u);
+  const SpliceResult alone = Splice(files);
+  WriteSplice(alone, dir / "alone");
+  const json with = ReadJsonFile(dir / "out" / "assembly.json"),
+             without = ReadJsonFile(dir / "alone" / "assembly.json");
+  std::map<std::string, Rigid3d> pose_with, pose_without;
+  for (const auto& f : with["fragments"])
+    pose_with[f["name"]] = TransformFromJson(f["assembly_from_fragment"], "assembly_from_fragment");
+  for (const auto& f : without["fragments"])
+    pose_without[f["name"]] = TransformFromJson(f["assembly_from_fragment"], "assembly_from_fragment");
+  const std::string anchor = without["fragments"][0]["name"];
+  double worst_deg = 0, worst_mm = 0;
+  for (const AnalysedFragment& f : alone.fragments) {
+    // Each relative to one piece: the assembly frame is a piece's own, and may be another's.
+    const Rigid3d a = pose_with.at(anchor).inverse() * pose_with.at(f.name);
+    const Rigid3d b = pose_without.at(anchor).inverse() * pose_without.at(f.name);
+    const Rigid3d d = a.inverse() * b;
+    const Eigen::Vector3d centre = Centroid(f.sample.positions);
+    worst_deg = std::max(worst_deg, RotationAngle(d) * 180 / M_PI);
+    worst_mm = std::max(worst_mm, (d * centre - centre).norm());
+  }
+  std::printf("the seven with and without the intruders: poses differ by %.2g deg, %.2g mm\n", worst_deg, worst_mm);
+  EXPECT_LT(worst_deg, 1e-3);
+  EXPECT_LT(worst_mm, 1e-3);
   fs::remove_all(dir);
 }
 
