@@ -32,23 +32,31 @@ function(sherd_test name source)
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main sherd_warnings)
   sherd_test_definitions(${name})
   target_precompile_headers(${name} REUSE_FROM sherd_test_pch)
+  # Longest first when ctest runs in parallel: a clean checkout has no timings of its own
+  # runs, and a long case started last leaves the other core idle.
+  set(cost 1)
+  if("slow" IN_LIST T_LABELS)
+    set(cost 100)
+  elseif("integration" IN_LIST T_LABELS OR "virtual-rig" IN_LIST T_LABELS)
+    set(cost 10)
+  endif()
   if(T_WHOLE)
     add_test(NAME ${name} COMMAND ${name})
-    set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
+    set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}" COST ${cost})
     return()
   endif()
   # Labels are set by a file CTest includes after the discovered tests: passed through
   # gtest_discover_tests' PROPERTIES, a list of labels is split into property names.
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_LIST ${name}_TESTS)
   set(label_file "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
-  set(content "if(DEFINED ${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${T_LABELS}\")\n")
+  set(content "if(DEFINED ${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${T_LABELS}\" COST ${cost})\n")
   # SLOW cases also get `slow`: release runs them, the sanitizer build leaves them out. A
   # case named here that the program does not have stops ctest, so the list cannot go stale.
   foreach(t IN LISTS T_SLOW)
     string(APPEND content "  list(FIND ${name}_TESTS \"${t}\" found)\n  if(found LESS 0)\n"
                           "    message(FATAL_ERROR \"${name}: no test case ${t} (SLOW in tests/CMakeLists.txt)\")\n"
                           "  endif()\n"
-                          "  set_tests_properties(\"${t}\" PROPERTIES LABELS \"${T_LABELS};slow\")\n")
+                          "  set_tests_properties(\"${t}\" PROPERTIES LABELS \"${T_LABELS};slow\" COST 100)\n")
   endforeach()
   file(WRITE "${label_file}" "${content}endif()\n")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${label_file}")
