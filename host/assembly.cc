@@ -3,7 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <memory>
 #include <numeric>
+#include <set>
 
 #include "common/error.h"
 #include "common/icp.h"
@@ -245,30 +248,36 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
   // sherd scanned in ten pieces ended in four groups, each right). Largest groups first; a
   // join offers the joined group's open breaks anew.
   auto join_groups = [&] {
+    // Each group's open breaks, made again only when the group changes; on the heap, for
+    // the features' indices refer to their fragment's points in place.
+    std::map<int, std::pair<std::unique_ptr<AnalysedFragment>, FragmentFeatures>> open;
+    std::set<std::pair<int, int>> refused;  // tried and not joined, while neither changed
     for (bool joined = true; joined;) {
       joined = false;
       const std::vector<int> gs = groups_by_size();
-      if (gs.size() < 2) return;
-      // Reserved: the features' indices refer to their fragment's points in place.
-      std::vector<AnalysedFragment> open;
-      std::vector<FragmentFeatures> open_features;
-      open.reserve(gs.size()), open_features.reserve(gs.size());
       for (int g : gs) {
-        open.push_back(OpenBreaks(f, feat, pose, members[std::size_t(g)], 1.5 * s));
-        open_features.push_back(DescribeFragment(open.back(), match));
+        if (open.count(g)) continue;
+        auto a = std::make_unique<AnalysedFragment>(OpenBreaks(f, feat, pose, members[std::size_t(g)], 1.5 * s));
+        FragmentFeatures features = DescribeFragment(*a, match);
+        open.emplace(g, std::make_pair(std::move(a), std::move(features)));
       }
       for (std::size_t i = 0; i < gs.size() && !joined; ++i)
         for (std::size_t j = i + 1; j < gs.size() && !joined; ++j) {
-          const PairMatch m = MatchPair(open[j], open_features[j], open[i], open_features[i], match);
-          if (!m.credible) continue;
           const int kept = gs[i], moved = gs[j];
+          if (refused.count({kept, moved})) continue;
+          const auto& [a, fa] = open.at(moved);
+          const auto& [b, fb] = open.at(kept);
+          const PairMatch m = MatchPair(*a, fa, *b, fb, match);
           bool clash = false;
-          for (int x : members[std::size_t(moved)]) {
+          for (std::size_t x = 0; m.credible && !clash && x < members[std::size_t(moved)].size(); ++x) {
+            const int piece = members[std::size_t(moved)][x];
             for (int k : members[std::size_t(kept)])
-              if ((clash = collides(x, m.b_from_a * pose[std::size_t(x)], k))) break;
-            if (clash) break;
+              if ((clash = collides(piece, m.b_from_a * pose[std::size_t(piece)], k))) break;
           }
-          if (clash) continue;
+          if (!m.credible || clash) {
+            refused.insert({kept, moved});
+            continue;
+          }
           GroupJoin join{members[std::size_t(moved)], m.contact, {}};
           for (int x : join.moved) pose[std::size_t(x)] = m.b_from_a * pose[std::size_t(x)];
           for (int x : join.moved)
@@ -280,6 +289,11 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
           }
           members[std::size_t(moved)].clear();
           out.group_joins.push_back(std::move(join));
+          open.erase(kept), open.erase(moved);
+          for (auto it = refused.begin(); it != refused.end();)
+            it = it->first == kept || it->second == kept || it->first == moved || it->second == moved
+                     ? refused.erase(it)
+                     : std::next(it);
           joined = true;
         }
     }
