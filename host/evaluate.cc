@@ -54,10 +54,7 @@ struct Placed {
   Rigid3d assembly_from_fragment = Rigid3d::Identity();
 };
 
-}  // namespace
-
-json EvaluateAssembly(const fs::path& assembly_file, const fs::path& truth_file, const EvaluateOptions& o) {
-  o.Check();
+json Evaluate(const fs::path& assembly_file, const fs::path& truth_file, const EvaluateOptions& o) {
   const json as = ReadJsonFile(assembly_file), truth = ReadJsonFile(truth_file);
   SHERD_CHECK_INPUT(as.value("format", "") == "sherd-assembly/1", assembly_file.string(), ": not a sherd-assembly/1 file");
   SHERD_CHECK_INPUT(truth.value("format", "") == "sherd-fracture/1", truth_file.string(), ": not a sherd-fracture/1 file");
@@ -281,6 +278,18 @@ json EvaluateAssembly(const fs::path& assembly_file, const fs::path& truth_file,
           {"intruders_excluded", intruders_excluded},
           {"true_fragments_excluded", true_excluded},
           {"per_fragment", per}};
+}
+
+}  // namespace
+
+json EvaluateAssembly(const fs::path& assembly_file, const fs::path& truth_file, const EvaluateOptions& o) {
+  o.Check();
+  try {
+    return Evaluate(assembly_file, truth_file, o);
+  } catch (const json::exception& e) {
+    // A field missing or of the wrong type, somewhere in either file.
+    throw InputError(Cat(assembly_file.string(), " (against ", truth_file.string(), "): ", e.what()));
+  }
 }
 
 }  // namespace sherd

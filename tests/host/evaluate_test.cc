@@ -158,6 +158,16 @@ TEST_F(EvaluateTest, BadFilesAreNamed) {
     EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
   }
   EXPECT_THROW(EvaluateAssembly(dir_ / "missing.json", dir_ / "truth.json"), InputError);
+  // A field of the wrong type: named with the file, not a bare JSON error.
+  json a = PerfectAssembly(*truth_, Rigid3d::Identity());
+  a["group_joins"] = json::array({{{"moved", json::array()}, {"touches", json::array({5})}}});
+  WriteFileAtomically(dir_ / "wrong_type.json", a.dump());
+  try {
+    EvaluateAssembly(dir_ / "wrong_type.json", dir_ / "truth.json");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("wrong_type.json"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
