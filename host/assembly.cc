@@ -81,6 +81,23 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
     return c.penetration_mm2 > o.collision_share * smaller + 0.15 * c.contact_mm2;
   };
 
+  // Whether group `moved`, moved by keep_from_moved, pushes a piece into a piece of `keep`.
+  auto groups_clash = [&](int moved, const Rigid3d& keep_from_moved, int keep) {
+    for (int x : members[std::size_t(moved)])
+      for (int k : members[std::size_t(keep)])
+        if (collides(x, keep_from_moved * pose[std::size_t(x)], k)) return true;
+    return false;
+  };
+  // Group `moved` into `keep`, moved by keep_from_moved.
+  auto merge = [&](int moved, const Rigid3d& keep_from_moved, int keep) {
+    for (int x : members[std::size_t(moved)]) {
+      pose[std::size_t(x)] = keep_from_moved * pose[std::size_t(x)];
+      group[std::size_t(x)] = keep;
+      members[std::size_t(keep)].push_back(x);
+    }
+    members[std::size_t(moved)].clear();
+  };
+
   std::vector<std::size_t> order(matches.size());
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return matches[x].score > matches[y].score; });
@@ -103,22 +120,11 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
     const Rigid3d keep_from_moved =
         keep_b ? Rigid3d(pose[std::size_t(m.b)] * m.b_from_a * pose[std::size_t(m.a)].inverse())
                : Rigid3d(pose[std::size_t(m.a)] * m.b_from_a.inverse() * pose[std::size_t(m.b)].inverse());
-    bool clash = false;
-    for (int x : members[std::size_t(moved_group)]) {
-      for (int k : members[std::size_t(keep)])
-        if ((clash = collides(x, keep_from_moved * pose[std::size_t(x)], k))) break;
-      if (clash) break;
-    }
-    if (clash) {
+    if (groups_clash(moved_group, keep_from_moved, keep)) {
       out.edge_use[e] = EdgeUse::kCollision;
       continue;
     }
-    for (int x : members[std::size_t(moved_group)]) {
-      pose[std::size_t(x)] = keep_from_moved * pose[std::size_t(x)];
-      group[std::size_t(x)] = keep;
-      members[std::size_t(keep)].push_back(x);
-    }
-    members[std::size_t(moved_group)].clear();
+    merge(moved_group, keep_from_moved, keep);
     out.edge_use[e] = EdgeUse::kTree;
   }
 
@@ -268,26 +274,16 @@ Assembly Assemble(const std::vector<AnalysedFragment>& f, const std::vector<Frag
           const auto& [a, fa] = open.at(moved);
           const auto& [b, fb] = open.at(kept);
           const PairMatch m = MatchPair(*a, fa, *b, fb, match);
-          bool clash = false;
-          for (std::size_t x = 0; m.credible && !clash && x < members[std::size_t(moved)].size(); ++x) {
-            const int piece = members[std::size_t(moved)][x];
-            for (int k : members[std::size_t(kept)])
-              if ((clash = collides(piece, m.b_from_a * pose[std::size_t(piece)], k))) break;
-          }
-          if (!m.credible || clash) {
+          if (!m.credible || groups_clash(moved, m.b_from_a, kept)) {
             refused.insert({kept, moved});
             continue;
           }
           GroupJoin join{members[std::size_t(moved)], m.contact, {}};
-          for (int x : join.moved) pose[std::size_t(x)] = m.b_from_a * pose[std::size_t(x)];
+          const std::vector<int> kept_members = members[std::size_t(kept)];
+          merge(moved, m.b_from_a, kept);
           for (int x : join.moved)
-            for (int k : members[std::size_t(kept)])
+            for (int k : kept_members)
               if (meets(x, k)) join.touches.emplace_back(x, k);
-          for (int x : join.moved) {
-            group[std::size_t(x)] = kept;
-            members[std::size_t(kept)].push_back(x);
-          }
-          members[std::size_t(moved)].clear();
           out.group_joins.push_back(std::move(join));
           open.erase(kept), open.erase(moved);
           for (auto it = refused.begin(); it != refused.end();)

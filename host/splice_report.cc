@@ -114,22 +114,17 @@ std::string MatchGraphSvg(const SpliceResult& r) {
       << " - " << Escape(r.fragments[std::size_t(m.b)].name) << ": " << ToString(u) << ", score " << m.score
       << " mm2</title></line>\n";
   }
+  // Pieces that meet without a pairwise match of their own: dotted, in `colour`.
+  auto dotted = [&](int x, int k, const char* colour, const char* why) {
+    const Eigen::Vector2d a = at(x), b = at(k);
+    s << "<line x1='" << a.x() << "' y1='" << a.y() << "' x2='" << b.x() << "' y2='" << b.y() << "' stroke='" << colour
+      << "' stroke-width='3' stroke-dasharray='2 3'><title>" << Escape(r.fragments[std::size_t(x)].name) << " - "
+      << Escape(r.fragments[std::size_t(k)].name) << ": " << why << "</title></line>\n";
+  };
   for (const GapFill& g : r.assembly.gap_fills)
-    for (int k : g.touches) {
-      const Eigen::Vector2d a = at(g.fragment), b = at(k);
-      s << "<line x1='" << a.x() << "' y1='" << a.y() << "' x2='" << b.x() << "' y2='" << b.y()
-        << "' stroke='#bf8700' stroke-width='3' stroke-dasharray='2 3'><title>"
-        << Escape(r.fragments[std::size_t(g.fragment)].name) << " - " << Escape(r.fragments[std::size_t(k)].name)
-        << ": placed against the open breaks</title></line>\n";
-    }
+    for (int k : g.touches) dotted(g.fragment, k, "#bf8700", "placed against the open breaks");
   for (const GroupJoin& g : r.assembly.group_joins)
-    for (const auto& [x, k] : g.touches) {
-      const Eigen::Vector2d a = at(x), b = at(k);
-      s << "<line x1='" << a.x() << "' y1='" << a.y() << "' x2='" << b.x() << "' y2='" << b.y()
-        << "' stroke='#8250df' stroke-width='3' stroke-dasharray='2 3'><title>"
-        << Escape(r.fragments[std::size_t(x)].name) << " - " << Escape(r.fragments[std::size_t(k)].name)
-        << ": met when their groups were joined</title></line>\n";
-    }
+    for (const auto& [x, k] : g.touches) dotted(x, k, "#8250df", "met when their groups were joined");
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector2d p = at(i);
     const bool placed = r.assembly.component[std::size_t(i)] >= 0;
