@@ -15,6 +15,14 @@ option(SHERD_BUILD_BENCH "Build the benchmarks" OFF)
 # those cases out, so their builds need not compile them.
 option(SHERD_BUILD_SLOW_TESTS "Build the test programs whose every case is labelled slow" ON)
 option(SHERD_BUILD_HOST "Build the host tool (off for a device-only cross build)" ON)
+option(SHERD_BUILD_DEVICE "Build the rig's program and its backends (off for a host-only build)" ON)
+# The rig's real backends, each needing its own library (drivers/CMakeLists.txt); the virtual
+# rig and V4L2 are always built with the device program.
+option(SHERD_WITH_LIBCAMERA "Build the libcamera camera backend (libcamera 0.0.3)" ON)
+option(SHERD_WITH_GPIO "Build the GPIO stepper turntable backend (libgpiod 1.6)" ON)
+option(SHERD_WITH_KMS "Build the KMS projector backend (libdrm)" ON)
+option(SHERD_WITH_DLPC350 "Build the DLPC350 projector backend (libusb-1.0)" ON)
+option(SHERD_WITH_CGAL "Build the host's second mesher, CGAL's Poisson (sherd register --mesher cgal)" ON)
 
 # Every target of the project gets the same warning set; third-party headers are
 # included as SYSTEM so their warnings do not fail the build.
@@ -52,7 +60,9 @@ find_package(TBB REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
-find_package(toml11 3 REQUIRED)  # rig configuration files: human-edited, commented, with line numbers in errors
+if(SHERD_BUILD_DEVICE)
+  find_package(toml11 3 REQUIRED)  # rig configuration files: human-edited, commented, with line numbers in errors
+endif()
 
 # The Debian architecture of the packages and the programs: a cross build names the target's.
 if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
@@ -62,9 +72,18 @@ else()
                   OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
 endif()
 
+# Every library parses one precompiled header, built once (cmake/SherdLibrary.cmake).
+add_library(sherd_pch OBJECT cmake/precompiled.cc)
+target_link_libraries(sherd_pch PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json opencv_core sherd_warnings)
+target_include_directories(sherd_pch SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_precompile_headers(sherd_pch PRIVATE ${SHERD_PRECOMPILED})
+include(cmake/SherdLibrary.cmake)
+
 add_subdirectory(common)
-add_subdirectory(drivers)
-add_subdirectory(device)
+if(SHERD_BUILD_DEVICE)
+  add_subdirectory(drivers)
+  add_subdirectory(device)
+endif()
 if(SHERD_BUILD_HOST)
   add_subdirectory(host)
 endif()
@@ -77,6 +96,6 @@ if(SHERD_BUILD_TESTS)
   add_subdirectory(fuzz)
 endif()
 add_subdirectory(packaging)
-if(SHERD_BUILD_BENCH)
+if(SHERD_BUILD_BENCH AND SHERD_BUILD_DEVICE AND SHERD_BUILD_HOST)  # the benches scan on the virtual rig
   add_subdirectory(bench)
 endif()

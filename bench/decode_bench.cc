@@ -12,10 +12,10 @@
 #include <opencv2/structured_light.hpp>
 
 #include "bench/bench_util.h"
-#include "common/calibration.h"
-#include "common/error.h"
-#include "common/image_io.h"
-#include "common/view_pipeline.h"
+#include "common/base/error.h"
+#include "common/io/image_io.h"
+#include "common/sl/calibration.h"
+#include "common/sl/view_pipeline.h"
 #include "device/capture.h"
 
 namespace fs = std::filesystem;

@@ -16,11 +16,11 @@
 #include <unistd.h>
 
 #include "bench_util.h"
-#include "common/calibration.h"
-#include "common/denoise_pipeline.h"
-#include "common/mesh_distance.h"
-#include "common/obj.h"
-#include "common/ply.h"
+#include "common/filters/denoise_pipeline.h"
+#include "common/io/obj.h"
+#include "common/io/ply.h"
+#include "common/sim/mesh_distance.h"
+#include "common/sl/calibration.h"
 #include "device/scan.h"
 
 #ifdef SHERD_HAVE_PCL
@@ -45,7 +45,7 @@ Labelled MakeCloud(const fs::path& dir) {
   o.rig.views = 5;
   o.rig.denoise.clear();
   o.out = dir / "scan";
-  const json s = Scan(o);
+  const json s = Scan(o).ToJson();
   const TriangleMesh mesh = ReadMesh(o.out / "truth" / "object.ply");
   Labelled l;
   for (int k = 0; k < 5; ++k) {

@@ -12,16 +12,16 @@
 #include <string>
 
 #include "bench_util.h"
-#include "common/error.h"
-#include "common/knn.h"
-#include "common/mesh_distance.h"
-#include "common/obj.h"
-#include "common/ply.h"
+#include "common/base/error.h"
+#include "common/geometry/knn.h"
+#include "common/io/obj.h"
+#include "common/io/ply.h"
+#include "common/sim/mesh_distance.h"
 #include "device/scan.h"
-#include "host/poisson_mesh.h"
-#include "host/register.h"
-#include "host/session.h"
-#include "tests/host/mesh_checks.h"
+#include "host/meshing/poisson_mesh.h"
+#include "host/registration/register.h"
+#include "host/registration/session.h"
+#include "tests/host/meshing/mesh_checks.h"
 
 using namespace sherd;
 using sherd::bench::Capture;

@@ -7,8 +7,8 @@
 #include <random>
 
 #include "bench/bench_util.h"
-#include "common/file_util.h"
-#include "common/ply.h"
+#include "common/base/file_util.h"
+#include "common/io/ply.h"
 
 int main(int argc, char** argv) {
   using namespace sherd;

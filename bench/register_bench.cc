@@ -14,14 +14,14 @@
 #include <unistd.h>
 
 #include "bench_util.h"
-#include "common/error.h"
-#include "common/icp.h"
-#include "common/ply.h"
+#include "common/base/error.h"
+#include "common/geometry/cell_grid.h"
+#include "common/io/obj.h"
+#include "common/io/ply.h"
+#include "common/sim/builtin_objects.h"
 #include "device/scan.h"
-#include "host/multiview.h"
-#include "host/register.h"
-#include "common/builtin_objects.h"
-#include "common/obj.h"
+#include "host/registration/icp.h"
+#include "host/registration/register.h"
 
 #ifdef SHERD_HAVE_PCL
 #include <pcl/point_types.h>

@@ -5,9 +5,9 @@
 #include <opencv2/core.hpp>
 
 #include "bench/bench_util.h"
-#include "common/builtin_objects.h"
-#include "common/object_scene.h"
-#include "common/render.h"
+#include "common/sim/builtin_objects.h"
+#include "common/sim/object_scene.h"
+#include "common/sim/render.h"
 
 int main() {
   using namespace sherd;

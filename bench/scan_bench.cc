@@ -14,7 +14,7 @@
 #include <fstream>
 #include <unistd.h>
 
-#include "common/error.h"
+#include "common/base/error.h"
 #include "device/scan.h"
 
 namespace fs = std::filesystem;
@@ -36,7 +36,7 @@ void RunOne(const char* label, int threads) {
   ScanOptions o;
   o.rig.views = 8;
   o.out = dir;
-  const json s = Scan(o);
+  const json s = Scan(o).ToJson();
   const int frames = int(s["patterns"]["patterns"].size());
   const RigConfig& r = o.rig;
   const double capture = MoveSeconds(r.turntable, 360.0 / r.views) + r.turntable.settle_ms / 1e3 + frames / r.camera.fps;

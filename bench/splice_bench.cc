@@ -8,9 +8,9 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "host/evaluate.h"
-#include "host/fracture.h"
-#include "host/splice.h"
+#include "host/splicing/splice.h"
+#include "host/synthetic/evaluate.h"
+#include "host/synthetic/fracture.h"
 
 namespace fs = std::filesystem;
 using namespace sherd;
@@ -44,8 +44,8 @@ int main() {
       char vs[32] = "-";
       if (paper > 0) std::snprintf(vs, sizeof vs, "%.0fx", paper / total);
       std::printf("%-6d %-7s %10ld %8.2f %8.2f %8.2f %8.2f %4d/%-2d %9.3f %10.4f %9s\n", pieces, clouds ? "clouds" : "meshes",
-                  points / pieces, r.seconds_analysis, r.seconds_matching, r.seconds_assembly, total, e["placed"].get<int>(),
-                  pieces, e["part_accuracy"].get<double>(), e["splicing_error_mm"].get<double>(), vs);
+                  points / pieces, r.seconds_analysis, r.seconds_matching, r.seconds_assembly, total, e.placed,
+                  pieces, e.part_accuracy, e.splicing_error_mm, vs);
     }
   std::printf("points: per piece, on average; times in seconds on this machine; paper 000 Table 3: 39 s (4 pieces) "
               "and 99 s (7 pieces) for 140-420 k points; its mean splicing error 1.72 mm\n");

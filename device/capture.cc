@@ -5,11 +5,12 @@
 #include <cmath>
 #include <numbers>
 
-#include "common/calibration.h"
-#include "common/error.h"
-#include "common/file_util.h"
-#include "common/image_io.h"
-#include "common/ply.h"
+#include "common/base/error.h"
+#include "common/base/file_util.h"
+#include "common/io/image_io.h"
+#include "common/io/ply.h"
+#include "common/io/session_file.h"
+#include "common/sl/calibration.h"
 #include "device/pattern_capture.h"
 #include "device/rig.h"
 
@@ -83,7 +84,7 @@ json WriteTruth(const fs::path& session, const ViewTrace& tr, const Rigid3d& cam
 
 }  // namespace
 
-json CaptureView(const CaptureOptions& o) {
+SessionFile CaptureView(const CaptureOptions& o) {
   o.Check();
   CreateSessionDir(o.out, "choose a new --out");
   auto rig = OpenRig(o.rig, o.object);
@@ -142,31 +143,31 @@ json CaptureView(const CaptureOptions& o) {
     WriteFileAtomically(o.out / "raw" / "000" / "patterns.json", manifest.dump(2) + "\n");
   }
 
-  const double angle_deg = turntable->Status().angle_rad * 180 / std::numbers::pi;
-  json view = {{"index", 0}, {"angle_deg", angle_deg}, {"camera", camera->Id()}, {"file", nullptr}, {"points", 0},
-               {"status", "raw"}};
-  if (save_raw) view["raw"] = "raw/000";
+  SessionFileView view;
+  view.angle_deg = turntable->Status().angle_rad * 180 / std::numbers::pi;
+  view.camera = camera->Id();
+  view.status = "raw";
+  if (save_raw) view.extra["raw"] = "raw/000";
   if (ours) {
     const ViewResult r = ProcessView(set, frames, bits, Triangulator(cal), o.processing);
     WriteViewCloud(o.out / "views" / "000.ply", r.map.cloud);
-    view["file"] = "views/000.ply";
-    view["points"] = r.map.cloud.size();
-    view["status"] = "decoded";
-    view["decode"] = {{"noise_dn", r.decoded.noise}, {"decoded_pixels", r.decoded.Valid()}};
+    view.file = "views/000.ply";
+    view.points = long(r.map.cloud.size());
+    view.status = "decoded";
+    view.extra["decode"] = {{"noise_dn", r.decoded.noise}, {"decoded_pixels", r.decoded.Valid()}};
   }
 
   if (rig->world) {
     const json truth_view = WriteTruth(o.out, rig->world->Trace(), rig->world->CameraFromObject(), 0);
     ground_truth["views"] = json::array({truth_view});
   }
-  json session = {
-      {"format", "sherd-session/1"},
-      {"rig", rig_block},
-      {"patterns", ours ? set.Manifest() : json{{"kind", "png-sequence"}, {"count", patterns.size()}}},
-      {"views", {view}},
-      {"status", "complete"}};
-  if (!ground_truth.is_null()) session["ground_truth"] = ground_truth;
-  WriteFileAtomically(o.out / "session.json", session.dump(2) + "\n");
+  SessionFile session;
+  session.rig = rig_block;
+  session.patterns = ours ? set.Manifest() : json{{"kind", "png-sequence"}, {"count", patterns.size()}};
+  session.views = {view};
+  session.status = "complete";
+  if (!ground_truth.is_null()) session.ground_truth = SessionFileTruth::FromJson(ground_truth, "the rig's truth");
+  WriteSessionFile(o.out / "session.json", session);
   return session;
 }
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
-// One view captured into a scan session (DESIGN.md): the pattern sequence's raw images,
+// One view captured into a scan session (docs/formats.md): the pattern sequence's raw images,
 // the calibration, and on the virtual rig the ground truth of the view.
 
 #include <filesystem>
@@ -11,8 +11,9 @@
 
 #include <opencv2/core.hpp>
 
-#include "common/patterns.h"
-#include "common/view_pipeline.h"
+#include "common/io/session_file.h"
+#include "common/sl/patterns.h"
+#include "common/sl/view_pipeline.h"
 #include "device/rig_config.h"
 
 namespace sherd {
@@ -36,6 +37,6 @@ std::vector<cv::Mat> ReadPatternFolder(const std::filesystem::path& dir, int wid
 
 // Captures and writes the session; returns its session.json. Throws DeviceFault or
 // InputError; files already written stay valid (each appears only when complete).
-nlohmann::json CaptureView(const CaptureOptions& options);
+SessionFile CaptureView(const CaptureOptions& options);
 
 }  // namespace sherd

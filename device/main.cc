@@ -9,13 +9,14 @@
 #include <iostream>
 #include <optional>
 
-#include "common/error.h"
-#include "common/main_guard.h"
-#include "common/file_util.h"
-#include "common/progress.h"
+#include "common/base/error.h"
+#include "common/base/file_util.h"
+#include "common/base/main_guard.h"
+#include "common/base/progress.h"
 #include "device/capture.h"
 #include "device/rig_config.h"
 #include "device/scan.h"
+#include "drivers/builtin_backends.h"
 #include "drivers/devices.h"
 
 namespace fs = std::filesystem;
@@ -119,10 +120,15 @@ int Run(int argc, char** argv) {
     co.progress = [&](int done, int total) { bar.Update(done, total); };
     const auto session = sherd::CaptureView(co);
     bar.Finish();
-    if (!quiet)
-      std::cerr << "wrote " << out << ": view 0 " << session["views"][0]["status"].get<std::string>() << ", "
-                << session["views"][0]["points"] << " points; ground truth of "
-                << session["ground_truth"]["views"][0]["object_pixels"] << " object pixels\n";
+    if (!quiet) {
+      const auto& view = session.views.at(0);
+      std::cerr << "wrote " << out << ": view 0 " << view.status << ", " << view.points << " points";
+      // Only the virtual rig knows the truth; a real rig's session has none.
+      if (session.ground_truth && !session.ground_truth->views.empty())
+        std::cerr << "; ground truth of " << session.ground_truth->views[0].extra.value("object_pixels", 0L)
+                  << " object pixels";
+      std::cerr << "\n";
+    }
     return 0;
   }
   if (*scan) {
@@ -163,7 +169,7 @@ int Run(int argc, char** argv) {
     const auto session = resume.empty() ? sherd::Scan(so) : sherd::ResumeScan(resume, so);
     bar.Finish();
     if (!quiet)
-      std::cerr << "wrote " << (resume.empty() ? scan_out : resume) << ": " << session["views"].size() << " views\n";
+      std::cerr << "wrote " << (resume.empty() ? scan_out : resume) << ": " << session.views.size() << " views\n";
     return 0;
   }
   return 2;

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "device/pattern_capture.h"
 
-#include "common/error.h"
+#include "common/base/error.h"
 
 namespace sherd {
 namespace {

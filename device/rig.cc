@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "device/rig.h"
 
-#include "common/error.h"
-#include "common/ply.h"
+#include "common/base/error.h"
+#include "common/io/ply.h"
 
 namespace sherd {
 namespace fs = std::filesystem;

@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "common/calibration.h"
+#include "common/sl/calibration.h"
 #include "device/rig_config.h"
 #include "drivers/devices.h"
 #include "drivers/sim/sim_rig.h"

@@ -8,8 +8,8 @@
 #include <sstream>
 #include <toml.hpp>
 
-#include "common/error.h"
-#include "common/file_util.h"
+#include "common/base/error.h"
+#include "common/base/file_util.h"
 #include "drivers/sim/sim_rig.h"
 
 namespace sherd {

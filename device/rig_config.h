@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "common/denoise_pipeline.h"
-#include "common/patterns.h"
+#include "common/filters/denoise_pipeline.h"
+#include "common/sl/patterns.h"
 #include "drivers/devices.h"
 
 namespace sherd {

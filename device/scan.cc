@@ -8,6 +8,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
+#include <atomic>
 #include <exception>
 #include <fstream>
 #include <map>
@@ -17,11 +18,12 @@
 #include <set>
 #include <thread>
 
-#include "common/calibration.h"
-#include "common/error.h"
-#include "common/file_util.h"
-#include "common/ply.h"
-#include "common/denoise_pipeline.h"
+#include "common/base/error.h"
+#include "common/base/file_util.h"
+#include "common/filters/denoise_pipeline.h"
+#include "common/io/ply.h"
+#include "common/io/session_file.h"
+#include "common/sl/calibration.h"
 #include "device/pattern_capture.h"
 #include "device/rig.h"
 
@@ -118,184 +120,261 @@ bool Transient(FaultKind k) {
   return k == FaultKind::kTimeout || k == FaultKind::kCorruptFrame || k == FaultKind::kDroppedFrame;
 }
 
-json RunScan(const ScanOptions& o, Rig& rig, json session, std::map<int, json> done) {
-  const fs::path& out = o.out;
-  const RigConfig& config = rig.config;
-  Camera* camera = rig.camera.get();
-  Projector* projector = rig.projector.get();
-  Turntable* turntable = rig.turntable.get();
-  const PatternSet set = PatternSet::FromManifest(session["patterns"], "session patterns");
-  const int bits = rig.bits;
-  const Triangulator tri(rig.calibration);
-  const Rigid3d turntable_from_camera = rig.calibration.cameras[0].camera_from_turntable.inverse();
-  const auto home_timeout = config.turntable.HomeTimeout();
-  const int n = session["plan"]["views"].get<int>();
-  const double start = session["plan"]["start_deg"].get<double>(), step = 360.0 / n;
+// The session as the processing thread leaves it after each view: views finished, in the
+// journal and on disk, written to session.json whole each time.
+class SessionWriter {
+ public:
+  SessionWriter(fs::path out, SessionFile session, std::map<int, json> done, std::string camera, bool truth)
+      : out_(std::move(out)), session_(std::move(session)), done_(std::move(done)), camera_(std::move(camera)),
+        truth_(truth) {}
 
-  std::mutex session_mutex;  // the processing thread writes it after each view
-  auto write_session = [&](const std::string& status, const std::string& message) {
-    std::lock_guard lock(session_mutex);
-    json views = json::array(), truth = json::array();
-    for (const auto& [k, entry] : done) {
-      views.push_back({{"index", k},
-                       {"angle_deg", entry["angle_deg"]},
-                       {"camera", camera->Id()},
-                       {"file", entry["file"]},
-                       {"points", entry["points"]},
-                       {"status", "decoded"}});
-      truth.push_back({{"index", k}, {"camera_from_object", entry["camera_from_object"]}});
+  // A view finished: into the journal first, so a crash after it cannot lose it.
+  void Finished(const json& entry) {
+    AppendJournal(out_, entry);
+    std::lock_guard lock(mutex_);
+    done_[entry["view"].get<int>()] = entry;
+    WriteLocked("scanning", "");
+  }
+  void Write(const std::string& status, const std::string& message) {
+    std::lock_guard lock(mutex_);
+    WriteLocked(status, message);
+  }
+  void SetCameraWarnings(const std::vector<std::string>& warnings) {
+    std::lock_guard lock(mutex_);
+    session_.rig["camera_warnings"] = warnings;
+  }
+  int DoneCount() const {
+    std::lock_guard lock(mutex_);
+    return int(done_.size());
+  }
+  int FirstMissing(int n) const {
+    std::lock_guard lock(mutex_);
+    for (int k = 0; k < n; ++k)
+      if (!done_.count(k)) return k;
+    return n;
+  }
+  SessionFile session() const {
+    std::lock_guard lock(mutex_);
+    return session_;
+  }
+
+ private:
+  void WriteLocked(const std::string& status, const std::string& message) {
+    session_.views.clear();
+    std::vector<SessionFileTruthView> truth;
+    for (const auto& [k, entry] : done_) {
+      SessionFileView v;
+      v.index = k;
+      v.angle_deg = entry["angle_deg"].get<double>();
+      v.camera = camera_;
+      v.file = entry["file"].get<std::string>();
+      v.points = entry["points"].get<long>();
+      v.status = "decoded";
+      session_.views.push_back(v);
+      truth.push_back({k, TransformFromJson(entry["camera_from_object"], "journal"), json::object()});
     }
-    session["views"] = views;
-    if (rig.world) session["ground_truth"]["views"] = truth;
-    session["status"] = status;
-    if (message.empty())
-      session.erase("message");
-    else
-      session["message"] = message;
-    WriteFileAtomically(out / "session.json", session.dump(2) + "\n");
-  };
+    if (truth_) {
+      if (!session_.ground_truth) session_.ground_truth.emplace();
+      session_.ground_truth->views = truth;
+    }
+    session_.status = status;
+    session_.message = message;
+    WriteSessionFile(out_ / "session.json", session_);
+  }
 
-  std::set<int> initially_done;  // the capture loop's own copy: `done` belongs to the processing thread
-  for (const auto& [k, unused] : done) initially_done.insert(k);
-  ViewQueue queue(1);
-  std::mutex fault_mutex;
-  std::optional<DeviceFault> fault;
-  const auto t0 = std::chrono::steady_clock::now();
-  int processed_now = 0;
+  const fs::path out_;
+  mutable std::mutex mutex_;
+  SessionFile session_;
+  std::map<int, json> done_;
+  const std::string camera_;
+  const bool truth_;
+};
+
+// One scan's run: the capture loop on the calling thread, processing on its own, the
+// session writer between them.
+class ScanRun {
+ public:
+  ScanRun(const ScanOptions& o, Rig& rig, const SessionFile& session, std::map<int, json> done)
+      : o_(o),
+        rig_(rig),
+        config_(rig.config),
+        set_(PatternSet::FromManifest(session.patterns, "session patterns")),
+        tri_(rig.calibration),
+        turntable_from_camera_(rig.calibration.cameras[0].camera_from_turntable.inverse()),
+        n_(session.plan ? session.plan->views : 0),
+        start_deg_(session.plan ? session.plan->start_deg : 0),
+        initially_done_(Keys(done)),
+        writer_(o.out, session, std::move(done), rig.camera->Id(), rig.world != nullptr) {
+    SHERD_CHECK_INPUT(session.plan, (o.out / "session.json").string(), ": no plan (a capture, not a scan)");
+  }
+
+  SessionFile Run() {
+    t0_ = std::chrono::steady_clock::now();
+    std::optional<DeviceFault> fault;
+    std::thread processing([&] { ProcessingLoop(); });
+    try {
+      CaptureAll();
+    } catch (const DeviceFault& e) {
+      fault.emplace(e);
+    }
+    queue_.Close();
+    processing.join();
+    if (processing_error_) StopForProcessingError();
+    if (fault) StopForFault(*fault);
+    writer_.Write("complete", "");
+    return writer_.session();
+  }
+
+ private:
+  static std::set<int> Keys(const std::map<int, json>& done) {
+    std::set<int> keys;
+    for (const auto& [k, unused] : done) keys.insert(k);
+    return keys;
+  }
+
+  std::string ResumeHint() const {
+    return Cat(". Views finished: ", writer_.DoneCount(), " of ", n_,
+               ", all kept. Resume with: sherd-scan scan --resume ", o_.out.string());
+  }
 
   // A failure while processing (a full disk, say) must not escape the thread: it is kept,
   // the queue is drained so capture never blocks on it, and capture stops at the next view.
-  std::atomic<bool> processing_failed{false};
-  std::exception_ptr processing_error;
-  std::thread processing([&] {
-    while (auto v = queue.Pop()) {
-      if (processing_failed) continue;
+  void ProcessingLoop() {
+    while (auto v = queue_.Pop()) {
+      if (processing_failed_) continue;
       try {
-        const auto t_start = std::chrono::steady_clock::now();
-        ViewResult r;
-        ProcessView(set, v->frames, bits, tri, o.processing, &r);
-        PointCloud cloud = std::move(r.map.cloud);
-        if (config.crop_above_platter_mm >= 0) {
-          std::vector<std::uint8_t> keep(cloud.size());
-          for (std::size_t i = 0; i < cloud.size(); ++i)
-            keep[i] = (turntable_from_camera * cloud.positions[i].cast<double>()).z() > config.crop_above_platter_mm;
-          cloud = Select(cloud, keep);
-        }
-        if (!config.denoise.empty()) cloud = Select(cloud, DenoiseKeep(cloud, config.denoise));
-        const std::string file = "views/" + ViewName(v->index) + ".ply";
-        WriteViewCloud(out / file, cloud);
-        const double process_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-        const json entry = {{"view", v->index},
-                            {"file", file},
-                            {"points", cloud.size()},
-                            {"angle_deg", v->angle_deg},
-                            {"camera_from_object", TransformToJson(v->camera_from_object)}};
-        AppendJournal(out, entry);
-        done[v->index] = entry;
-        write_session("scanning", "");
-        ++processed_now;
-        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        const double eta = elapsed / processed_now * (n - int(done.size()));
-        // The machine-readable progress log; times are wall-clock, so it is not part of the session proper.
-        AppendLine(out / "progress.jsonl", json{{"view", v->index},
-                                                {"views_done", done.size()},
-                                                {"views", n},
-                                                {"points", cloud.size()},
-                                                {"capture_s", v->capture_s},
-                                                {"process_s", process_s},
-                                                {"elapsed_s", elapsed},
-                                                {"eta_s", eta}});
-        if (o.progress) o.progress({int(done.size()), n, long(cloud.size()), eta});
+        Process(*v);
       } catch (...) {
-        processing_error = std::current_exception();
-        processing_failed = true;
+        processing_error_ = std::current_exception();
+        processing_failed_ = true;
       }
     }
-  });
+  }
 
-  PatternCaptureOptions pattern_capture;
-  pattern_capture.timing = config.Timing();
-  try {
-    turntable->Home(home_timeout);
-    projector->Upload(RenderPatterns(set));
-    camera->Configure(config.camera);
+  void Process(const CapturedView& v) {
+    const auto t_start = std::chrono::steady_clock::now();
+    ViewResult r;
+    ProcessView(set_, v.frames, rig_.bits, tri_, o_.processing, &r);
+    PointCloud cloud = std::move(r.map.cloud);
+    if (config_.crop_above_platter_mm >= 0) {
+      std::vector<std::uint8_t> keep(cloud.size());
+      for (std::size_t i = 0; i < cloud.size(); ++i)
+        keep[i] = (turntable_from_camera_ * cloud.positions[i].cast<double>()).z() > config_.crop_above_platter_mm;
+      cloud = Select(cloud, keep);
+    }
+    if (!config_.denoise.empty()) cloud = Select(cloud, DenoiseKeep(cloud, config_.denoise));
+    const std::string file = "views/" + ViewName(v.index) + ".ply";
+    WriteViewCloud(o_.out / file, cloud);
+    const double process_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    writer_.Finished({{"view", v.index},
+                      {"file", file},
+                      {"points", cloud.size()},
+                      {"angle_deg", v.angle_deg},
+                      {"camera_from_object", TransformToJson(v.camera_from_object)}});
+    ++processed_now_;
+    const int done = writer_.DoneCount();
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+    const double eta = elapsed / processed_now_ * (n_ - done);
+    // The machine-readable progress log; times are wall-clock, so it is not part of the session proper.
+    AppendLine(o_.out / "progress.jsonl", json{{"view", v.index},
+                                               {"views_done", done},
+                                               {"views", n_},
+                                               {"points", cloud.size()},
+                                               {"capture_s", v.capture_s},
+                                               {"process_s", process_s},
+                                               {"elapsed_s", elapsed},
+                                               {"eta_s", eta}});
+    if (o_.progress) o_.progress({done, n_, long(cloud.size()), eta});
+  }
+
+  void CaptureAll() {
+    Camera& camera = *rig_.camera;
+    rig_.turntable->Home(config_.turntable.HomeTimeout());
+    rig_.projector->Upload(RenderPatterns(set_));
+    camera.Configure(config_.camera);
     // What the camera could not do as configured (a missing exposure control, a rate it
     // rounded) stays with the session, where whoever looks at the scan will see it.
-    const std::vector<std::string> warnings = camera->Warnings();
-    {
-      std::lock_guard lock(session_mutex);
-      session["rig"]["camera_warnings"] = warnings;
+    const std::vector<std::string> warnings = camera.Warnings();
+    writer_.SetCameraWarnings(warnings);
+    for (const std::string& w : warnings) std::fprintf(stderr, "sherd-scan: %s: %s\n", camera.Id().c_str(), w.c_str());
+    camera.Start();
+    const double step = 360.0 / n_;
+    for (int k = 0; k < n_; ++k) {
+      if (initially_done_.count(k)) continue;
+      if (o_.stop && o_.stop->load()) throw DeviceFault("scan", FaultKind::kIo, Cat("interrupted before view ", k));
+      if (processing_failed_) break;
+      queue_.Push(Capture(k, start_deg_ + k * step));
     }
-    for (const std::string& w : warnings) std::fprintf(stderr, "sherd-scan: %s: %s\n", camera->Id().c_str(), w.c_str());
-    camera->Start();
-    for (int k = 0; k < n; ++k) {
-      if (initially_done.count(k)) continue;
-      if (o.stop && o.stop->load()) throw DeviceFault("scan", FaultKind::kIo, Cat("interrupted before view ", k));
-      if (processing_failed) break;
-      const double angle = start + k * step;
-      CapturedView v;
-      v.index = k;
-      const auto t_capture = std::chrono::steady_clock::now();
-      for (int attempt = 0;; ++attempt) {
-        try {
-          turntable->MoveTo(angle * std::numbers::pi / 180);
-          v.frames.clear();
-          for (CameraFrame& f : CapturePatterns(*camera, *projector, int(set.frames.size()), pattern_capture))
-            v.frames.push_back(std::move(f.image));
-          break;
-        } catch (const DeviceFault& e) {
-          projector->Stop();
-          const bool stall = e.kind() == FaultKind::kStall;
-          if (attempt >= config.retries || !(Transient(e.kind()) || stall)) throw;
-          std::fprintf(stderr, "sherd-scan: view %d: %s; retrying (%d of %d)\n", k, e.what(), attempt + 1,
-                       config.retries);
-          if (stall) turntable->Home(home_timeout);  // position is lost after a stall
-        }
-      }
-      v.capture_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_capture).count();
-      v.angle_deg = turntable->Status().angle_rad * 180 / std::numbers::pi;
-      if (rig.world) v.camera_from_object = rig.world->CameraFromObject();
-      queue.Push(std::move(v));
-    }
-  } catch (const DeviceFault& e) {
-    std::lock_guard lock(fault_mutex);
-    fault.emplace(e);
   }
-  queue.Close();
-  processing.join();
-  if (processing_error) {
+
+  // One view's sequence, retried where the fault may pass (a late or damaged frame, a
+  // stall after which the platter is homed again).
+  CapturedView Capture(int k, double angle) {
+    PatternCaptureOptions pattern_capture;
+    pattern_capture.timing = config_.Timing();
+    CapturedView v;
+    v.index = k;
+    const auto t_capture = std::chrono::steady_clock::now();
+    for (int attempt = 0;; ++attempt) {
+      try {
+        rig_.turntable->MoveTo(angle * std::numbers::pi / 180);
+        v.frames.clear();
+        for (CameraFrame& f : CapturePatterns(*rig_.camera, *rig_.projector, int(set_.frames.size()), pattern_capture))
+          v.frames.push_back(std::move(f.image));
+        break;
+      } catch (const DeviceFault& e) {
+        rig_.projector->Stop();
+        const bool stall = e.kind() == FaultKind::kStall;
+        if (attempt >= config_.retries || !(Transient(e.kind()) || stall)) throw;
+        std::fprintf(stderr, "sherd-scan: view %d: %s; retrying (%d of %d)\n", k, e.what(), attempt + 1,
+                     config_.retries);
+        if (stall) rig_.turntable->Home(config_.turntable.HomeTimeout());  // position is lost after a stall
+      }
+    }
+    v.capture_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_capture).count();
+    v.angle_deg = rig_.turntable->Status().angle_rad * 180 / std::numbers::pi;
+    if (rig_.world) v.camera_from_object = rig_.world->CameraFromObject();
+    return v;
+  }
+
+  [[noreturn]] void StopForProcessingError() {
     std::string what = "unknown error";
     try {
-      std::rethrow_exception(processing_error);
+      std::rethrow_exception(processing_error_);
     } catch (const std::exception& e) {
       what = e.what();
     }
-    const std::string msg = Cat("processing failed: ", what, ". Views finished: ", done.size(), " of ", n,
-                                ", all kept. Resume with: sherd-scan scan --resume ", out.string());
-    write_session("stopped", msg);
+    const std::string msg = Cat("processing failed: ", what, ResumeHint());
+    writer_.Write("stopped", msg);
     throw Error(msg);
   }
-  if (fault) {
-    const std::string msg = Cat(fault->what(), ". Views finished: ", done.size(), " of ", n,
-                                ", all kept. Resume with: sherd-scan scan --resume ", out.string());
-    write_session("stopped", msg);
-    throw DeviceFault(fault->device(), fault->kind(),
-                      Cat(
-                          "scan stopped at view ",
-                          [&] {
-                            for (int k = 0; k < n; ++k)
-                              if (!done.count(k)) return k;
-                            return n;
-                          }(),
-                          ": ", msg));
+
+  [[noreturn]] void StopForFault(const DeviceFault& fault) {
+    const std::string msg = Cat(fault.what(), ResumeHint());
+    writer_.Write("stopped", msg);
+    throw DeviceFault(fault.device(), fault.kind(), Cat("scan stopped at view ", writer_.FirstMissing(n_), ": ", msg));
   }
-  write_session("complete", "");
-  return session;
-}
+
+  const ScanOptions& o_;
+  Rig& rig_;
+  const RigConfig& config_;
+  const PatternSet set_;
+  const Triangulator tri_;
+  const Rigid3d turntable_from_camera_;
+  const int n_;
+  const double start_deg_;
+  const std::set<int> initially_done_;  // the capture loop's own copy: the writer's belongs to processing
+  SessionWriter writer_;
+  ViewQueue queue_{1};
+  std::atomic<bool> processing_failed_{false};
+  std::exception_ptr processing_error_;
+  std::chrono::steady_clock::time_point t0_;
+  int processed_now_ = 0;
+};
 
 }  // namespace
 
-json Scan(const ScanOptions& o) {
+SessionFile Scan(const ScanOptions& o) {
   o.Check();
   CreateSessionDir(o.out, "choose a new --out or use --resume");
   auto rig = OpenRig(o.rig, o.object);
@@ -304,38 +383,30 @@ json Scan(const ScanOptions& o) {
   po.width = info.width;
   po.height = info.height;
   json ground_truth;
-  json rig_block = WriteRigFiles(*rig, o.out, &ground_truth);
+  SessionFile session;
+  session.rig = WriteRigFiles(*rig, o.out, &ground_truth);
   json denoise = json::array();
   for (const auto& step : o.rig.denoise) denoise.push_back(DenoiseStepToJson(step));
   const int n = o.rig.views;
-  json session = {{"format", "sherd-session/1"},
-                  {"rig", rig_block},
-                  {"plan", {{"views", n}, {"start_deg", o.rig.start_deg}, {"step_deg", 360.0 / n}}},
-                  {"processing", {{"crop_above_platter_mm", o.rig.crop_above_platter_mm}, {"denoise", denoise}}},
-                  {"patterns", MakePatternSet(po).Manifest()},
-                  {"views", json::array()},
-                  {"status", "scanning"}};
-  if (!ground_truth.is_null()) session["ground_truth"] = ground_truth;
-  WriteFileAtomically(o.out / "session.json", session.dump(2) + "\n");
-  return RunScan(o, *rig, session, {});
+  session.plan = SessionPlan{n, o.rig.start_deg, 360.0 / n};
+  session.extra["processing"] = {{"crop_above_platter_mm", o.rig.crop_above_platter_mm}, {"denoise", denoise}};
+  session.patterns = MakePatternSet(po).Manifest();
+  session.status = "scanning";
+  if (!ground_truth.is_null()) session.ground_truth = SessionFileTruth::FromJson(ground_truth, "the rig's truth");
+  WriteSessionFile(o.out / "session.json", session);
+  return ScanRun(o, *rig, session, {}).Run();
 }
 
-json ResumeScan(const fs::path& dir, const ScanOptions& overrides) {
-  const auto bytes = ReadFileBytes(dir / "session.json");
-  json session;
-  try {
-    session = json::parse(bytes.begin(), bytes.end());
-  } catch (const json::parse_error& e) {
-    throw InputError(Cat((dir / "session.json").string(), ": not valid JSON: ", e.what()));
-  }
-  SHERD_CHECK_INPUT(session.value("format", "") == "sherd-session/1" && session.contains("plan") &&
-                        session.contains("rig"),
-                    (dir / "session.json").string(), ": not a scan session");
-  auto rig = OpenRecordedRig(session["rig"], dir);
+SessionFile ResumeScan(const fs::path& dir, const ScanOptions& overrides) {
+  const fs::path file = dir / "session.json";
+  const SessionFile session = ReadSessionFile(file);
+  SHERD_CHECK_INPUT(session.plan && session.rig.is_object() && !session.rig.empty(), file.string(),
+                    ": not a scan session");
+  auto rig = OpenRecordedRig(session.rig, dir);
   ScanOptions o = overrides;
   o.out = dir;
   o.rig = rig->config;
-  return RunScan(o, *rig, session, ReadJournal(dir));
+  return ScanRun(o, *rig, session, ReadJournal(dir)).Run();
 }
 
 }  // namespace sherd

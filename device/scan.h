@@ -13,7 +13,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "common/view_pipeline.h"
+#include "common/io/session_file.h"
+#include "common/sl/view_pipeline.h"
 #include "device/rig_config.h"
 
 namespace sherd {
@@ -34,12 +35,12 @@ struct ScanOptions {
   void Check() const;
 };
 
-// Starts a new session. Returns the final session.json. On a fault that retries cannot
+// Starts a new session. Returns the final session.json, as written. On a fault that retries cannot
 // cure, writes the session as "stopped" (the finished views kept) and throws DeviceFault
 // whose message names the view and says how to resume.
-nlohmann::json Scan(const ScanOptions& options);
+SessionFile Scan(const ScanOptions& options);
 // Continues a stopped or interrupted session with the rig, plan and processing it recorded
 // (of `overrides` only the progress, stop and decoding options are used).
-nlohmann::json ResumeScan(const std::filesystem::path& session, const ScanOptions& overrides);
+SessionFile ResumeScan(const std::filesystem::path& session, const ScanOptions& overrides);
 
 }  // namespace sherd

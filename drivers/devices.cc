@@ -7,12 +7,8 @@
 #include <mutex>
 #include <sstream>
 
-#include "drivers/dlpc350/dlpc350_projector.h"
-#include "drivers/gpio/gpio_turntable.h"
-#include "drivers/kms/kms_projector.h"
-#include "drivers/libcamera/libcamera_camera.h"
-#include "drivers/sim/sim_rig.h"
-#include "drivers/v4l2/v4l2_camera.h"
+#include "drivers/builtin_backends.h"
+
 
 namespace sherd {
 
@@ -51,24 +47,10 @@ Registry<Device>& Get() {
   return r;
 }
 
-// Built-in backends are registered explicitly, on first use: static registration
-// objects in a static library are dropped by the linker when nothing refers to them.
-void RegisterBuiltins() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    sim::RegisterBackends();
-    v4l2::RegisterBackend();
-    libcam::RegisterBackend();
-    gpio::RegisterBackend();
-    kms::RegisterBackend();
-    dlpc350::RegisterBackend();
-  });
-}
-
 template <typename Device>
 std::unique_ptr<Device> Make(const char* kind, const std::string& backend, const nlohmann::json& params,
                              BackendContext& ctx) {
-  RegisterBuiltins();
+  RegisterBuiltinBackends();
   BackendFactory<Device> f;
   std::string known;
   {
@@ -84,7 +66,7 @@ std::unique_ptr<Device> Make(const char* kind, const std::string& backend, const
 
 template <typename Device>
 std::vector<std::string> Names() {
-  RegisterBuiltins();
+  RegisterBuiltinBackends();
   auto& r = Get<Device>();
   std::lock_guard lock(r.mutex);
   std::vector<std::string> out;
@@ -118,55 +100,6 @@ std::int64_t MonotonicNs() {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return std::int64_t(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
-
-std::string DescribeHardware() {
-  std::ostringstream out;
-  const auto cams = v4l2::ListDevices();
-  out << "V4L2 cameras:" << (cams.empty() ? " none under /dev" : "") << '\n';
-  for (const auto& d : cams) {
-    out << "  " << d.path << ": " << d.card;
-    if (!d.driver.empty()) out << " (" << d.driver << ", " << d.bus << ")";
-    if (!d.capture) {
-      out << ", not a streaming capture node\n";
-      continue;
-    }
-    out << '\n';
-    for (const auto& m : d.modes)
-      out << "    " << m.pixel_format << ' ' << m.width << 'x' << m.height << " up to " << m.max_fps << " fps\n";
-    out << "    controls:";
-    for (const auto& c : d.controls) out << " [" << c << ']';
-    out << '\n';
-  }
-  try {
-    const auto lcams = libcam::ListCameras();
-    out << "libcamera cameras:" << (lcams.empty() ? " none" : "") << '\n';
-    for (const auto& c : lcams) {
-      out << "  " << c.id << (c.model.empty() ? "" : ": " + c.model) << '\n';
-      for (const auto& m : c.modes)
-        out << "    " << m.pixel_format << ' ' << m.width << 'x' << m.height << " up to " << m.max_fps << " fps\n";
-      out << "    controls:";
-      for (const auto& n : c.controls) out << " [" << n << ']';
-      out << '\n';
-    }
-  } catch (const DeviceFault& e) {
-    out << "libcamera cameras: " << e.what() << '\n';
-  }
-  const auto outputs = kms::ListOutputs();
-  out << "DRM outputs (kms projector):" << (outputs.empty() ? " none" : "") << '\n';
-  for (const auto& o : outputs) out << "  " << o << '\n';
-  const auto units = dlpc350::ListUnits();
-  out << "DLPC350 units (USB 0451:6401):" << (units.empty() ? " none" : "") << '\n';
-  for (const auto& u : units) out << "  " << u << '\n';
-  const auto chips = gpio::ListChips();
-  out << "GPIO chips:" << (chips.empty() ? " none" : "") << '\n';
-  for (const auto& c : chips) {
-    out << "  " << c.name << " (" << c.label << "), " << c.line_names.size() << " lines:";
-    for (std::size_t i = 0; i < c.line_names.size(); ++i)
-      if (!c.line_names[i].empty()) out << ' ' << i << '=' << c.line_names[i];
-    out << '\n';
-  }
-  return out.str();
 }
 
 std::vector<std::string> CameraBackends() { return Names<Camera>(); }

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "common/error.h"
+#include "common/base/error.h"
 
 namespace sherd {
 
@@ -169,10 +169,6 @@ std::unique_ptr<Projector> MakeProjector(const std::string& backend, const nlohm
 std::unique_ptr<Turntable> MakeTurntable(const std::string& backend, const nlohmann::json& params, BackendContext& ctx);
 // CLOCK_MONOTONIC in ns: the clock camera timestamps, vblank stamps and step times share.
 std::int64_t MonotonicNs();
-
-// What real hardware this machine has, for `sherd-scan devices`: V4L2 capture nodes with
-// their formats and controls, GPIO chips with their line names.
-std::string DescribeHardware();
 
 std::vector<std::string> CameraBackends();
 std::vector<std::string> ProjectorBackends();

@@ -1,20 +1,40 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-set(seeds ${PROJECT_SOURCE_DIR}/tests/fixtures/fuzz_corpus ${PROJECT_SOURCE_DIR}/tests/fixtures)
-if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-  add_executable(ply_fuzz ply_fuzz.cc)
-  target_compile_options(ply_fuzz PRIVATE -fsanitize=fuzzer)
-  target_link_options(ply_fuzz PRIVATE -fsanitize=fuzzer)
-  target_link_libraries(ply_fuzz PRIVATE sherd_common sherd_warnings)
-  # New inputs go to the first folder (in the build tree); the seeds stay read-only.
-  set(work ${CMAKE_CURRENT_BINARY_DIR}/corpus)
-  file(MAKE_DIRECTORY ${work})
-  add_test(NAME ply_fuzz
-           COMMAND ply_fuzz -max_total_time=45 -malloc_limit_mb=1024 -rss_limit_mb=2048 -timeout=10
-                   -print_final_stats=1 ${work} ${seeds})
-  set_tests_properties(ply_fuzz PROPERTIES LABELS "fuzz" TIMEOUT 300)
-else()
-  add_executable(ply_fuzz_replay ply_fuzz.cc replay_main.cc)
-  target_link_libraries(ply_fuzz_replay PRIVATE sherd_common sherd_warnings)
-  add_test(NAME ply_fuzz_replay COMMAND ply_fuzz_replay ${seeds})
-  set_tests_properties(ply_fuzz_replay PROPERTIES LABELS "fuzz")
+# One fuzz target per reader of a user's file, each with its seeds under
+# tests/fixtures/fuzz_corpus/NAME. Under Clang they are libFuzzer programs run for a short
+# while by the tests; under GCC the same code replays the seeds (and their prefixes), so the
+# corpus stays a regression test.
+set(corpus ${PROJECT_SOURCE_DIR}/tests/fixtures/fuzz_corpus)
+function(sherd_fuzz name seconds)
+  cmake_parse_arguments(F "" "" "LIBS;SEEDS" ${ARGN})
+  set(seeds ${corpus}/${name} ${F_SEEDS})
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    add_executable(${name}_fuzz ${name}_fuzz.cc)
+    target_compile_options(${name}_fuzz PRIVATE -fsanitize=fuzzer)
+    target_link_options(${name}_fuzz PRIVATE -fsanitize=fuzzer)
+    target_link_libraries(${name}_fuzz PRIVATE ${F_LIBS} sherd_warnings)
+    # New inputs go to the first folder (in the build tree); the seeds stay read-only.
+    set(work ${CMAKE_CURRENT_BINARY_DIR}/corpus/${name})
+    file(MAKE_DIRECTORY ${work})
+    add_test(NAME ${name}_fuzz
+             COMMAND ${name}_fuzz -max_total_time=${seconds} -malloc_limit_mb=1024 -rss_limit_mb=2048 -timeout=10
+                     -print_final_stats=1 ${work} ${seeds})
+    set_tests_properties(${name}_fuzz PROPERTIES LABELS "fuzz" TIMEOUT 300)
+  else()
+    add_executable(${name}_fuzz_replay ${name}_fuzz.cc replay_main.cc)
+    target_link_libraries(${name}_fuzz_replay PRIVATE ${F_LIBS} sherd_warnings)
+    add_test(NAME ${name}_fuzz_replay COMMAND ${name}_fuzz_replay ${seeds})
+    set_tests_properties(${name}_fuzz_replay PROPERTIES LABELS "fuzz")
+  endif()
+endfunction()
+
+# The PLY reader sees the most foreign files (every other tool's), so it gets the most time.
+sherd_fuzz(ply 45 LIBS sherd_io SEEDS ${PROJECT_SOURCE_DIR}/tests/fixtures)
+sherd_fuzz(calibration 15 LIBS sherd_sl)
+sherd_fuzz(patterns 15 LIBS sherd_sl)
+if(SHERD_BUILD_HOST)
+  sherd_fuzz(transform 10 LIBS sherd_registration)
+  sherd_fuzz(session 15 LIBS sherd_registration)
+endif()
+if(SHERD_BUILD_DEVICE)
+  sherd_fuzz(rig 15 LIBS sherd_device)
 endif()

@@ -5,9 +5,9 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "common/error.h"
-#include "common/obj.h"
-#include "common/ply.h"
+#include "common/base/error.h"
+#include "common/io/obj.h"
+#include "common/io/ply.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const char* bytes = reinterpret_cast<const char*>(data);

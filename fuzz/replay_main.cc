@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <vector>
 
-#include "common/file_util.h"
+#include "common/base/file_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
 

@@ -1,9 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Debian packages (cpack -G DEB): sherd-scan, the rig's program with its scan service, and
 # sherd, the host tool. Installed under /usr; Depends from dpkg-shlibdeps.
-install(FILES sherd-scan@.service DESTINATION lib/systemd/system COMPONENT device)
-install(FILES sherd.sysusers DESTINATION lib/sysusers.d RENAME sherd.conf COMPONENT device)
-install(FILES 60-sherd.rules DESTINATION lib/udev/rules.d COMPONENT device)
+if(SHERD_BUILD_DEVICE)
+  install(FILES sherd-scan@.service DESTINATION lib/systemd/system COMPONENT device)
+  install(FILES sherd.sysusers DESTINATION lib/sysusers.d RENAME sherd.conf COMPONENT device)
+  install(FILES 60-sherd.rules DESTINATION lib/udev/rules.d COMPONENT device)
+endif()
 
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME sherd)
@@ -12,7 +14,10 @@ set(CPACK_PACKAGE_CONTACT "Sherd developers <sherd@localhost>")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "Structured-light turntable scanning and reassembly of broken relics")
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_DEB_COMPONENT_INSTALL ON)
-set(CPACK_COMPONENTS_ALL device)
+set(CPACK_COMPONENTS_ALL "")
+if(SHERD_BUILD_DEVICE)
+  list(APPEND CPACK_COMPONENTS_ALL device)
+endif()
 if(SHERD_BUILD_HOST)
   list(APPEND CPACK_COMPONENTS_ALL host)
 endif()

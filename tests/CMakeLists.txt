@@ -11,25 +11,48 @@ if(emulator)
   string(APPEND emulator " ")
 endif()
 function(sherd_test_definitions name)
-  target_compile_definitions(${name} PRIVATE
-    SHERD_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
-    SHERD_SCAN_EXE="${emulator}$<TARGET_FILE:sherd-scan>")
+  target_compile_definitions(${name} PRIVATE SHERD_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
+                                             SHERD_DATA="${SHERD_DATA_DIR}")
+  if(TARGET sherd-scan)
+    target_compile_definitions(${name} PRIVATE SHERD_SCAN_EXE="${emulator}$<TARGET_FILE:sherd-scan>")
+  else()  # a host-only build: the cases that scan are not built (below), their helpers are
+    target_compile_definitions(${name} PRIVATE SHERD_SCAN_EXE="sherd-scan")
+  endif()
   if(TARGET sherd)
     target_compile_definitions(${name} PRIVATE SHERD_SHERD_EXE="$<TARGET_FILE:sherd>")
   endif()
 endfunction()
 add_library(sherd_test_pch OBJECT precompiled.cc)
-target_link_libraries(sherd_test_pch PRIVATE sherd_common GTest::gtest sherd_warnings)
+target_link_libraries(sherd_test_pch PRIVATE sherd_io GTest::gtest sherd_warnings)
 sherd_test_definitions(sherd_test_pch)
 target_precompile_headers(sherd_test_pch PRIVATE ${SHERD_PRECOMPILED} <gtest/gtest.h>)
 
+# A build may leave out the programs of some labels (the sanitizer build: the integration
+# cases, whose code the unit cases reach too), except those labelled `faults`: the cases
+# that break the rig on purpose (a stalled turntable, a lost camera, power cut mid-scan).
+set(SHERD_TEST_LABELS_SKIP "" CACHE STRING "Test programs with any of these labels are not built (unless labelled faults)")
+# The programs a test program runs, built before it (when the test program is built at all).
+function(sherd_test_needs name)
+  if(TARGET ${name})
+    add_dependencies(${name} ${ARGN})
+  endif()
+endfunction()
+
 function(sherd_test name source)
-  cmake_parse_arguments(T "WHOLE" "" "LIBS;LABELS;SLOW" ${ARGN})
+  cmake_parse_arguments(T "WHOLE" "" "LIBS;LABELS;SLOW;SESSION" ${ARGN})
   if(NOT SHERD_BUILD_SLOW_TESTS AND "slow" IN_LIST T_LABELS)
     return()
   endif()
+  if(NOT "faults" IN_LIST T_LABELS)
+    foreach(skip IN LISTS SHERD_TEST_LABELS_SKIP)
+      if(skip IN_LIST T_LABELS)
+        return()
+      endif()
+    endforeach()
+  endif()
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main sherd_warnings)
+  # Tests may call OpenCV themselves (a peer to compare with, a calibration to check against).
+  target_link_libraries(${name} PRIVATE ${T_LIBS} ${OpenCV_LIBS} GTest::gtest GTest::gtest_main sherd_warnings)
   sherd_test_definitions(${name})
   target_precompile_headers(${name} REUSE_FROM sherd_test_pch)
   # Longest first when ctest runs in parallel: a clean checkout has no timings of its own
@@ -52,6 +75,11 @@ function(sherd_test name source)
   set(content "if(DEFINED ${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${T_LABELS}\" COST ${cost})\n")
   # SLOW cases also get `slow`: release runs them, the sanitizer build leaves them out. A
   # case named here that the program does not have stops ctest, so the list cannot go stale.
+  # SESSION cases read the default scan the `default_session` fixture makes once per run.
+  foreach(t IN LISTS T_SESSION)
+    string(APPEND content "  set_tests_properties(\"${t}\" PROPERTIES FIXTURES_REQUIRED default_session\n"
+                          "    ENVIRONMENT SHERD_DEFAULT_SESSION=${SHERD_DEFAULT_SESSION})\n")
+  endforeach()
   foreach(t IN LISTS T_SLOW)
     string(APPEND content "  list(FIND ${name}_TESTS \"${t}\" found)\n  if(found LESS 0)\n"
                           "    message(FATAL_ERROR \"${name}: no test case ${t} (SLOW in tests/CMakeLists.txt)\")\n"
@@ -62,21 +90,31 @@ function(sherd_test name source)
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${label_file}")
 endfunction()
 
-sherd_test(transform_test common/transform_test.cc LIBS sherd_common LABELS unit)
-sherd_test(geometry_test common/geometry_test.cc LIBS sherd_common LABELS unit)
-sherd_test(ply_test common/ply_test.cc LIBS sherd_common LABELS unit)
-sherd_test(obj_test common/obj_test.cc LIBS sherd_common LABELS unit)
-sherd_test(camera_test common/camera_test.cc LIBS sherd_common LABELS unit)
-sherd_test(calibration_test common/calibration_test.cc LIBS sherd_common LABELS unit)
-sherd_test(knn_test common/knn_test.cc LIBS sherd_common LABELS unit)
-sherd_test(cell_grid_test common/cell_grid_test.cc LIBS sherd_common LABELS unit)
-sherd_test(icp_test common/icp_test.cc LIBS sherd_common LABELS unit)
-sherd_test(edge_points_test common/edge_points_test.cc LIBS sherd_common LABELS unit)
-sherd_test(mesh_distance_test common/mesh_distance_test.cc LIBS sherd_common LABELS unit)
-sherd_test(image_io_test common/image_io_test.cc LIBS sherd_common LABELS unit)
-sherd_test(scene_test common/scene_test.cc LIBS sherd_common LABELS unit)
-sherd_test(render_test common/render_test.cc LIBS sherd_common LABELS unit)
-sherd_test(builtin_objects_test common/builtin_objects_test.cc LIBS sherd_common LABELS unit)
+# The real data sets the tests read (never copied into the tree): each folder has a README
+# with what it is, its truth and its licence.
+set(SHERD_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Where the real test data sets are")
+
+# The layering of docs/architecture.md: no file includes a header of a layer above its own.
+add_test(NAME layers COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)
+set_tests_properties(layers PROPERTIES LABELS unit)
+
+sherd_test(transform_test common/geometry/transform_test.cc LIBS sherd_geometry LABELS unit)
+sherd_test(geometry_test common/geometry/geometry_test.cc LIBS sherd_geometry LABELS unit)
+sherd_test(ply_test common/io/ply_test.cc LIBS sherd_io LABELS unit)
+sherd_test(obj_test common/io/obj_test.cc LIBS sherd_io LABELS unit)
+sherd_test(session_file_test common/io/session_file_test.cc LIBS sherd_io LABELS unit)
+sherd_test(camera_test common/sl/camera_test.cc LIBS sherd_sl LABELS unit)
+sherd_test(calibration_test common/sl/calibration_test.cc LIBS sherd_sim LABELS unit)
+sherd_test(knn_test common/geometry/knn_test.cc LIBS sherd_geometry LABELS unit)
+sherd_test(cell_grid_test common/geometry/cell_grid_test.cc LIBS sherd_geometry LABELS unit)
+sherd_test(icp_test host/registration/icp_test.cc LIBS sherd_registration sherd_sim LABELS unit)
+sherd_test(edge_points_test common/filters/edge_points_test.cc LIBS sherd_registration sherd_sim LABELS unit)
+sherd_test(mesh_distance_test common/sim/mesh_distance_test.cc LIBS sherd_sim LABELS unit)
+sherd_test(image_io_test common/io/image_io_test.cc LIBS sherd_io LABELS unit)
+sherd_test(scene_test common/sim/scene_test.cc LIBS sherd_sim LABELS unit)
+sherd_test(render_test common/sim/render_test.cc LIBS sherd_sim LABELS unit)
+sherd_test(builtin_objects_test common/sim/builtin_objects_test.cc LIBS sherd_sim LABELS unit)
+if(SHERD_BUILD_DEVICE)
 sherd_test(sim_rig_test drivers/sim_rig_test.cc LIBS sherd_drivers LABELS "unit;virtual-rig")
 sherd_test(pixel_format_test drivers/pixel_format_test.cc LIBS sherd_drivers LABELS unit)
 sherd_test(stepper_profile_test drivers/stepper_profile_test.cc LIBS sherd_drivers LABELS unit)
@@ -91,11 +129,19 @@ function(sherd_guest_test name source)
 endfunction()
 set(SHERD_GUEST_TESTS "")
 sherd_guest_test(v4l2_camera_test drivers/v4l2_camera_test.cc)
-sherd_guest_test(libcamera_camera_test drivers/libcamera_camera_test.cc)
-sherd_guest_test(gpio_turntable_test drivers/gpio_turntable_test.cc PkgConfig::GPIOD)
-sherd_guest_test(kms_projector_test drivers/kms_projector_test.cc)
-sherd_guest_test(dlpc350_projector_test drivers/dlpc350_projector_test.cc)
-sherd_guest_test(guest_scan_test device/guest_scan_test.cc sherd_device)
+if(SHERD_WITH_LIBCAMERA)
+  sherd_guest_test(libcamera_camera_test drivers/libcamera_camera_test.cc)
+endif()
+if(SHERD_WITH_GPIO)
+  sherd_guest_test(gpio_turntable_test drivers/gpio_turntable_test.cc PkgConfig::GPIOD)
+endif()
+if(SHERD_WITH_KMS)
+  sherd_guest_test(kms_projector_test drivers/kms_projector_test.cc)
+  sherd_guest_test(guest_scan_test device/guest_scan_test.cc sherd_device)
+endif()
+if(SHERD_WITH_DLPC350)
+  sherd_guest_test(dlpc350_projector_test drivers/dlpc350_projector_test.cc)
+endif()
 # The guest is x86-64: a cross build's backends are not tested in it (qemu-user does not
 # pass V4L2 or GPIO ioctls through either), only the native build's.
 if(NOT CMAKE_CROSSCOMPILING)
@@ -114,60 +160,74 @@ endif()
 add_test(NAME deb_packages COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging/deb_test.sh ${PROJECT_BINARY_DIR}
                                     ${SHERD_DEB_ARCHITECTURE} ${CMAKE_CROSSCOMPILING_EMULATOR})
 set_tests_properties(deb_packages PROPERTIES LABELS "integration;packaging" SKIP_RETURN_CODE 77 TIMEOUT 300)
-sherd_test(capture_test device/capture_test.cc LIBS sherd_device LABELS "integration;virtual-rig")
-add_dependencies(capture_test sherd-scan)
-sherd_test(structured_light_test common/structured_light_test.cc LIBS sherd_common LABELS "integration;virtual-rig")
+# The virtual rig's default scan (24 views of the amphora), made once for the cases that
+# read it (SESSION below) instead of once by each.
+set(SHERD_DEFAULT_SESSION ${CMAKE_CURRENT_BINARY_DIR}/default_session)
+if(SHERD_BUILD_SLOW_TESTS)
+  add_test(NAME default_session
+           COMMAND sh -c "rm -rf '${SHERD_DEFAULT_SESSION}' && exec \"$0\" scan --rig sim --quiet --out '${SHERD_DEFAULT_SESSION}'"
+                   $<TARGET_FILE:sherd-scan>)
+  set_tests_properties(default_session PROPERTIES FIXTURES_SETUP default_session LABELS "integration;virtual-rig;slow"
+                       COST 200)
+endif()
+sherd_test(capture_test device/capture_test.cc LIBS sherd_device LABELS "integration;virtual-rig;faults")
+sherd_test_needs(capture_test sherd-scan)
+sherd_test(structured_light_test common/sl/structured_light_test.cc LIBS sherd_sim LABELS "integration;virtual-rig")
 sherd_test(rig_config_test device/rig_config_test.cc LIBS sherd_device LABELS unit)
 # ViewsLieOnTheTrueSurface measures accuracy; the sanitizers see the same scan loop in the
 # fault cases.
-sherd_test(scan_test device/scan_test.cc LIBS sherd_device LABELS "integration;virtual-rig"
+sherd_test(scan_test device/scan_test.cc LIBS sherd_device LABELS "integration;virtual-rig;faults"
   SLOW ScanTest.ViewsLieOnTheTrueSurface)
 sherd_test(denoise_rig_test device/denoise_rig_test.cc WHOLE LIBS sherd_device LABELS "integration;virtual-rig")
-sherd_test(scan_accuracy_test device/scan_accuracy_test.cc LIBS sherd_device LABELS "integration;virtual-rig;slow")
-add_dependencies(scan_test sherd-scan)
-sherd_test(denoise_test common/denoise_test.cc LIBS sherd_common LABELS unit)
-sherd_test(kmeans_denoise_test common/kmeans_denoise_test.cc LIBS sherd_common LABELS unit)
-sherd_test(denoise_pipeline_test common/denoise_pipeline_test.cc LIBS sherd_common LABELS unit)
+sherd_test(scan_accuracy_test device/scan_accuracy_test.cc LIBS sherd_device LABELS "integration;virtual-rig;slow"
+  SESSION ScanAccuracy.TwentyFourViewsOfTheAmphoraLieOnTheTrueSurface)
+sherd_test_needs(scan_test sherd-scan)
+endif()  # SHERD_BUILD_DEVICE
+sherd_test(denoise_test common/filters/denoise_test.cc LIBS sherd_filters sherd_io LABELS unit)
+sherd_test(kmeans_denoise_test common/filters/kmeans_denoise_test.cc LIBS sherd_filters LABELS unit)
+sherd_test(denoise_pipeline_test common/filters/denoise_pipeline_test.cc LIBS sherd_filters LABELS unit)
 # The host tool's tests (a device-only cross build has no host tool).
 if(SHERD_BUILD_HOST)
-  sherd_test(info_test host/info_test.cc LIBS sherd_host LABELS "integration;cli")
-  add_dependencies(info_test sherd)
-  sherd_test(decode_test host/decode_test.cc WHOLE LIBS sherd_host LABELS "integration;cli;virtual-rig")
-  add_dependencies(decode_test sherd sherd-scan)
-  add_dependencies(denoise_test sherd)
-  sherd_test(align_test host/align_test.cc LIBS sherd_host LABELS "integration;cli")
-  add_dependencies(align_test sherd)
-  sherd_test(pose_graph_test host/pose_graph_test.cc LIBS sherd_host LABELS unit)
-  sherd_test(fusion_test host/fusion_test.cc LIBS sherd_host LABELS unit)
-  sherd_test(multiview_test host/multiview_test.cc LIBS sherd_host LABELS unit)
-  sherd_test(register_test host/register_test.cc LIBS sherd_host sherd_device LABELS "integration;virtual-rig;cli;slow")
-  if(TARGET register_test)
-    add_dependencies(register_test sherd)
-  endif()
-  sherd_test(global_registration_test host/global_registration_test.cc LIBS sherd_host LABELS unit)
-  sherd_test(poisson_mesh_test host/poisson_mesh_test.cc LIBS sherd_host LABELS unit)
-  sherd_test(marching_tetrahedra_test host/marching_tetrahedra_test.cc LIBS sherd_host LABELS unit)
-  sherd_test(screened_poisson_test host/screened_poisson_test.cc LIBS sherd_host LABELS unit)
-  sherd_test(surface_nets_test host/surface_nets_test.cc LIBS sherd_host LABELS unit)
-  sherd_test(fracture_test host/fracture_test.cc LIBS sherd_host LABELS "unit;cli")
-  add_dependencies(fracture_test sherd)
-  sherd_test(scan_pieces_test host/scan_pieces_test.cc LIBS sherd_host LABELS "integration;virtual-rig"
-    # multiview_test runs the same registration; RunProgram's cases the same spawning
-    SLOW ScanPiece.AWallPieceStaysRegisteredOverTwelveViews ScanPiece.TheCloudLiesOnItsMeshUnderTheTransformGiven)
-  add_dependencies(scan_pieces_test sherd-scan)
-  sherd_test(evaluate_test host/evaluate_test.cc LIBS sherd_host LABELS unit)
-  sherd_test(fragment_analysis_test host/fragment_analysis_test.cc LIBS sherd_host LABELS unit
+  sherd_test(info_test host/cli/info_test.cc LIBS sherd_cli LABELS "integration;cli")
+  sherd_test_needs(info_test sherd)
+  sherd_test_needs(denoise_test sherd)
+  sherd_test(align_test host/registration/align_test.cc LIBS sherd_registration sherd_sim LABELS "integration;cli")
+  sherd_test_needs(align_test sherd)
+  sherd_test(pose_graph_test host/registration/pose_graph_test.cc LIBS sherd_registration LABELS unit)
+  sherd_test(fusion_test host/registration/fusion_test.cc LIBS sherd_registration LABELS unit)
+  sherd_test(multiview_test host/registration/multiview_test.cc LIBS sherd_registration sherd_sim LABELS unit)
+  sherd_test(global_registration_test host/registration/global_registration_test.cc LIBS sherd_registration sherd_sim LABELS unit)
+  sherd_test(poisson_mesh_test host/meshing/poisson_mesh_test.cc LIBS sherd_meshing sherd_sim LABELS unit)
+  sherd_test(marching_tetrahedra_test host/meshing/marching_tetrahedra_test.cc LIBS sherd_meshing sherd_sim LABELS unit)
+  sherd_test(screened_poisson_test host/meshing/screened_poisson_test.cc LIBS sherd_meshing sherd_sim LABELS unit)
+  sherd_test(surface_nets_test host/meshing/surface_nets_test.cc LIBS sherd_meshing sherd_sim LABELS unit)
+  sherd_test(fracture_test host/synthetic/fracture_test.cc LIBS sherd_synthetic LABELS "unit;cli")
+  sherd_test_needs(fracture_test sherd)
+  sherd_test(evaluate_test host/synthetic/evaluate_test.cc LIBS sherd_synthetic LABELS unit)
+  sherd_test(fragment_analysis_test host/splicing/fragment_analysis_test.cc LIBS sherd_synthetic LABELS unit
     SLOW FragmentAnalysis.FindsTheBreaksOfAVesselWall)  # the noisy clouds' case runs the same code
-  sherd_test(ppf_test host/ppf_test.cc LIBS sherd_host LABELS unit)
-  sherd_test(break_edges_test host/break_edges_test.cc WHOLE LIBS sherd_host LABELS unit)
-  sherd_test(open_breaks_test host/open_breaks_test.cc WHOLE LIBS sherd_host LABELS unit)
-  sherd_test(splice_match_test host/splice_match_test.cc LIBS sherd_host LABELS unit)
-  sherd_test(splice_test host/splice_test.cc LIBS sherd_host LABELS "integration;cli"
+  sherd_test(ppf_test host/splicing/ppf_test.cc LIBS sherd_splicing LABELS unit)
+  sherd_test(break_edges_test host/splicing/break_edges_test.cc WHOLE LIBS sherd_synthetic LABELS unit)
+  sherd_test(open_breaks_test host/splicing/open_breaks_test.cc WHOLE LIBS sherd_synthetic LABELS unit)
+  sherd_test(assembly_test host/splicing/assembly_test.cc WHOLE LIBS sherd_synthetic LABELS unit)
+  sherd_test(splice_match_test host/splicing/splice_match_test.cc LIBS sherd_splicing LABELS unit)
+  sherd_test(splice_test host/splicing/splice_test.cc LIBS sherd_synthetic LABELS "integration;cli"
     # the four pieces run the same code; open_breaks_test the second chance that intruders take
     SLOW Splice.ReassemblesTheAmphoraInSevenPieces Splice.LeavesOutPiecesOfAnotherObject)
-  add_dependencies(splice_test sherd)
-  sherd_test(splice_sets_test host/splice_sets_test.cc LIBS sherd_host LABELS "integration;slow")
-  if(TARGET splice_sets_test)
-    add_dependencies(splice_sets_test sherd-scan)
+  sherd_test_needs(splice_test sherd)
+  # The host's cases that scan on the virtual rig need the rig's program.
+  if(SHERD_BUILD_DEVICE)
+    sherd_test(decode_test host/cli/decode_test.cc WHOLE LIBS sherd_cli LABELS "integration;cli;virtual-rig")
+    sherd_test_needs(decode_test sherd sherd-scan)
+    sherd_test(register_test host/registration/register_test.cc LIBS sherd_registration sherd_device
+      LABELS "integration;virtual-rig;cli;slow"
+      SESSION Register.TwentyFourViewsOfTheAmphoraMakeOneAccurateModel Register.TwoSessionsUprightAndFlippedJoin)
+    sherd_test_needs(register_test sherd)
+    sherd_test(scan_pieces_test host/synthetic/scan_pieces_test.cc LIBS sherd_synthetic LABELS "integration;virtual-rig"
+      # multiview_test runs the same registration; RunProgram's cases the same spawning
+      SLOW ScanPiece.AWallPieceStaysRegisteredOverTwelveViews ScanPiece.TheCloudLiesOnItsMeshUnderTheTransformGiven)
+    sherd_test_needs(scan_pieces_test sherd-scan)
+    sherd_test(splice_sets_test host/splicing/splice_sets_test.cc LIBS sherd_synthetic LABELS "integration;slow")
+    sherd_test_needs(splice_sets_test sherd-scan)
   endif()
 endif()

@@ -7,7 +7,7 @@
 #include <iomanip>
 #include <sstream>
 
-#include "common/error.h"
+#include "common/base/error.h"
 
 namespace sherd::dlpc350 {
 namespace {
@@ -252,6 +252,14 @@ std::vector<std::string> ListUnits() {
   if (n >= 0) libusb_free_device_list(list, 1);
   libusb_exit(ctx);
   return out;
+}
+
+std::string Describe() {
+  std::ostringstream out;
+  const auto units = ListUnits();
+  out << "DLPC350 units (USB 0451:6401):" << (units.empty() ? " none" : "") << '\n';
+  for (const auto& u : units) out << "  " << u << '\n';
+  return out.str();
 }
 
 }  // namespace sherd::dlpc350

@@ -33,6 +33,8 @@ class Dlpc350Projector : public Projector {
 
 std::unique_ptr<Dlpc350Projector> OpenProjector(const Dlpc350Params& params);
 void RegisterBackend();
+// What `sherd-scan devices` prints of this backend: the hardware it finds here.
+std::string Describe();
 // DLPC350 units on the USB buses, for `sherd-scan devices`: "bus 1 address 2".
 std::vector<std::string> ListUnits();
 

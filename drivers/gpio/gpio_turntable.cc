@@ -7,13 +7,14 @@
 #include <time.h>
 
 #include <algorithm>
+#include <sstream>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <numbers>
 #include <optional>
 
-#include "common/error.h"
+#include "common/base/error.h"
 #include "drivers/gpio/stepper_profile.h"
 
 namespace sherd::gpio {
@@ -389,6 +390,19 @@ std::vector<ChipInfo> ListChips() {
   }
   gpiod_chip_iter_free(it);
   return out;
+}
+
+std::string Describe() {
+  std::ostringstream out;
+  const auto chips = ListChips();
+  out << "GPIO chips:" << (chips.empty() ? " none" : "") << '\n';
+  for (const auto& c : chips) {
+    out << "  " << c.name << " (" << c.label << "), " << c.line_names.size() << " lines:";
+    for (std::size_t i = 0; i < c.line_names.size(); ++i)
+      if (!c.line_names[i].empty()) out << ' ' << i << '=' << c.line_names[i];
+    out << '\n';
+  }
+  return out.str();
 }
 
 }  // namespace sherd::gpio

@@ -57,6 +57,8 @@ class GpioTurntable : public Turntable {
 
 std::unique_ptr<GpioTurntable> OpenTurntable(const GpioTurntableParams& params);
 void RegisterBackend();
+// What `sherd-scan devices` prints of this backend: the hardware it finds here.
+std::string Describe();
 
 struct ChipInfo {
   std::string name, label;

@@ -11,11 +11,12 @@
 #include <xf86drmMode.h>
 
 #include <cerrno>
+#include <sstream>
 #include <cstring>
 #include <filesystem>
 #include <algorithm>
 
-#include "common/error.h"
+#include "common/base/error.h"
 
 namespace sherd::kms {
 namespace {
@@ -328,6 +329,14 @@ std::vector<std::string> ListOutputs() {
     ::close(fd);
   }
   return out;
+}
+
+std::string Describe() {
+  std::ostringstream out;
+  const auto outputs = ListOutputs();
+  out << "DRM outputs (kms projector):" << (outputs.empty() ? " none" : "") << '\n';
+  for (const auto& o : outputs) out << "  " << o << '\n';
+  return out.str();
 }
 
 }  // namespace sherd::kms

@@ -34,6 +34,8 @@ class KmsProjector : public Projector {
 
 std::unique_ptr<KmsProjector> OpenProjector(const KmsParams& params);
 void RegisterBackend();
+// What `sherd-scan devices` prints of this backend: the hardware it finds here.
+std::string Describe();
 
 // Connected outputs of every card, for `sherd-scan devices`: "card0 Virtual-1 1024x768@75".
 std::vector<std::string> ListOutputs();

@@ -5,6 +5,7 @@
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <sstream>
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
@@ -403,6 +404,25 @@ void RegisterBackend() {
   RegisterCameraBackend("libcamera", [](const nlohmann::json& p, BackendContext&) -> std::unique_ptr<Camera> {
     return OpenCamera(LibcameraParams::FromJson(BackendSection(p, "camera")));
   });
+}
+
+std::string Describe() {
+  std::ostringstream out;
+  try {
+    const auto cams = ListCameras();
+    out << "libcamera cameras:" << (cams.empty() ? " none" : "") << '\n';
+    for (const auto& c : cams) {
+      out << "  " << c.id << (c.model.empty() ? "" : ": " + c.model) << '\n';
+      for (const auto& m : c.modes)
+        out << "    " << m.pixel_format << ' ' << m.width << 'x' << m.height << " up to " << m.max_fps << " fps\n";
+      out << "    controls:";
+      for (const auto& n : c.controls) out << " [" << n << ']';
+      out << '\n';
+    }
+  } catch (const DeviceFault& e) {
+    out << "libcamera cameras: " << e.what() << '\n';
+  }
+  return out.str();
 }
 
 }  // namespace sherd::libcam

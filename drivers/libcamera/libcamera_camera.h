@@ -39,5 +39,7 @@ std::vector<CameraInfo> ListCameras();
 
 std::unique_ptr<Camera> OpenCamera(const LibcameraParams& params);
 void RegisterBackend();
+// What `sherd-scan devices` prints of this backend: the hardware it finds here.
+std::string Describe();
 
 }  // namespace sherd::libcam

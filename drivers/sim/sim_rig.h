@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "common/object_scene.h"
-#include "common/render.h"
+#include "common/sim/object_scene.h"
+#include "common/sim/render.h"
 #include "drivers/devices.h"
 
 namespace sherd::sim {

@@ -5,7 +5,7 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
-#include "common/error.h"
+#include "common/base/error.h"
 
 namespace sherd::v4l2 {
 

@@ -9,12 +9,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <sstream>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 
-#include "common/error.h"
+#include "common/base/error.h"
 #include "drivers/v4l2/pixel_format.h"
 
 namespace sherd::v4l2 {
@@ -428,6 +429,27 @@ void RegisterBackend() {
   RegisterCameraBackend("v4l2", [](const nlohmann::json& p, BackendContext&) -> std::unique_ptr<Camera> {
     return OpenCamera(V4l2Params::FromJson(BackendSection(p, "camera")));
   });
+}
+
+std::string Describe() {
+  std::ostringstream out;
+  const auto cams = ListDevices();
+  out << "V4L2 cameras:" << (cams.empty() ? " none under /dev" : "") << '\n';
+  for (const auto& d : cams) {
+    out << "  " << d.path << ": " << d.card;
+    if (!d.driver.empty()) out << " (" << d.driver << ", " << d.bus << ")";
+    if (!d.capture) {
+      out << ", not a streaming capture node\n";
+      continue;
+    }
+    out << '\n';
+    for (const auto& m : d.modes)
+      out << "    " << m.pixel_format << ' ' << m.width << 'x' << m.height << " up to " << m.max_fps << " fps\n";
+    out << "    controls:";
+    for (const auto& c : d.controls) out << " [" << c << ']';
+    out << '\n';
+  }
+  return out.str();
 }
 
 }  // namespace sherd::v4l2

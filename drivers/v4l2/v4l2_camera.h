@@ -41,5 +41,7 @@ DeviceInfo Probe(const std::string& path);
 
 std::unique_ptr<Camera> OpenCamera(const V4l2Params& params);
 void RegisterBackend();
+// What `sherd-scan devices` prints of this backend: the hardware it finds here.
+std::string Describe();
 
 }  // namespace sherd::v4l2

@@ -6,12 +6,12 @@
 #include <filesystem>
 #include <fstream>
 
-#include "../cli_util.h"
-#include "common/calibration.h"
-#include "common/error.h"
-#include "common/file_util.h"
-#include "common/image_io.h"
-#include "common/ply.h"
+#include "common/base/error.h"
+#include "common/base/file_util.h"
+#include "common/io/image_io.h"
+#include "common/io/ply.h"
+#include "common/sl/calibration.h"
+#include "tests/cli_util.h"
 
 namespace sherd {
 namespace {
@@ -41,7 +41,7 @@ TEST_F(Capture, WritesASessionWithGroundTruth) {
   o.out = dir_ / "s";
   o.angle_deg = 30;
   o.save_raw = true;
-  const json s = CaptureView(o);
+  const json s = CaptureView(o).ToJson();
   const json disk = ReadJson(o.out / "session.json");
   EXPECT_EQ(disk, s);
   EXPECT_EQ(s["format"], "sherd-session/1");
@@ -113,7 +113,7 @@ TEST_F(Capture, ProjectsAFolderOfPngPatterns) {
   o.object = "builtin:plane";
   o.out = dir_ / "s";
   o.patterns_dir = dir_ / "pat";
-  const json s = CaptureView(o);
+  const json s = CaptureView(o).ToJson();
   EXPECT_EQ(s["patterns"]["count"], 3);
   EXPECT_EQ(s["views"][0]["status"], "raw");  // a foreign sequence is kept raw, not decoded
   const cv::Mat dark = ReadImage(o.out / "raw/000/00.png"), bright = ReadImage(o.out / "raw/000/02.png");

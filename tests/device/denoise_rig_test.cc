@@ -9,14 +9,14 @@
 #include <cstdio>
 #include <random>
 
-#include "../cli_util.h"
-#include "common/calibration.h"
-#include "common/denoise_pipeline.h"
-#include "common/file_util.h"
-#include "common/mesh_distance.h"
-#include "common/obj.h"
-#include "common/ply.h"
+#include "common/base/file_util.h"
+#include "common/filters/denoise_pipeline.h"
+#include "common/io/obj.h"
+#include "common/io/ply.h"
+#include "common/sim/mesh_distance.h"
+#include "common/sl/calibration.h"
 #include "device/scan.h"
+#include "tests/cli_util.h"
 
 namespace sherd {
 namespace {
@@ -46,7 +46,7 @@ const RigCloud& Scanned() {
     o.processing.triangulate.jump_floor_mm = 1e6;
     o.rig.sim["camera"] = {{"supersampling", 2}};
     o.out = dir;
-    const json s = Scan(o);
+    const json s = Scan(o).ToJson();
     const Rigid3d object_from_camera = TransformFromJson(s["ground_truth"]["views"][0]["camera_from_object"], "truth").inverse();
     const TriangleMesh mesh = ReadMesh(dir / "truth" / "object.ply");
     PointCloud view = ReadPly(dir / "views" / "000.ply").cloud;

@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "common/calibration.h"
+#include "common/sl/calibration.h"
 #include "device/rig_config.h"
 #include "device/scan.h"
 #include "drivers/kms/kms_projector.h"
@@ -82,7 +82,7 @@ TEST(GuestScan, ARealRigScansThroughTheSameCodeAsTheVirtualRig) {
   o.out = dir / "session";
   nlohmann::json session;
   try {
-    session = Scan(o);
+    session = Scan(o).ToJson();
   } catch (const std::exception& e) {
     FAIL() << e.what();
   }

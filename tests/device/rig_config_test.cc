@@ -6,10 +6,10 @@
 
 #include <fstream>
 
-#include "../cli_util.h"
-#include "common/calibration.h"
-#include "common/error.h"
-#include "common/render.h"
+#include "common/base/error.h"
+#include "common/sim/render.h"
+#include "common/sl/calibration.h"
+#include "tests/cli_util.h"
 
 namespace sherd {
 namespace {

@@ -6,13 +6,14 @@
 
 #include <cstdio>
 
-#include "../cli_util.h"
-#include "common/calibration.h"
-#include "common/knn.h"
-#include "common/mesh_distance.h"
-#include "common/obj.h"
-#include "common/ply.h"
+#include "common/geometry/knn.h"
+#include "common/io/obj.h"
+#include "common/io/ply.h"
+#include "common/sim/mesh_distance.h"
+#include "common/sl/calibration.h"
 #include "device/scan.h"
+#include "tests/cli_util.h"
+#include "tests/device/default_session.h"
 
 namespace sherd {
 namespace {
@@ -21,11 +22,9 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 TEST(ScanAccuracy, TwentyFourViewsOfTheAmphoraLieOnTheTrueSurface) {
-  const fs::path dir = sherd::testing::ScratchDir("sherd_scan_accuracy_test");
-  fs::remove_all(dir);
-  ScanOptions o;  // the default rig: builtin:amphora, 24 views, on-device denoising
-  o.out = dir;
-  const json s = Scan(o);
+  // The default rig: builtin:amphora, 24 views, on-device denoising.
+  const fs::path dir = sherd::testing::DefaultSession();
+  const json s = ReadSessionFile(dir / "session.json").ToJson();
   ASSERT_EQ(s["status"], "complete");
   ASSERT_EQ(s["views"].size(), 24u);
   const TriangleMesh mesh = ReadMesh(dir / "truth" / "object.ply");
@@ -62,7 +61,7 @@ TEST(ScanAccuracy, TwentyFourViewsOfTheAmphoraLieOnTheTrueSurface) {
   EXPECT_LE(st.rms_mm, 0.06);
   EXPECT_LT(double(st.beyond) / st.points, 1e-4);
   EXPECT_GT(coverage, 0.6);
-  fs::remove_all(dir);
+  // The shared scan stays for the other cases that read it.
 }
 
 }  // namespace

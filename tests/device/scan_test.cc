@@ -12,12 +12,12 @@
 #include <sstream>
 #include <thread>
 
-#include "../cli_util.h"
-#include "common/calibration.h"
-#include "common/error.h"
-#include "common/file_util.h"
-#include "common/ply.h"
+#include "common/base/error.h"
+#include "common/base/file_util.h"
+#include "common/io/ply.h"
+#include "common/sl/calibration.h"
 #include "drivers/devices.h"
+#include "tests/cli_util.h"
 
 extern char** environ;
 
@@ -61,7 +61,7 @@ class ScanTest : public ::testing::Test {
 };
 
 TEST_F(ScanTest, ViewsLieOnTheTrueSurface) {
-  const json s = Scan(Options("a"));
+  const json s = Scan(Options("a")).ToJson();
   EXPECT_EQ(s["status"], "complete");
   ASSERT_EQ(s["views"].size(), std::size_t(kViews));
   for (int k = 0; k < kViews; ++k) {
@@ -108,14 +108,14 @@ TEST_F(ScanTest, DisconnectStopsCleanlyAndResumeMatchesAnUninterruptedScan) {
   EXPECT_EQ(stopped["status"], "stopped");
   EXPECT_EQ(stopped["views"].size(), 2u);  // the views before the fault are kept
   // The camera is back (the virtual one's fault counts frames from its start).
-  const json resumed = ResumeScan(o.out, {});
+  const json resumed = ResumeScan(o.out, {}).ToJson();
   EXPECT_EQ(resumed["status"], "complete");
   ExpectSameViews(dir_ / "reference", o.out);
 }
 
 TEST_F(ScanTest, TransientFaultsAreRetried) {
   const json s = Scan(Options("t", {{"camera_timeout_at_frame", kFrames + 3}, {"corrupt_frame_at", 2 * kFrames + 10},
-                                    {"turntable_stall_at_move", 2}}));
+                                    {"turntable_stall_at_move", 2}})).ToJson();
   EXPECT_EQ(s["status"], "complete");
   EXPECT_EQ(s["views"].size(), std::size_t(kViews));
 }

@@ -3,6 +3,7 @@
 // the LightCrafter's IDs, answered by a responder thread of this test that checks each
 // command and replies as the controller does (ACK, NACK, validation status). libusb sees a
 // real USB device on a real bus. Runs inside the test kernel (tests/kernel/run.sh).
+#include "drivers/builtin_backends.h"
 #include "drivers/dlpc350/dlpc350_projector.h"
 
 #include <fcntl.h>
@@ -17,7 +18,7 @@
 #include <mutex>
 #include <thread>
 
-#include "common/error.h"
+#include "common/base/error.h"
 
 namespace sherd::dlpc350 {
 namespace {

@@ -4,6 +4,7 @@
 // the mechanics: it counts the STEP pulses the backend sends (with DIR for the sign),
 // turns a virtual platter by them, and closes the home switch when the platter is at home.
 // Runs inside the test kernel (tests/kernel/run.sh); skips, with the reason, elsewhere.
+#include "drivers/builtin_backends.h"
 #include "drivers/gpio/gpio_turntable.h"
 
 #include <gpiod.h>

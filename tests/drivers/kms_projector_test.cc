@@ -2,6 +2,7 @@
 // The KMS projector against a real DRM driver: qemu's standard VGA through the kernel's
 // bochs driver. Each pattern is page-flipped onto the output and read back from the buffer
 // the CRTC scans out. Runs inside the test kernel (tests/kernel/run.sh); skips elsewhere.
+#include "drivers/builtin_backends.h"
 #include "drivers/kms/kms_projector.h"
 
 #include <gtest/gtest.h>

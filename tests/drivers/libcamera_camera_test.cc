@@ -3,6 +3,7 @@
 // media controller: sensor, debayer, scaler, capture nodes), which libcamera's own vimc
 // pipeline handler drives as it drives an ISP on an ARM board. Runs inside the test kernel
 // (tests/kernel/run.sh); skips, with the reason, elsewhere.
+#include "drivers/builtin_backends.h"
 #include "drivers/libcamera/libcamera_camera.h"
 
 #include <gtest/gtest.h>

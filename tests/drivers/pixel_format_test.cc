@@ -6,7 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <vector>
 
-#include "common/error.h"
+#include "common/base/error.h"
 
 namespace sherd::v4l2 {
 namespace {

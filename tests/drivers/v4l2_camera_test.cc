@@ -2,6 +2,7 @@
 // The V4L2 camera against the kernel's vivid driver (a virtual capture device with real
 // mmap streaming, sequence numbers and timestamps, and controls that inject faults).
 // Runs inside the test kernel (tests/kernel/run.sh); skips, with the reason, elsewhere.
+#include "drivers/builtin_backends.h"
 #include "drivers/v4l2/v4l2_camera.h"
 
 #include <fcntl.h>

@@ -1,0 +1,89 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "common/geometry/cell_grid.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "common/base/error.h"
+
+namespace sherd {
+
+std::uint64_t CellGrid::Pack(long x, long y, long z) {
+  return (std::uint64_t(x) << 42) | (std::uint64_t(y) << 21) | std::uint64_t(z);
+}
+
+CellGrid::CellGrid(const std::vector<Eigen::Vector3f>& p, double side) : side_(side) {
+  SHERD_CHECK_INPUT(side > 0 && std::isfinite(side), "cell grid: cell side must be positive");
+  const std::size_t n = p.size();
+  SHERD_CHECK_INPUT(n < (std::size_t(1) << 32), "cell grid: too many points");
+  BoundingBox box;
+  for (const auto& q : p) box.Extend(q.cast<double>());
+  origin_ = n ? box.min : Eigen::Vector3d::Zero();
+  if (n) {
+    const Eigen::Vector3d extent = (box.max - box.min) / side;
+    SHERD_CHECK_INPUT(extent.maxCoeff() < double(1 << 21) - 1, "cell grid: cells of ", side, " mm are too small for a cloud ",
+                      (box.max - box.min).maxCoeff(), " mm across");
+  }
+  std::vector<std::uint64_t> key(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) {
+      const Eigen::Vector3d q = (p[i].cast<double>() - origin_) / side_;
+      key[i] = Pack(long(q.x()), long(q.y()), long(q.z()));
+    }
+  });
+  order_.resize(n);
+  std::iota(order_.begin(), order_.end(), 0u);
+  tbb::parallel_sort(order_.begin(), order_.end(),
+                     [&](std::uint32_t a, std::uint32_t b) { return key[a] < key[b] || (key[a] == key[b] && a < b); });
+  for (std::size_t i = 0; i < n; ++i)
+    if (i == 0 || key[order_[i]] != key[order_[i - 1]]) {
+      keys_.push_back(key[order_[i]]);
+      start_.push_back(std::uint32_t(i));
+    }
+  start_.push_back(std::uint32_t(n));
+}
+
+std::array<long, 3> CellGrid::Coords(std::size_t c) const {
+  const std::uint64_t k = keys_[c];
+  return {long(k >> 42), long((k >> 21) & 0x1FFFFF), long(k & 0x1FFFFF)};
+}
+
+long CellGrid::Find(long x, long y, long z) const {
+  if (x < 0 || y < 0 || z < 0 || x >= (1 << 21) || y >= (1 << 21) || z >= (1 << 21)) return -1;
+  const std::uint64_t k = Pack(x, y, z);
+  const auto it = std::lower_bound(keys_.begin(), keys_.end(), k);
+  return it != keys_.end() && *it == k ? long(it - keys_.begin()) : -1;
+}
+
+Eigen::Vector3d CellGrid::Corner(std::size_t c) const {
+  const auto xyz = Coords(c);
+  return origin_ + side_ * Eigen::Vector3d(double(xyz[0]), double(xyz[1]), double(xyz[2]));
+}
+
+PointCloud SampleOnePerCell(const PointCloud& cloud, double cell_mm) {
+  if (cell_mm <= 0 || cloud.empty()) return cloud;
+  const CellGrid grid(cloud.positions, cell_mm);
+  PointCloud out;
+  for (std::size_t c = 0; c < grid.cells(); ++c) {
+    const Eigen::Vector3d centre = grid.Corner(c) + Eigen::Vector3d::Constant(0.5 * cell_mm);
+    std::uint32_t best = grid.order()[grid.begin(c)];
+    double best_d = 1e300;
+    for (std::uint32_t k = grid.begin(c); k < grid.end(c); ++k) {
+      const std::uint32_t p = grid.order()[k];
+      const double d = (cloud.positions[p].cast<double>() - centre).squaredNorm();
+      if (d < best_d) best_d = d, best = p;
+    }
+    out.positions.push_back(cloud.positions[best]);
+    if (cloud.HasNormals()) out.normals.push_back(cloud.normals[best]);
+    if (cloud.HasColors()) out.colors.push_back(cloud.colors[best]);
+    if (cloud.HasQuality()) out.quality.push_back(cloud.quality[best]);
+  }
+  return out;
+}
+
+}  // namespace sherd

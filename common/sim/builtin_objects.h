@@ -1,0 +1,48 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// Procedural relics for the virtual rig, closed and outward-oriented triangle meshes in
+// millimetres, standing on z = 0 and centred on the z axis.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/geometry/geometry.h"
+
+namespace sherd {
+
+struct AmphoraOptions {
+  int segments = 720;      // around the axis
+  int rows = 600;          // along the profile
+  double wall_mm = 5.0;
+  double relief_mm = 0.8;  // height of the raised decoration band
+  bool handles = true;
+  bool stamp = true;       // a potter's stamp on one side: the only feature that breaks the half-turn symmetry
+};
+
+// A two-handled vessel of revolution ~150 mm tall, ~100 mm across, with a raised
+// decorated band, fluting, an incised groove, painted bands (vertex colours) and a wall
+// of `wall_mm`: ~1.1 M triangles at the default resolution.
+TriangleMesh MakeAmphora(const AmphoraOptions& options = {});
+
+struct SherdOptions {
+  std::uint64_t seed = 7;
+  double size_mm = 70;       // across
+  double thickness_mm = 8;
+  double curvature_radius_mm = 90;  // of the vessel wall it came from
+  double roughness_mm = 1.0;        // amplitude of the fracture face's roughness
+  int rings = 90;                   // radial resolution of the faces
+  int segments = 720;               // around the outline
+};
+
+// A thick curved pottery fragment: a piece of a spherical wall with incised lines on its
+// outer face and a rough fracture face all round.
+TriangleMesh MakeSherd(const SherdOptions& options = {});
+
+// Names accepted after "builtin:".
+std::vector<std::string> BuiltinObjectNames();
+
+// Signed volume (positive for a closed mesh whose triangles face outward).
+double SignedVolume(const TriangleMesh& mesh);
+
+}  // namespace sherd

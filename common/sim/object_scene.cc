@@ -1,0 +1,79 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "common/sim/object_scene.h"
+
+#include "common/base/error.h"
+#include "common/io/obj.h"
+#include "common/sim/builtin_objects.h"
+
+namespace sherd {
+namespace {
+
+// Upright target facing the default camera (which stands on the -y side).
+Rigid3d FacingCamera(double tilt_rad, double center_z) {
+  Rigid3d t = Rigid3d::Identity();
+  // local +z (the normal) -> object -y; local x -> object x.
+  Eigen::Matrix3d r;
+  r << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+  t.linear() = Eigen::AngleAxisd(tilt_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix() * r;
+  t.translation() = Eigen::Vector3d(0, 0, center_z);
+  return t;
+}
+
+}  // namespace
+
+Eigen::Vector3d PlatterShift(const TriangleMesh& m) {
+  const BoundingBox b = m.Bounds();
+  return {-(b.min.x() + b.max.x()) / 2, -(b.min.y() + b.max.y()) / 2, -b.min.z()};
+}
+
+ObjectScene MakeObjectScene(const std::string& spec, const ObjectSceneOptions& o) {
+  ObjectScene out;
+  out.spec = spec;
+  Material object;
+  object.albedo = o.object_albedo;
+  object.label = SurfaceLabel::kObject;
+  const std::string prefix = "builtin:";
+  if (spec.rfind(prefix, 0) == 0) {
+    const std::string name = spec.substr(prefix.size());
+    if (name == "amphora" || name == "sherd") {
+      TriangleMesh m = name == "amphora" ? MakeAmphora() : MakeSherd();
+      object.use_vertex_colors = true;
+      out.scene.AddMesh(m, Rigid3d::Identity(), object);
+      out.mesh = std::move(m);
+    } else if (name == "sphere") {
+      out.scene.AddSphere(Eigen::Vector3d(0, 0, 40), 40, object);
+    } else if (name == "plane") {
+      out.scene.AddRectangle(FacingCamera(0.2, 80), 100, 80, object);
+    } else if (name == "board") {
+      Material board = object;
+      board.albedo = 0.85;
+      board.checker_mm = 15;
+      board.checker_albedo = 0.06;
+      board.label = SurfaceLabel::kBoard;
+      out.scene.AddRectangle(FacingCamera(0.2, 80), 67.5, 52.5, board);
+    } else {
+      std::string names;
+      for (const auto& n : BuiltinObjectNames()) names += " " + n;
+      throw InputError(Cat("unknown object '", spec, "'; builtin objects are:", names));
+    }
+  } else {
+    TriangleMesh m = ReadMesh(spec);
+    SHERD_CHECK_INPUT(!m.triangles.empty(), spec, ": has no faces; the virtual rig needs a triangle mesh");
+    m.Check();
+    const Eigen::Vector3f shift = PlatterShift(m).cast<float>();
+    for (auto& v : m.vertices) v += shift;
+    object.use_vertex_colors = !m.colors.empty();
+    out.scene.AddMesh(m, Rigid3d::Identity(), object);
+    out.mesh = std::move(m);
+  }
+  if (o.platter) {
+    Material platter;
+    platter.albedo = o.platter_albedo;
+    platter.label = SurfaceLabel::kPlatter;
+    out.scene.AddDisc(Rigid3d::Identity(), o.platter_radius_mm, platter);
+  }
+  out.scene.Commit();
+  return out;
+}
+
+}  // namespace sherd

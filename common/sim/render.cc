@@ -1,0 +1,286 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "common/sim/render.h"
+
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <opencv2/imgproc.hpp>
+
+#include "common/base/error.h"
+
+namespace sherd {
+
+void ProjectorOptics::Check() const {
+  intrinsics.Check();
+  SHERD_CHECK_INPUT(gain >= 0 && std::isfinite(gain), "projector gain must be >= 0");
+  SHERD_CHECK_INPUT(gamma > 0 && gamma < 10, "projector gamma must be in (0, 10)");
+  SHERD_CHECK_INPUT(black_level >= 0 && black_level < 1, "projector black level must be in [0, 1)");
+  SHERD_CHECK_INPUT(defocus_px >= 0 && defocus_px < 50, "projector defocus must be in [0, 50) px");
+}
+
+void CameraSensor::Check() const {
+  SHERD_CHECK_INPUT(exposure > 0 && std::isfinite(exposure), "camera exposure must be positive");
+  SHERD_CHECK_INPUT(gamma > 0 && gamma < 10, "camera gamma must be in (0, 10)");
+  SHERD_CHECK_INPUT(read_noise_dn >= 0 && std::isfinite(read_noise_dn), "read noise must be >= 0");
+  SHERD_CHECK_INPUT(full_well_e >= 0 && std::isfinite(full_well_e), "full well must be >= 0");
+  SHERD_CHECK_INPUT(bits == 8 || bits == 10 || bits == 12 || bits == 16, "camera bits must be 8, 10, 12 or 16");
+  SHERD_CHECK_INPUT(defocus_px >= 0 && defocus_px < 50, "camera defocus must be in [0, 50) px");
+  SHERD_CHECK_INPUT(supersampling >= 1 && supersampling <= 8, "supersampling must be 1..8");
+}
+
+void RigLayout::Check() const {
+  SHERD_CHECK_INPUT(standoff_mm > 50, "stand-off must be > 50 mm");
+  SHERD_CHECK_INPUT(triangulation_deg > 1 && triangulation_deg < 90, "triangulation angle must be in (1, 90) degrees");
+  SHERD_CHECK_INPUT(elevation_deg > -80 && elevation_deg < 80, "elevation must be in (-80, 80) degrees");
+}
+
+VirtualRigModel VirtualRigModel::Default(const RigLayout& layout) {
+  layout.Check();
+  VirtualRigModel rig;
+  rig.camera.width = 1280;
+  rig.camera.height = 1024;
+  rig.camera.fx = rig.camera.fy = 1800;  // 284 x 228 mm field at 400 mm
+  rig.camera.cx = 639.5;
+  rig.camera.cy = 511.5;
+  rig.projector.intrinsics.width = 1280;
+  rig.projector.intrinsics.height = 800;
+  rig.projector.intrinsics.fx = rig.projector.intrinsics.fy = 1600;  // 320 x 200 mm at 400 mm
+  rig.projector.intrinsics.cx = 639.5;
+  rig.projector.intrinsics.cy = 399.5;
+  const double deg = std::numbers::pi / 180;
+  const Eigen::Vector3d aim(0, 0, layout.aim_height_mm), up = Eigen::Vector3d::UnitZ();
+  auto eye_at = [&](double azimuth) -> Eigen::Vector3d {
+    const double el = layout.elevation_deg * deg;
+    return aim + layout.standoff_mm * Eigen::Vector3d(std::cos(el) * std::cos(azimuth),
+                                                      std::cos(el) * std::sin(azimuth), std::sin(el));
+  };
+  // Camera on the -y side; the projector beside it, turned by the triangulation angle
+  // about the vertical through the aim point, so the baseline is horizontal and the
+  // projector's columns carry depth.
+  // Azimuth step that makes the angle between the two viewing directions the
+  // triangulation angle g at elevation e: cos g = cos^2 e cos d + sin^2 e.
+  const double ce = std::cos(layout.elevation_deg * deg), se = std::sin(layout.elevation_deg * deg);
+  const double cos_d = (std::cos(layout.triangulation_deg * deg) - se * se) / (ce * ce);
+  SHERD_CHECK_INPUT(cos_d > -1 && cos_d < 1, "triangulation angle too large for the elevation");
+  const Rigid3d turntable_from_camera = LookAt(eye_at(-std::numbers::pi / 2), aim, up);
+  const Rigid3d turntable_from_projector = LookAt(eye_at(-std::numbers::pi / 2 + std::acos(cos_d)), aim, up);
+  rig.camera_from_turntable = turntable_from_camera.inverse();
+  rig.camera_from_projector = rig.camera_from_turntable * turntable_from_projector;
+  return rig;
+}
+
+void VirtualRigModel::Check() const {
+  camera.Check();
+  sensor.Check();
+  projector.Check();
+  SHERD_CHECK_INPUT(ambient >= 0 && std::isfinite(ambient), "ambient light must be >= 0");
+}
+
+Calibration VirtualRigModel::TrueCalibration() const {
+  Calibration c;
+  CameraCalibration cam;
+  cam.name = "sim0";
+  cam.intrinsics = camera;
+  cam.camera_from_projector = camera_from_projector;
+  cam.camera_from_turntable = camera_from_turntable;
+  c.cameras.push_back(cam);
+  c.projector = projector.intrinsics;
+  return c;
+}
+
+ViewTrace TraceView(const Scene& scene, const VirtualRigModel& rig, const Rigid3d& camera_from_object) {
+  rig.Check();
+  const int W = rig.camera.width, H = rig.camera.height, n = rig.sensor.supersampling, S = n * n;
+  ViewTrace tr;
+  tr.width = W;
+  tr.height = H;
+  tr.samples = S;
+  const std::size_t count = std::size_t(W) * H * S;
+  tr.u.assign(count, 0.f);
+  tr.v.assign(count, 0.f);
+  tr.albedo.assign(count, 0.f);
+  tr.lit.assign(count, 0.f);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  tr.points = cv::Mat(H, W, CV_64FC3, cv::Scalar::all(nan));
+  tr.normals = cv::Mat(H, W, CV_32FC3, cv::Scalar::all(0));
+  tr.labels = cv::Mat(H, W, CV_8U, cv::Scalar(0));
+  tr.lit_mask = cv::Mat(H, W, CV_8U, cv::Scalar(0));
+  tr.proj_uv = cv::Mat(H, W, CV_64FC2, cv::Scalar::all(nan));
+
+  const Rigid3d object_from_camera = camera_from_object.inverse();
+  const Rigid3d projector_from_camera = rig.camera_from_projector.inverse();
+  const Eigen::Vector3d projector_center = object_from_camera * rig.camera_from_projector.translation();
+  const PinholeCamera& proj = rig.projector.intrinsics;
+
+  struct Sample {
+    bool hit = false, lit = false;
+    double u = 0, v = 0, albedo = 0, lit_weight = 0;
+    Hit h;
+  };
+  // One camera ray through `pixel`, with its projector lookup and shadow test.
+  auto trace = [&](const Eigen::Vector2d& pixel) {
+    Sample s;
+    Eigen::Vector3d dir_camera;
+    if (!rig.camera.Unproject(pixel, &dir_camera)) return s;
+    Ray ray{object_from_camera.translation(), object_from_camera.linear() * dir_camera, 0.0, 1e30};
+    if (!scene.Intersect(ray, &s.h)) return s;
+    s.hit = true;
+    s.albedo = s.h.albedo;
+    if (s.h.normal.dot(ray.direction) > 0) s.h.normal = -s.h.normal;  // the side the camera sees
+    const Eigen::Vector3d p_proj = projector_from_camera * (camera_from_object * s.h.point);
+    Eigen::Vector2d uv;
+    if (!proj.Project(p_proj, &uv) || !proj.InImage(uv)) return s;
+    const Eigen::Vector3d to_proj = projector_center - s.h.point;
+    const double dist = to_proj.norm();
+    const Eigen::Vector3d l = to_proj / dist;
+    const double cos_theta = s.h.normal.dot(l);
+    if (cos_theta <= 0) return s;
+    // Offset along the normal so the shadow ray does not hit its own triangle.
+    const double eps = 1e-3;
+    Ray shadow{s.h.point + eps * s.h.normal, l, eps, dist - 2 * eps};
+    if (scene.Occluded(shadow)) return s;
+    s.lit = true;
+    s.u = uv.x();
+    s.v = uv.y();
+    s.lit_weight = rig.projector.gain * cos_theta;
+    return s;
+  };
+
+  tbb::parallel_for(0, H, [&](int y) {
+    for (int x = 0; x < W; ++x) {
+      const std::size_t base = (std::size_t(y) * W + x) * S;
+      for (int sy = 0; sy < n; ++sy)
+        for (int sx = 0; sx < n; ++sx) {
+          const Eigen::Vector2d px(x + (sx + 0.5) / n - 0.5, y + (sy + 0.5) / n - 0.5);
+          const Sample s = trace(px);
+          const std::size_t k = base + std::size_t(sy) * n + sx;
+          tr.albedo[k] = float(s.albedo);
+          if (s.lit) {
+            tr.u[k] = float(s.u);
+            tr.v[k] = float(s.v);
+            tr.lit[k] = float(s.lit_weight);
+          }
+        }
+      const Sample c = trace(Eigen::Vector2d(x, y));  // truth: the pixel centre's ray
+      if (!c.hit) continue;
+      const Eigen::Vector3d p = camera_from_object * c.h.point;
+      const Eigen::Vector3d nrm = camera_from_object.linear() * c.h.normal;
+      tr.points.at<cv::Vec3d>(y, x) = cv::Vec3d(p.x(), p.y(), p.z());
+      tr.normals.at<cv::Vec3f>(y, x) = cv::Vec3f(float(nrm.x()), float(nrm.y()), float(nrm.z()));
+      tr.labels.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(c.h.label);
+      if (c.lit) {
+        tr.lit_mask.at<std::uint8_t>(y, x) = 255;
+        tr.proj_uv.at<cv::Vec2d>(y, x) = cv::Vec2d(c.u, c.v);
+      }
+    }
+  });
+  return tr;
+}
+
+cv::Mat PreparePattern(const cv::Mat& pattern, const ProjectorOptics& p) {
+  const int W = p.intrinsics.width, H = p.intrinsics.height;
+  SHERD_CHECK_INPUT(pattern.channels() == 1, "pattern must have one channel, not ", pattern.channels());
+  SHERD_CHECK_INPUT(pattern.cols == W && pattern.rows == H, "pattern is ", pattern.cols, "x", pattern.rows,
+                    " but the projector is ", W, "x", H);
+  cv::Mat v;
+  switch (pattern.depth()) {
+    case CV_8U: pattern.convertTo(v, CV_32F, 1.0 / 255); break;
+    case CV_16U: pattern.convertTo(v, CV_32F, 1.0 / 65535); break;
+    case CV_32F: v = pattern.clone(); break;
+    default: throw InputError("pattern must be 8-bit, 16-bit or float");
+  }
+  const float black = float(p.black_level), gamma = float(p.gamma);
+  v.forEach<float>([&](float& x, const int*) {
+    x = black + (1 - black) * std::pow(std::clamp(x, 0.f, 1.f), gamma);
+  });
+  if (p.defocus_px > 0) cv::GaussianBlur(v, v, cv::Size(0, 0), p.defocus_px, p.defocus_px, cv::BORDER_REPLICATE);
+  return v;
+}
+
+namespace {
+
+inline float Bilinear(const cv::Mat& img, float u, float v) {
+  // Pixel centres at integer coordinates; u, v lie in [-0.5, size - 0.5).
+  const float fu = std::clamp(u, 0.f, float(img.cols - 1)), fv = std::clamp(v, 0.f, float(img.rows - 1));
+  const int x0 = std::min(int(fu), img.cols - 2 < 0 ? 0 : img.cols - 2);
+  const int y0 = std::min(int(fv), img.rows - 2 < 0 ? 0 : img.rows - 2);
+  const int x1 = std::min(x0 + 1, img.cols - 1), y1 = std::min(y0 + 1, img.rows - 1);
+  const float ax = fu - x0, ay = fv - y0;
+  const float* r0 = img.ptr<float>(y0);
+  const float* r1 = img.ptr<float>(y1);
+  return (1 - ay) * ((1 - ax) * r0[x0] + ax * r0[x1]) + ay * ((1 - ax) * r1[x0] + ax * r1[x1]);
+}
+
+// Counter-based random numbers, so a frame's noise does not depend on thread scheduling.
+inline std::uint64_t SplitMix(std::uint64_t& s) {
+  std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+}  // namespace
+
+cv::Mat RenderIrradiance(const ViewTrace& tr, const cv::Mat& emitted, const VirtualRigModel& rig) {
+  SHERD_CHECK_INPUT(emitted.type() == CV_32F, "RenderIrradiance needs a prepared (float) pattern");
+  cv::Mat out(tr.height, tr.width, CV_32F);
+  const int S = tr.samples;
+  const float ambient = float(rig.ambient), exposure = float(rig.sensor.exposure), inv_s = 1.f / S;
+  tbb::parallel_for(0, tr.height, [&](int y) {
+    float* row = out.ptr<float>(y);
+    for (int x = 0; x < tr.width; ++x) {
+      const std::size_t base = (std::size_t(y) * tr.width + x) * S;
+      float sum = 0;
+      for (int s = 0; s < S; ++s) {
+        const std::size_t k = base + s;
+        float e = ambient;
+        if (tr.lit[k] > 0) e += tr.lit[k] * Bilinear(emitted, tr.u[k], tr.v[k]);
+        sum += tr.albedo[k] * e;
+      }
+      row[x] = exposure * sum * inv_s;
+    }
+  });
+  if (rig.sensor.defocus_px > 0)
+    cv::GaussianBlur(out, out, cv::Size(0, 0), rig.sensor.defocus_px, rig.sensor.defocus_px, cv::BORDER_REPLICATE);
+  return out;
+}
+
+cv::Mat ApplySensor(const cv::Mat& irradiance, const CameraSensor& sensor, std::uint64_t key) {
+  sensor.Check();
+  const double max_level = sensor.MaxLevel();
+  cv::Mat out(irradiance.size(), sensor.bits == 8 ? CV_8U : CV_16U);
+  const double inv_gamma = 1.0 / sensor.gamma, well = sensor.full_well_e;
+  tbb::parallel_for(0, irradiance.rows, [&](int y) {
+    std::uint64_t seed = key ^ (0xD1B54A32D192ED03ull * std::uint64_t(y + 1));
+    // OpenCV's generator draws normals by the ziggurat: a table look-up for most draws,
+    // where Box-Muller's log and sine took half of a virtual scan's time.
+    cv::RNG rng(SplitMix(seed));
+    auto gauss = [&rng] { return rng.gaussian(1.0); };
+    const float* in = irradiance.ptr<float>(y);
+    for (int x = 0; x < irradiance.cols; ++x) {
+      double s = std::max(0.0, double(in[x]));
+      if (well > 0) s += std::sqrt(std::min(s, 4.0) * well) / well * gauss();  // Poisson, Gaussian limit
+      double level = s * max_level;
+      if (sensor.read_noise_dn > 0) level += sensor.read_noise_dn * gauss();
+      level = std::clamp(level / max_level, 0.0, 1.0);
+      if (sensor.gamma != 1.0) level = std::pow(level, inv_gamma);
+      const auto q = static_cast<unsigned>(level * max_level + 0.5);  // level >= 0: rounds as std::round
+      if (sensor.bits == 8) out.ptr<std::uint8_t>(y)[x] = static_cast<std::uint8_t>(q);
+      else out.ptr<std::uint16_t>(y)[x] = static_cast<std::uint16_t>(q);
+    }
+  });
+  return out;
+}
+
+cv::Mat RenderFrame(const ViewTrace& tr, const cv::Mat& emitted, const VirtualRigModel& rig,
+                    std::uint64_t view_key, std::uint64_t frame_key) {
+  std::uint64_t s = rig.seed * 0x9E3779B97F4A7C15ull + view_key;
+  const std::uint64_t a = SplitMix(s);
+  s ^= frame_key * 0xC2B2AE3D27D4EB4Full;
+  const std::uint64_t key = a ^ SplitMix(s);
+  return ApplySensor(RenderIrradiance(tr, emitted, rig), rig.sensor, key);
+}
+
+}  // namespace sherd

@@ -1,0 +1,11 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Structured light: pattern sequences, decoding, the camera model, calibration,
+# triangulation, and a raw capture turned into a view.
+sherd_library(sherd_sl SOURCES patterns.cc decode.cc triangulate.cc camera.cc calibration.cc view_pipeline.cc
+  PUBLIC sherd_io
+  PRIVATE TBB::tbb)
+# The decoder's per-pixel loops vectorise only if sqrt need not set errno and a select may
+# evaluate both sides; nothing in it reads errno or traps on floating-point exceptions.
+# A precompiled header must be built with the same math options, so this file parses its own.
+set_source_files_properties(decode.cc PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math"
+                            SKIP_PRECOMPILE_HEADERS ON)

@@ -1,0 +1,52 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// The rig's calibration, calibration.json ("format": "sherd-calibration/1", docs/formats.md).
+// Layout (every transform 16 numbers, row-major):
+//   { "format": "sherd-calibration/1", "units": "mm",
+//     "cameras":  [{"name", "width", "height", "K": [9], "distortion": [...],
+//                   "reprojection_rms_px"}],
+//     "projector": {"width", "height", "K": [9], "distortion": [...],
+//                   "camera_from_projector": [[16] per camera]},
+//     "turntable": {"camera_from_turntable": [[16] per camera], "steps_per_turn",
+//                   "direction": +1 | -1} }
+// "direction" is the sign of the platter angle for positive motor steps.
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "common/geometry/transform.h"
+#include "common/sl/camera.h"
+
+namespace sherd {
+
+struct CameraCalibration {
+  std::string name = "cam0";
+  PinholeCamera intrinsics;
+  double reprojection_rms_px = 0;
+  Rigid3d camera_from_projector = Rigid3d::Identity();
+  Rigid3d camera_from_turntable = Rigid3d::Identity();
+};
+
+struct Calibration {
+  std::vector<CameraCalibration> cameras;
+  PinholeCamera projector;
+  long steps_per_turn = 3200 * 16;
+  int direction = +1;
+
+  void Check() const;  // throws InputError
+};
+
+
+Calibration ParseCalibration(const std::string& json_text, const std::string& name);
+Calibration ReadCalibration(const std::filesystem::path& path);
+std::string SerializeCalibration(const Calibration& calibration);
+void WriteCalibration(const std::filesystem::path& path, const Calibration& calibration);
+
+// An OpenCV FileStorage calibration (YAML or XML, as written by OpenCV's calibration
+// samples: camera_matrix / distortion_coefficients, optionally image_width/height).
+// Only the camera intrinsics are taken; the caller supplies the rest.
+PinholeCamera ImportOpenCvIntrinsics(const std::filesystem::path& path);
+
+}  // namespace sherd

@@ -1,0 +1,54 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// Triangulation of decoded projector coordinates into a partial cloud in the camera
+// frame. Each camera pixel's ray is cut with the surface of points the projector maps
+// to the decoded column: a plane for an undistorted projector (closed form), refined by
+// Newton steps on the ray's depth when the projector has lens distortion, so the result
+// is exact for the full model. Where rows were captured too they check the epipolar
+// geometry. Normals come from the organised point map; depth discontinuities are cut so
+// no "flying pixels" bridge a gap between surfaces.
+
+#include <opencv2/core.hpp>
+
+#include "common/geometry/geometry.h"
+#include "common/sl/calibration.h"
+#include "common/sl/decode.h"
+
+namespace sherd {
+
+struct TriangulateOptions {
+  // A pixel is dropped when its depth differs from a 4-neighbour's by more than
+  // max(jump_floor_mm, jump_slope x the pixel's footprint): surfaces steeper than
+  // atan(jump_slope) to the view, and the mixed pixels along silhouettes, go.
+  double jump_floor_mm = 0.5;
+  double jump_slope = 6.0;
+  double epipolar_tolerance_px = 2.0;  // with rows: |decoded row - predicted row|
+  bool normals = true;
+  void Check() const;
+};
+
+struct PointMap {
+  cv::Mat points;  // CV_32FC3, camera frame, NaN where no point
+  PointCloud cloud;  // the valid points, row-major order, with normals and quality
+  cv::Mat index;     // CV_32S, index into cloud or -1
+  cv::Mat depth, keep;  // scratch, kept so the next view reuses the memory
+};
+
+class Triangulator {
+ public:
+  // Precomputes every pixel's ray for camera `camera` of the calibration.
+  Triangulator(const Calibration& calibration, int camera = 0);
+  PointMap Triangulate(const DecodedView& decoded, const TriangulateOptions& options = {}) const;
+  // The same into `out`, reusing its buffers (view after view on the device).
+  void Triangulate(const DecodedView& decoded, const TriangulateOptions& options, PointMap* out) const;
+  // Depth along the pixel's unit ray for projector column u; false if the ray misses.
+  bool DepthForColumn(int x, int y, double u, double* t) const;
+
+ private:
+  Calibration cal_;
+  int camera_;
+  cv::Mat rays_;  // CV_32FC3 unit rays
+  Rigid3d projector_from_camera_;
+};
+
+}  // namespace sherd

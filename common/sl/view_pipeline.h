@@ -1,0 +1,49 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// From a captured sequence to a partial cloud: the one code path shared by the device
+// (on-line, frames in memory) and the host (`sherd decode`, frames from raw PNGs), so both
+// give the same cloud for the same images.
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "common/sl/calibration.h"
+#include "common/sl/decode.h"
+#include "common/sl/patterns.h"
+#include "common/sl/triangulate.h"
+
+namespace sherd {
+
+struct ViewOptions {
+  DecodeOptions decode;
+  TriangulateOptions triangulate;
+};
+
+struct ViewResult {
+  DecodedView decoded;
+  PointMap map;
+};
+
+ViewResult ProcessView(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits, const Triangulator& tri,
+                       const ViewOptions& options = {});
+// The same into `out`, reusing its buffers from the previous view.
+void ProcessView(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits, const Triangulator& tri,
+                 const ViewOptions& options, ViewResult* out);
+
+// A raw capture folder: patterns.json (the sequence's manifest, the camera's bit depth
+// and the frame files, relative to the folder) and the frames.
+struct RawView {
+  PatternSet set;
+  int bits = 8;
+  std::vector<cv::Mat> frames;
+};
+// Throws InputError naming the manifest or the frame file at fault.
+RawView ReadRawView(const std::filesystem::path& dir);
+// The manifest for a raw folder; `files` are the frame file names in sequence order.
+nlohmann::json RawManifest(const PatternSet& set, int bits, const std::vector<std::string>& files);
+
+// Writes a view's cloud (camera frame, normals, quality = phase SNR) atomically.
+void WriteViewCloud(const std::filesystem::path& path, const PointCloud& cloud);
+
+}  // namespace sherd

@@ -1,0 +1,47 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// sherd align SRC TGT --out T.json: one cloud onto another.
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "host/cli/command.h"
+#include "host/registration/align.h"
+
+namespace sherd::cli {
+
+Runner AddAlign(CLI::App& sub) {
+  struct Args {
+    std::string source, target, init, out, kernel = "tukey";
+    IcpOptions icp;
+  };
+  auto a = std::make_shared<Args>();
+  sub.add_option("SRC", a->source, "PLY or OBJ cloud to move")->required()->check(CLI::ExistingFile);
+  sub.add_option("TGT", a->target, "PLY or OBJ cloud to move it onto (normals estimated if absent)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub.add_option("--init", a->init, "initial target_from_source (a transform JSON file)")->check(CLI::ExistingFile);
+  sub.add_option("--out", a->out, "transform JSON file to write")->required();
+  sub.add_option("--max-distance", a->icp.max_correspondence_mm, "pairs farther apart are ignored, mm")
+      ->capture_default_str();
+  sub.add_option("--kernel", a->kernel, "robust kernel: tukey | huber | l2")
+      ->check(CLI::IsMember({"tukey", "huber", "l2"}))
+      ->capture_default_str();
+  sub.add_option("--kernel-scale", a->icp.kernel_scale_mm, "kernel scale on the point-to-plane residual, mm")
+      ->capture_default_str();
+  sub.add_option("--iterations", a->icp.max_iterations, "at most this many iterations")->capture_default_str();
+  return [a](const Context& ctx) {
+    IcpOptions icp = a->icp;
+    icp.kernel = a->kernel == "l2"      ? RobustKernel::kL2
+                 : a->kernel == "huber" ? RobustKernel::kHuber
+                                        : RobustKernel::kTukey;
+    const Rigid3d init = a->init.empty() ? Rigid3d::Identity() : ReadTransformFile(a->init);
+    const auto r = AlignFiles(a->source, a->target, init, icp, a->out);
+    if (!ctx.quiet)
+      std::cerr << "wrote " << a->out << ": " << r["iterations"] << " iterations, fitness "
+                << r["fitness"].get<double>() << ", RMSE " << r["rmse_mm"].get<double>() << " mm"
+                << (r["converged"].get<bool>() ? "" : " (not converged)") << "\n";
+    return 0;
+  };
+}
+
+}  // namespace sherd::cli

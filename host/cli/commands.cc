@@ -1,0 +1,20 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "host/cli/command.h"
+
+namespace sherd::cli {
+
+const std::vector<Command>& Commands() {
+  static const std::vector<Command> table = {
+      {"info", "print what a PLY or OBJ file holds (elements, properties, bounding box)", AddInfo},
+      {"decode", "decode a raw capture folder (raw/NNN of a session) into a partial cloud", AddDecode},
+      {"align", "register one cloud onto another (point-to-plane ICP)", AddAlign},
+      {"denoise", "remove outliers from a point cloud", AddDenoise},
+      {"register", "register a scan session's views and fuse them into one model", AddRegister},
+      {"fracture", "break a solid into a ground-truth set of fragments under random poses", AddFracture},
+      {"splice", "reassemble the fragments of a broken object", AddSplice},
+      {"evaluate", "compare an assembly with the truth of a fracture set", AddEvaluate},
+  };
+  return table;
+}
+
+}  // namespace sherd::cli

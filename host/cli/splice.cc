@@ -1,0 +1,58 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// sherd splice FRAGMENT... --out DIR: the fragments of a broken object reassembled.
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "host/cli/command.h"
+#include "host/splicing/splice.h"
+
+namespace sherd::cli {
+
+Runner AddSplice(CLI::App& sub) {
+  struct Args {
+    std::vector<std::string> fragments;
+    std::string out, kind = "ppf";
+    SpliceOptions options;
+  };
+  auto a = std::make_shared<Args>();
+  auto& sp = a->options;
+  sub.add_option("FRAGMENT", a->fragments, "fragment files (PLY or OBJ meshes or point clouds), or directories of them")
+      ->required();
+  sub.add_option("--out", a->out, "directory for assembly.json, assembled.ply and report.html")->required();
+  sub.add_option("--spacing", sp.spacing_mm, "sample spacing, mm (0: about --points per fragment)")->capture_default_str();
+  sub.add_option("--points", sp.points_per_fragment, "sample points per fragment, on average")->capture_default_str();
+  sub.add_option(
+          "--small-points", sp.small_points,
+          "fewer sample points per fragment than this, on average: sample again at 0.8 x the spacing (0: never)")
+      ->capture_default_str();
+  sub.add_option("--kind", a->kind, "match kind: ppf (point pair features) | fpfh | curvature (paper 000's principal curvatures)")
+      ->check(CLI::IsMember({"ppf", "fpfh", "curvature"}))
+      ->capture_default_str();
+  sub.add_option("--min-contact", sp.match.min_contact_share,
+                     "a credible match touches over this share of the smaller fracture area")
+      ->capture_default_str();
+  sub.add_flag("!--no-gap-fill", sp.assembly.fill_gaps,
+                   "do not match the pieces left out against the assembled groups' open breaks");
+  sub.add_flag("!--no-group-join", sp.assembly.join_groups,
+                   "do not match the assembled groups against each other as wholes");
+  sub.add_flag("!--no-report", sp.report, "do not write report.html");
+  return [a](const Context& ctx) {
+    SpliceOptions o = a->options;
+    o.match.kind = ParseMatchKind(a->kind);
+    const auto r = Splice(ExpandFragmentPaths(a->fragments), o);
+    const auto doc = WriteSplice(r, a->out, o);
+    if (!ctx.quiet) {
+      int placed = 0;
+      for (int c : r.assembly.component) placed += c >= 0;
+      std::cerr << "wrote " << a->out << ": " << placed << " of " << r.fragments.size() << " fragments placed in "
+                << r.assembly.components << " component(s)";
+      if (!doc["excluded"].empty()) std::cerr << "; excluded: " << doc["excluded"].dump();
+      std::cerr << " (" << r.seconds_analysis + r.seconds_matching + r.seconds_assembly << " s)\n";
+    }
+    return 0;
+  };
+}
+
+}  // namespace sherd::cli

@@ -1,0 +1,7 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Reassembly: fragment analysis (fracture faces, rims), break edges, point pair features,
+# pairwise matching, the global assembly, open breaks between groups, and the report.
+sherd_library(sherd_splicing
+  SOURCES fragment_analysis.cc break_edges.cc ppf.cc splice_match.cc assembly.cc open_breaks.cc splice.cc splice_report.cc
+  PUBLIC sherd_registration
+  PRIVATE opencv_imgproc opencv_imgcodecs opencv_features2d TBB::tbb)

@@ -1,0 +1,132 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "host/splicing/ppf.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "common/base/error.h"
+#include "common/geometry/knn.h"
+
+namespace sherd {
+
+void PpfOptions::Check() const {
+  SHERD_CHECK_INPUT(distance_step_mm > 0 && max_distance_mm > distance_step_mm, "PPF: need 0 < distance step < max distance");
+  SHERD_CHECK_INPUT(angle_step_deg > 0 && angle_step_deg <= 45, "PPF: angle step in (0, 45]");
+  SHERD_CHECK_INPUT(reference_stride >= 1 && poses >= 1, "PPF: stride and poses must be >= 1");
+}
+
+namespace {
+
+// The motion taking point p to the origin and its normal n onto +x.
+Rigid3d ToLocal(const Eigen::Vector3f& p, const Eigen::Vector3f& n) {
+  const Eigen::Vector3d nd = n.cast<double>().normalized();
+  Rigid3d t = Rigid3d::Identity();
+  t.linear() = Eigen::Quaterniond::FromTwoVectors(nd, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  t.translation() = -(t.linear() * p.cast<double>());
+  return t;
+}
+
+// The quantised feature; false if the pair is degenerate or too far apart.
+bool Feature(const Eigen::Vector3f& p1, const Eigen::Vector3f& n1, const Eigen::Vector3f& p2, const Eigen::Vector3f& n2,
+             const PpfOptions& o, std::uint32_t* key) {
+  const Eigen::Vector3f d = p2 - p1;
+  const float len = d.norm();
+  if (len < 1e-6f || len > float(o.max_distance_mm)) return false;
+  const Eigen::Vector3f u = d / len;
+  auto angle = [](const Eigen::Vector3f& a, const Eigen::Vector3f& b) { return std::acos(std::clamp(a.dot(b), -1.0f, 1.0f)); };
+  const float step = float(o.angle_step_deg * M_PI / 180);
+  const std::uint32_t bins = std::uint32_t(std::ceil(M_PI / step)) + 1;
+  const std::uint32_t f0 = std::uint32_t(len / float(o.distance_step_mm));
+  const std::uint32_t f1 = std::uint32_t(angle(n1, u) / step), f2 = std::uint32_t(angle(n2, u) / step),
+                      f3 = std::uint32_t(angle(n1, n2) / step);
+  *key = ((f0 * bins + f1) * bins + f2) * bins + f3;
+  return true;
+}
+
+// Angle about +x of a point already in the local frame of the pair's first point.
+float Alpha(const Rigid3d& local, const Eigen::Vector3f& p2) {
+  const Eigen::Vector3d q = local * p2.cast<double>();
+  return float(std::atan2(q.z(), q.y()));
+}
+
+}  // namespace
+
+PpfModel::PpfModel(const PointCloud& model, const PpfOptions& o) : model_(model), options_(o) {
+  o.Check();
+  SHERD_CHECK_INPUT(model.HasNormals(), "PPF: the model needs normals");
+  const KnnIndex index(model_.positions);
+  std::vector<std::uint32_t> nb;
+  std::vector<float> d2;
+  for (std::uint32_t i = 0; i < model_.size(); ++i) {
+    const Rigid3d local = ToLocal(model_.positions[i], model_.normals[i]);
+    index.Radius(model_.positions[i], float(o.max_distance_mm), &nb, &d2, false);
+    for (auto j : nb) {
+      std::uint32_t key = 0;
+      if (j == i || !Feature(model_.positions[i], model_.normals[i], model_.positions[j], model_.normals[j], o, &key)) continue;
+      table_.push_back({key, i, Alpha(local, model_.positions[j])});
+    }
+  }
+  std::sort(table_.begin(), table_.end(), [](const Entry& a, const Entry& b) { return a.key < b.key; });
+  const std::uint32_t keys = table_.empty() ? 0 : table_.back().key + 1;
+  first_.assign(std::size_t(keys) + 1, 0);
+  for (const Entry& e : table_) ++first_[std::size_t(e.key) + 1];
+  for (std::size_t k = 1; k < first_.size(); ++k) first_[k] += first_[k - 1];
+}
+
+std::vector<PoseVote> PpfModel::Match(const PointCloud& scene) const {
+  SHERD_CHECK_INPUT(scene.HasNormals(), "PPF: the scene needs normals");
+  std::vector<PoseVote> raw;
+  if (scene.empty() || model_.empty()) return raw;
+  const PpfOptions& o = options_;
+  const int alpha_bins = int(std::ceil(360 / o.angle_step_deg));
+  const double alpha_step = 2 * M_PI / alpha_bins;
+  const KnnIndex index(scene.positions);
+  std::vector<std::uint32_t> nb;
+  std::vector<float> d2;
+  std::vector<float> acc(model_.size() * std::size_t(alpha_bins));
+  for (std::uint32_t r = 0; r < scene.size(); r += std::uint32_t(o.reference_stride)) {
+    std::fill(acc.begin(), acc.end(), 0.0f);
+    const Rigid3d local = ToLocal(scene.positions[r], scene.normals[r]);
+    index.Radius(scene.positions[r], float(o.max_distance_mm), &nb, &d2, false);
+    for (auto j : nb) {
+      std::uint32_t key = 0;
+      if (j == r || !Feature(scene.positions[r], scene.normals[r], scene.positions[j], scene.normals[j], o, &key)) continue;
+      if (std::size_t(key) + 1 >= first_.size()) continue;
+      const float alpha_s = Alpha(local, scene.positions[j]);
+      for (std::uint32_t e = first_[key]; e < first_[std::size_t(key) + 1]; ++e) {
+        double a = double(alpha_s - table_[e].alpha);
+        a -= 2 * M_PI * std::floor(a / (2 * M_PI));
+        const int bin = std::min(alpha_bins - 1, int(a / alpha_step));
+        acc[std::size_t(table_[e].point) * std::size_t(alpha_bins) + std::size_t(bin)] += 1;
+      }
+    }
+    const auto best = std::max_element(acc.begin(), acc.end());
+    if (*best < 3) continue;
+    const std::size_t k = std::size_t(best - acc.begin());
+    const std::uint32_t m = std::uint32_t(k / std::size_t(alpha_bins));
+    const double alpha = (double(k % std::size_t(alpha_bins)) + 0.5) * alpha_step;
+    // scene_from_model = local_s^-1 * Rx(alpha) * local_m
+    const Rigid3d rx(Eigen::AngleAxisd(alpha, Eigen::Vector3d::UnitX()));
+    raw.push_back({local.inverse() * rx * ToLocal(model_.positions[m], model_.normals[m]), double(*best)});
+  }
+  // Cluster: greedily, strongest first; a cluster's votes are its members' sum.
+  std::sort(raw.begin(), raw.end(), [](const PoseVote& a, const PoseVote& b) { return a.votes > b.votes; });
+  const Eigen::Vector3d centre = Centroid(model_.positions);
+  std::vector<PoseVote> clusters;
+  for (const auto& p : raw) {
+    bool joined = false;
+    for (auto& c : clusters)
+      if (SamePose(c.scene_from_model, p.scene_from_model, centre, o.cluster_rotation_deg * M_PI / 180,
+                   o.cluster_translation_mm)) {
+        c.votes += p.votes;
+        joined = true;
+        break;
+      }
+    if (!joined) clusters.push_back(p);
+  }
+  std::sort(clusters.begin(), clusters.end(), [](const PoseVote& a, const PoseVote& b) { return a.votes > b.votes; });
+  if (int(clusters.size()) > o.poses) clusters.resize(std::size_t(o.poses));
+  return clusters;
+}
+
+}  // namespace sherd

@@ -1,0 +1,56 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+// Point pair features and pose voting (Drost, Ulrich, Navab & Ilic, CVPR 2010). Every
+// pair of oriented model points within reach is hashed by
+//   F(m1, m2) = (|d|, angle(n1, d), angle(n2, d), angle(n1, n2)),  d = m2 - m1,
+// quantised. A scene pair with the same F votes, in a small accumulator per scene reference
+// point, for the model point it corresponds to and the turn alpha about the normal that
+// aligns the pairs; each accumulator's peak is a pose. Poses that agree are clustered and
+// their votes summed. Unlike per-point descriptors, nothing is averaged over a
+// neighbourhood, so a narrow face -- a break across a thin vessel wall -- keeps its detail.
+
+#include <cstdint>
+#include <vector>
+
+#include "common/geometry/geometry.h"
+#include "common/geometry/transform.h"
+
+namespace sherd {
+
+struct PpfOptions {
+  double distance_step_mm = 2;
+  double angle_step_deg = 12;
+  double max_distance_mm = 30;   // pairs farther apart are not used
+  int reference_stride = 3;      // every n-th scene point is a reference
+  int poses = 8;                 // clusters returned, most votes first
+  double cluster_rotation_deg = 8, cluster_translation_mm = 4;
+  void Check() const;
+};
+
+struct PoseVote {
+  Rigid3d scene_from_model = Rigid3d::Identity();
+  double votes = 0;
+};
+
+class PpfModel {
+ public:
+  // The model needs unit normals.
+  PpfModel(const PointCloud& model, const PpfOptions& options);
+  // Poses of the model in the scene (which needs unit normals), best first.
+  std::vector<PoseVote> Match(const PointCloud& scene) const;
+  std::size_t pairs() const { return table_.size(); }
+
+ private:
+  struct Entry {
+    std::uint32_t key, point;
+    float alpha;
+  };
+  PointCloud model_;
+  PpfOptions options_;
+  std::vector<Entry> table_;  // sorted by key
+  // table_[first_[key], first_[key + 1]) holds a key's entries: a lookup instead of a
+  // binary search for every scene pair.
+  std::vector<std::uint32_t> first_;
+};
+
+}  // namespace sherd

@@ -1,0 +1,45 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "common/geometry/cell_grid.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "common/base/error.h"
+
+namespace sherd {
+namespace {
+
+TEST(CellGrid, EveryPointIsInItsCellOnce) {
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<float> u(-5, 5);
+  std::vector<Eigen::Vector3f> p;
+  for (int i = 0; i < 5000; ++i) p.emplace_back(u(rng), u(rng), 0.2f * u(rng));
+  const CellGrid g(p, 0.7);
+  std::vector<int> seen(p.size(), 0);
+  for (std::size_t c = 0; c < g.cells(); ++c) {
+    ASSERT_LT(g.begin(c), g.end(c));
+    const Eigen::Vector3d lo = g.Corner(c);
+    const auto xyz = g.Coords(c);
+    EXPECT_EQ(g.Find(xyz[0], xyz[1], xyz[2]), long(c));
+    for (std::uint32_t i = g.begin(c); i < g.end(c); ++i) {
+      const Eigen::Vector3d q = p[g.order()[i]].cast<double>() - lo;
+      EXPECT_GE(q.minCoeff(), -1e-6);
+      EXPECT_LT(q.maxCoeff(), 0.7 + 1e-6);
+      ++seen[g.order()[i]];
+    }
+  }
+  for (int s : seen) EXPECT_EQ(s, 1);
+  EXPECT_EQ(g.Find(-1, 0, 0), -1);
+  EXPECT_EQ(g.Find(100000, 0, 0), -1);
+}
+
+TEST(CellGrid, RejectsCellsTooSmallForTheCloud) {
+  const std::vector<Eigen::Vector3f> p = {{0, 0, 0}, {1000, 0, 0}};
+  EXPECT_THROW(CellGrid(p, 1e-4), InputError);
+  EXPECT_THROW(CellGrid(p, 0), InputError);
+  EXPECT_EQ(CellGrid({}, 1.0).cells(), 0u);
+}
+
+}  // namespace
+}  // namespace sherd
