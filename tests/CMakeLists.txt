@@ -10,6 +10,9 @@ list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " emulator)  # a cross build's program
 if(emulator)
   string(APPEND emulator " ")
 endif()
+# The real data sets the tests read (never copied into the tree): each folder has a README
+# with what it is, its truth and its licence.
+set(SHERD_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Where the real test data sets are")
 function(sherd_test_definitions name)
   target_compile_definitions(${name} PRIVATE SHERD_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
                                              SHERD_DATA="${SHERD_DATA_DIR}")
@@ -90,9 +93,6 @@ function(sherd_test name source)
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${label_file}")
 endfunction()
 
-# The real data sets the tests read (never copied into the tree): each folder has a README
-# with what it is, its truth and its licence.
-set(SHERD_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Where the real test data sets are")
 
 # The layering of docs/architecture.md: no file includes a header of a layer above its own.
 add_test(NAME layers COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)
