@@ -8,7 +8,7 @@ namespace sherd {
 nlohmann::json ParseJsonText(const std::string& text, const std::string& name) {
   try {
     return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // a syntax error, or a number out of range
     throw InputError(Cat(name, ": not valid JSON: ", e.what()));
   }
 }

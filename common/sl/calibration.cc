@@ -56,7 +56,7 @@ void Calibration::Check() const {
 }
 
 Calibration ParseCalibration(const std::string& text, const std::string& name) {
-  const json j = ParseJsonText(text, name);
+  json j = ParseJsonText(text, name);  // not const: operator[] on a missing key gives null
   const std::string format = Get<std::string>(j, "format", name);
   SHERD_CHECK_INPUT(format == "sherd-calibration/1", name, ": format is '", format,
                     "', expected 'sherd-calibration/1'");

@@ -132,7 +132,8 @@ TEST_F(AssemblerTest, TheTreeRefusesCollisionsAndChecksLoops) {
 TEST_F(AssemblerTest, NoMatchesPlaceNothing) {
   AssemblyOptions o;
   o.fill_gaps = false, o.join_groups = false;
-  Assembler a(*fragments_, *features_, {}, o, {});
+  const std::vector<PairMatch> none;  // the assembler keeps a reference
+  Assembler a(*fragments_, *features_, none, o, {});
   a.GrowTree();
   EXPECT_TRUE(a.Alone());
   a.Finish();
@@ -156,10 +157,12 @@ TEST_F(AssemblerTest, TheStepsComposeToRun) {
 }
 
 TEST_F(AssemblerTest, BadArgumentsAreRefused) {
-  EXPECT_THROW(Assembler(*fragments_, {}, {}, {}, {}), InputError);
+  const std::vector<FragmentFeatures> no_features;
+  const std::vector<PairMatch> none;
+  EXPECT_THROW(Assembler(*fragments_, no_features, none, {}, {}), InputError);
   AssemblyOptions o;
   o.collision_share = -1;
-  EXPECT_THROW(Assembler(*fragments_, *features_, {}, o, {}), InputError);
+  EXPECT_THROW(Assembler(*fragments_, *features_, none, o, {}), InputError);
 }
 
 }  // namespace
