@@ -93,7 +93,9 @@ if(SHERD_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests)
-  add_subdirectory(fuzz)
+  if(NOT CMAKE_CROSSCOMPILING)  # the parsers' unit cases run on the target; the fuzzers here
+    add_subdirectory(fuzz)
+  endif()
 endif()
 add_subdirectory(packaging)
 if(SHERD_BUILD_BENCH AND SHERD_BUILD_DEVICE AND SHERD_BUILD_HOST)  # the benches scan on the virtual rig

@@ -1,17 +1,18 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# The whole test suite, from a fresh Debian 12 machine: install, build the release and
-# the asan (AddressSanitizer + UBSan, Clang) configurations with warnings as errors. Release
-# runs every test. The sanitizers run where they add coverage: every unit case, every fuzz
-# target (libFuzzer, briefly), and the cases that break the rig on purpose (label `faults`);
-# the integration cases (whole scans, whole splicing sets, the command lines) and the CGAL
-# mesher, whose code is third-party headers, run in release only.
-# The hardware backends' tests against real kernel subsystems (label `kernel`: V4L2 and
-# GPIO under Debian's kernel in qemu, tests/kernel/run.sh) run in release only too.
-# Last, the rig's program is cross-built for arm64 against a Debian arm64 sysroot, its unit
-# tests and its arm64 .deb are run and checked under qemu-user, and one whole capture on the
-# virtual rig goes through its command line (the other virtual-rig scans take minutes each
-# under the emulator; they run natively above).
+# The whole test suite, from a fresh Debian 12 machine, with warnings as errors:
+# 1. release (GCC): every test, including the hardware backends' tests against real kernel
+#    subsystems (label `kernel`: V4L2 and GPIO under Debian's kernel in qemu, tests/kernel).
+# 2. asan (AddressSanitizer + UBSan, Clang): the code that reads what users and other tools
+#    hand it, common/ (formats, sessions, calibration, patterns, geometry, filters), every unit
+#    case of it and every fuzz target (libFuzzer, briefly). SHERD_SANITIZE_ALL=1 sanitizes
+#    the host's and the device's libraries and their unit and fault cases too (another half
+#    hour on two cores; the integration cases run in release only either way).
+# 3. aarch64: the rig's program cross-built against a Debian arm64 sysroot, its unit tests
+#    and its arm64 .deb checked under qemu-user, and one whole capture on the virtual rig
+#    through its command line (the other virtual-rig scans take minutes each under the
+#    emulator; they run natively in 1).
+# The two downloads (the test kernel, the arm64 sysroot) run beside the release build.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -22,37 +23,57 @@ phase() {
   echo "--- $1: $(((now - phase_start) / 60)) min $(((now - phase_start) % 60)) s (total $((now / 60)) min)"
   phase_start=$now
 }
+# A background step's log is shown when it fails; its status is the script's.
+await() {
+  local pid=$1 name=$2 log=$3
+  if ! wait "$pid"; then
+    cat "$log" >&2
+    echo "test.sh: $name failed (log above)" >&2
+    exit 1
+  fi
+}
 
 bash scripts/install-deps.sh --cross
 phase "dependencies"
-bash scripts/test-kernel.sh build/test-kernel
-phase "test kernel and initramfs"
+mkdir -p build
+bash scripts/test-kernel.sh build/test-kernel >build/test-kernel.log 2>&1 &
+kernel_pid=$!
+bash scripts/arm64-sysroot.sh build/arm64-sysroot >build/arm64-sysroot.log 2>&1 &
+sysroot_pid=$!
 export SHERD_WERROR=ON
-for preset in release asan; do
-  echo "=== $preset ==="
-  options=(-DSHERD_BUILD_TESTS=ON)
-  if [ "$preset" = asan ]; then
-    options+=(-DSHERD_BUILD_SLOW_TESTS=OFF -DSHERD_WITH_CGAL=OFF "-DSHERD_TEST_LABELS_SKIP=integration;slow")
-  fi
-  cmake --preset "$preset" "${options[@]}" >/dev/null
-  cmake --build --preset "$preset"
-  phase "$preset build"
-  if [ "$preset" = asan ]; then
-    ctest --preset "$preset" --parallel 2 --output-on-failure --label-exclude "slow|kernel"
-  else
-    ctest --preset "$preset" --parallel 2 --output-on-failure
-  fi
-  phase "$preset tests"
-done
+
+echo "=== release ==="
+cmake --preset release -DSHERD_BUILD_TESTS=ON >/dev/null
+cmake --build --preset release
+phase "release build"
+await "$kernel_pid" "the test kernel (scripts/test-kernel.sh)" build/test-kernel.log
+phase "test kernel (waited for)"
+ctest --preset release --parallel 2 --output-on-failure
+phase "release tests"
+
+echo "=== asan ==="
+asan=(-DSHERD_BUILD_TESTS=ON -DSHERD_BUILD_SLOW_TESTS=OFF -DSHERD_WITH_CGAL=OFF
+      "-DSHERD_TEST_LABELS_SKIP=integration;slow;virtual-rig")
+if [ "${SHERD_SANITIZE_ALL:-0}" != 1 ]; then
+  asan+=(-DSHERD_BUILD_HOST=OFF -DSHERD_BUILD_DEVICE=OFF)
+fi
+cmake --preset asan "${asan[@]}" >/dev/null
+cmake --build --preset asan
+phase "asan build"
+ctest --preset asan --parallel 2 --output-on-failure --label-regex 'unit|fuzz|faults' --label-exclude 'slow|kernel'
+phase "asan tests"
+
 echo "=== aarch64 ==="
-bash scripts/arm64-sysroot.sh build/arm64-sysroot
-phase "arm64 sysroot"
-# Only what runs under the emulator is built: the unit cases and the one capture (the other
-# virtual-rig scans take minutes each under qemu-user; they run natively above).
+await "$sysroot_pid" "the arm64 sysroot (scripts/arm64-sysroot.sh)" build/arm64-sysroot.log
+phase "arm64 sysroot (waited for)"
+# Only what runs under the emulator is built: the unit cases and the one capture. The virtual
+# world's own cases (label `sim`: ray casting, the built-in objects) are platform-neutral
+# arithmetic that takes the emulator minutes; they run natively.
 SHERD_SYSROOT="$PWD/build/arm64-sysroot" cmake --preset aarch64 -DSHERD_BUILD_TESTS=ON -DSHERD_BUILD_SLOW_TESTS=OFF \
-  "-DSHERD_TEST_LABELS_SKIP=virtual-rig;slow" >/dev/null
+  "-DSHERD_TEST_LABELS_SKIP=virtual-rig;slow;sim" >/dev/null
 cmake --build --preset aarch64
 phase "aarch64 build"
-ctest --preset aarch64 --parallel 2 --output-on-failure --label-exclude "slow|virtual-rig"
+ctest --preset aarch64 --parallel 2 --output-on-failure --label-exclude "slow|virtual-rig|sim"
 ctest --preset aarch64 --parallel 2 --output-on-failure --tests-regex '^Capture\.'
 phase "aarch64 tests"
+echo "--- total: $((SECONDS / 60)) min $((SECONDS % 60)) s"

@@ -25,9 +25,18 @@ function(sherd_test_definitions name)
     target_compile_definitions(${name} PRIVATE SHERD_SHERD_EXE="$<TARGET_FILE:sherd>")
   endif()
 endfunction()
+# The test programs' own code is checks and set-up: compiled at -O1 (the libraries they test
+# keep the build's optimisation), which halves their share of the build.
+# GCC 12 at -O1 warns of std::string's own memcpy in operator+ (a known false positive of
+# its -Warray-bounds, GCC bug 105651), so that warning is off for them.
+function(sherd_test_optimisation name)
+  target_compile_options(${name} PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O1>
+                                         $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds -Wno-stringop-overflow>)
+endfunction()
 add_library(sherd_test_pch OBJECT precompiled.cc)
 target_link_libraries(sherd_test_pch PRIVATE sherd_io GTest::gtest sherd_warnings)
 sherd_test_definitions(sherd_test_pch)
+sherd_test_optimisation(sherd_test_pch)
 target_precompile_headers(sherd_test_pch PRIVATE ${SHERD_PRECOMPILED} <gtest/gtest.h>)
 
 # A build may leave out the programs of some labels (the sanitizer build: the integration
@@ -53,7 +62,14 @@ function(sherd_test name source)
       endif()
     endforeach()
   endif()
+  # A library this build leaves out (the arm64 build has no host libraries): no program.
+  foreach(lib IN LISTS T_LIBS)
+    if(lib MATCHES "^sherd_" AND NOT TARGET ${lib})
+      return()
+    endif()
+  endforeach()
   add_executable(${name} ${source})
+  sherd_test_optimisation(${name})
   # Tests may call OpenCV themselves (a peer to compare with, a calibration to check against).
   target_link_libraries(${name} PRIVATE ${T_LIBS} ${OpenCV_LIBS} GTest::gtest GTest::gtest_main sherd_warnings)
   sherd_test_definitions(${name})
@@ -109,11 +125,11 @@ sherd_test(knn_test common/geometry/knn_test.cc LIBS sherd_geometry LABELS unit)
 sherd_test(cell_grid_test common/geometry/cell_grid_test.cc LIBS sherd_geometry LABELS unit)
 sherd_test(icp_test host/registration/icp_test.cc LIBS sherd_registration sherd_sim LABELS unit)
 sherd_test(edge_points_test common/filters/edge_points_test.cc LIBS sherd_registration sherd_sim LABELS unit)
-sherd_test(mesh_distance_test common/sim/mesh_distance_test.cc LIBS sherd_sim LABELS unit)
+sherd_test(mesh_distance_test common/sim/mesh_distance_test.cc LIBS sherd_sim LABELS "unit;sim")
 sherd_test(image_io_test common/io/image_io_test.cc LIBS sherd_io LABELS unit)
-sherd_test(scene_test common/sim/scene_test.cc LIBS sherd_sim LABELS unit)
-sherd_test(render_test common/sim/render_test.cc LIBS sherd_sim LABELS unit)
-sherd_test(builtin_objects_test common/sim/builtin_objects_test.cc LIBS sherd_sim LABELS unit)
+sherd_test(scene_test common/sim/scene_test.cc LIBS sherd_sim LABELS "unit;sim")
+sherd_test(render_test common/sim/render_test.cc LIBS sherd_sim LABELS "unit;sim")
+sherd_test(builtin_objects_test common/sim/builtin_objects_test.cc LIBS sherd_sim LABELS "unit;sim")
 if(SHERD_BUILD_DEVICE)
 sherd_test(sim_rig_test drivers/sim_rig_test.cc LIBS sherd_drivers LABELS "unit;virtual-rig")
 sherd_test(pixel_format_test drivers/pixel_format_test.cc LIBS sherd_drivers LABELS unit)
@@ -123,11 +139,15 @@ sherd_test(dlpc350_protocol_test drivers/dlpc350_protocol_test.cc LIBS sherd_dri
 # `kernel_subsystems` test below (tests/kernel/run.sh), not on the host directly.
 function(sherd_guest_test name source)
   add_executable(${name} ${source})
+  sherd_test_optimisation(${name})
   target_link_libraries(${name} PRIVATE sherd_drivers GTest::gtest GTest::gtest_main sherd_warnings ${ARGN})
   list(APPEND SHERD_GUEST_TESTS $<TARGET_FILE:${name}>)
   set(SHERD_GUEST_TESTS "${SHERD_GUEST_TESTS}" PARENT_SCOPE)
 endfunction()
 set(SHERD_GUEST_TESTS "")
+# The guest is x86-64: a cross build's backends are not tested in it (qemu-user does not
+# pass V4L2 or GPIO ioctls through either), only the native build's.
+if(NOT CMAKE_CROSSCOMPILING)
 sherd_guest_test(v4l2_camera_test drivers/v4l2_camera_test.cc)
 if(SHERD_WITH_LIBCAMERA)
   sherd_guest_test(libcamera_camera_test drivers/libcamera_camera_test.cc)
@@ -142,9 +162,6 @@ endif()
 if(SHERD_WITH_DLPC350)
   sherd_guest_test(dlpc350_projector_test drivers/dlpc350_projector_test.cc)
 endif()
-# The guest is x86-64: a cross build's backends are not tested in it (qemu-user does not
-# pass V4L2 or GPIO ioctls through either), only the native build's.
-if(NOT CMAKE_CROSSCOMPILING)
 set(SHERD_TEST_KERNEL "${PROJECT_SOURCE_DIR}/build/test-kernel" CACHE PATH
     "Where scripts/test-kernel.sh put the kernel the hardware backends are tested in")
 add_test(NAME kernel_subsystems

@@ -11,17 +11,6 @@ namespace sherd {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-Rigid3d ParseTransformFile(const std::string& text, const std::string& name) {
-  const json j = ParseJsonText(text, name);
-  const json& m = j.is_object() && j.contains("target_from_source") ? j["target_from_source"] : j;
-  return TransformFromJson(m, name + ": target_from_source");
-}
-
-Rigid3d ReadTransformFile(const fs::path& file) {
-  const auto bytes = ReadFileBytes(file);
-  return ParseTransformFile(std::string(bytes.begin(), bytes.end()), file.string());
-}
-
 json AlignFiles(const fs::path& source_file, const fs::path& target_file, const Rigid3d& init, const IcpOptions& o,
                 const fs::path& out) {
   const PointCloud source = ReadPointCloud(source_file);

@@ -8,14 +8,10 @@
 #include <string>
 #include <nlohmann/json.hpp>
 
+#include "common/io/transform_file.h"
 #include "host/registration/icp.h"
 
 namespace sherd {
-
-// Reads a transform file; throws InputError naming the file and what is wrong.
-Rigid3d ReadTransformFile(const std::filesystem::path& file);
-// The same from the file's text; `name` is what errors call it.
-Rigid3d ParseTransformFile(const std::string& text, const std::string& name);
 
 nlohmann::json AlignFiles(const std::filesystem::path& source, const std::filesystem::path& target,
                           const Rigid3d& init, const IcpOptions& options, const std::filesystem::path& out);

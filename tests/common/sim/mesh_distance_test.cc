@@ -28,7 +28,7 @@ TEST(MeshDistance, MatchesBruteForceOnASherd) {
   const BoundingBox box = mesh.Bounds();
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(0, 1);
-  for (int i = 0; i < 200; ++i) {
+  for (int i = 0; i < 50; ++i) {  // each against every triangle: a sanitizer build's minute
     const Eigen::Vector3d p = box.min.cast<double>() + (u(rng) * 1.4 - 0.2) * (box.max - box.min).cast<double>();
     Eigen::Vector3d c;
     const double d = md.Distance(p, 1e30, &c);

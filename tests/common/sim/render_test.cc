@@ -190,6 +190,11 @@ TEST(Render, SupersamplingMixesPixelsAtEdges) {
   rig.sensor.read_noise_dn = 0;
   rig.sensor.exposure = 1;
   rig.sensor.supersampling = 4;
+  // A quarter of the sensor each way (16 rays a pixel over the full one is a sanitizer
+  // build's minute and a half); the sphere still spans a hundred pixels.
+  rig.camera.width = 320, rig.camera.height = 256;
+  rig.camera.fx = rig.camera.fy = 450;
+  rig.camera.cx = 159.5, rig.camera.cy = 127.5;
   Scene scene;
   Material m;
   m.albedo = 1.0;

@@ -240,6 +240,7 @@ TEST(Register, TwoSessionsUprightAndFlippedJoin) {
   a.out = sherd::testing::DefaultSession();  // upright: the default scan
   b.object = (dir / "flipped.ply").string();
   b.out = dir / "flipped";
+  b.rig.views = 12;  // the second session need not be as dense: it is joined, not measured alone
   ASSERT_EQ(Scan(b).status, "complete");
 
   const std::string exe = SHERD_SHERD_EXE;

@@ -66,11 +66,12 @@ TEST(SpliceSets, ReassemblesFourPiecesAsPartialClouds) {
 
 TEST(SpliceSets, ReassemblesPiecesScannedOnTheVirtualRig) {
   // As a conservator would: each of the amphora's four pieces laid on the platter, scanned
-  // by sherd-scan over 24 views (the projector's occlusions, the camera's noise, the
+  // by sherd-scan over 12 views (the projector's occlusions, the camera's noise, the
   // platter hiding what it touches), registered, and the four clouds spliced.
   const fs::path dir = sherd::testing::ScratchDir("sherd_splice_scanned");
   sherd::testing::Case scanned{"builtin:amphora", 4, 1};
   scanned.scan = true;
+  scanned.scan_views = 12;
   const json e = sherd::testing::SpliceAndEvaluate(scanned, dir);
   sherd::testing::ExpectSolved(e, 4);
   const json truth = ReadJsonFile(dir / "set" / "truth.json");

@@ -21,7 +21,8 @@ struct Case {
   int drop = 0;
   int points = 0;  // > 0: scanner-like clouds of this many points, seen from `views` sides
   int views = 3;
-  bool scan = false;  // each piece scanned on the virtual rig (24 views) and registered
+  bool scan = false;  // each piece scanned on the virtual rig and registered
+  int scan_views = 0;  // 0: the rig's plan (24 views)
 };
 
 // With `reuse_set`, the set already written under dir/set is spliced again.
@@ -37,6 +38,7 @@ inline nlohmann::json SpliceAndEvaluate(const Case& c, const std::filesystem::pa
     fo.points = c.points;
     fo.views = c.views;
     fo.scan = c.scan;
+    fo.scan_views = c.scan_views;
     fo.scanner = SHERD_SCAN_EXE;
     WriteFractureSet(c.source, dir / "set", fo);
   }
