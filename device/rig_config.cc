@@ -41,12 +41,14 @@ backend = "sim"        # sim | kms (an HDMI projector on the board's display out
 
 [turntable]
 backend = "sim"        # sim | gpio
-gpio_chip = "gpiochip0"
-step_line = -1         # GPIO lines of the stepper driver and the home switch (-1: not wired)
-dir_line = -1
-enable_line = -1
-home_line = -1
+# gpio_chip = "gpiochip0"   # gpio: the chip, and the lines of the stepper driver and the home switch
+# step_line = 17
+# dir_line = 27
+# enable_line = 22          # -1 (the default): not wired
+# home_line = 23
 # microstep_lines = [5, 6, 7]   # MS1..MS3, set for `microstepping` on `driver` (a4988 | drv8825 | tmc2208)
+# pulse_us = 0.0            # STEP high time; 0: half the step period
+# home_tolerance_steps = 0  # how far from home the switch may be seen; 0: 1 % of a turn
 steps_per_rev = 200    # full steps per motor turn
 microstepping = 16
 gear_ratio = 9.0       # motor turns per platter turn
@@ -145,6 +147,22 @@ class Section {
     *out = v.get<T>();
   }
   void Skip(const std::string& key) { seen_.insert(key); }
+  // A backend's key (drivers/devices.h), typed as its schema says, copied into `out`.
+  void Get(const BackendKey& key, nlohmann::json* out) {
+    if (!j_->contains(key.name)) return seen_.insert(key.name), void();
+    using T = BackendKey::Type;
+    auto copy = [&](auto value) {
+      Get(key.name, &value);
+      (*out)[key.name] = value;
+    };
+    switch (key.type) {
+      case T::kInteger: return copy(0L);
+      case T::kNumber: return copy(0.0);
+      case T::kBool: return copy(false);
+      case T::kString: return copy(std::string());
+      case T::kIntegerList: return copy(std::vector<int>());
+    }
+  }
   void Done() const {
     for (const auto& [k, v] : j_->items()) {
       if (seen_.count(k)) continue;
@@ -197,58 +215,40 @@ void TurntableSettings::Check() const {
                     "steps_per_rev x microstepping x gear_ratio must be a whole number of steps per platter turn");
   SHERD_CHECK_INPUT(speed_deg_s > 0 && accel_deg_s2 > 0, "speed and acceleration must be positive");
   SHERD_CHECK_INPUT(settle_ms >= 0 && home_timeout_s > 0, "settle time must be >= 0 and the home timeout positive");
-  std::set<int> used;
-  SHERD_CHECK_INPUT(microstep_lines.size() <= 3, "at most 3 microstep lines (MS1..MS3)");
-  SHERD_CHECK_INPUT(home_speed_deg_s > 0, "home_speed_deg_s must be positive");
-  std::vector<int> lines = {step_line, dir_line, enable_line, home_line};
-  lines.insert(lines.end(), microstep_lines.begin(), microstep_lines.end());
-  for (int l : lines) {
-    SHERD_CHECK_INPUT(l >= -1, "GPIO line ", l, " is not a line number (-1: not wired)");
-    if (l >= 0) SHERD_CHECK_INPUT(used.insert(l).second, "GPIO line ", l, " is wired twice");
-  }
 }
 
+namespace {
+
+// The keys of `all` that the backend `name` declared.
+json KeysOf(const json& all, const std::map<std::string, BackendSchema>& schemas, const std::string& name) {
+  json out = json::object();
+  const auto it = schemas.find(name);
+  if (it == schemas.end()) return out;
+  for (const auto& k : it->second.keys)
+    if (all.contains(k.name)) out[k.name] = all[k.name];
+  return out;
+}
+
+}  // namespace
+
 json RigConfig::BackendParams() const {
+  json motion = {{"steps_per_turn", turntable.StepsPerTurn()},
+                 {"microstepping", turntable.microstepping},
+                 {"speed_deg_s", turntable.speed_deg_s},
+                 {"accel_deg_s2", turntable.accel_deg_s2},
+                 {"settle_ms", turntable.settle_ms}};
   if (!IsVirtual()) {
-    const auto& t = turntable;
-    return {{"camera",
-             {{"device", camera_device.device},
-              {"id", camera_device.id},
-              {"pixel_format", camera_device.pixel_format},
-              {"buffers", camera_device.buffers},
-              {"strict_controls", camera_device.strict_controls}}},
-            {"projector",
-             {{"card", projector_device.card},
-              {"connector", projector_device.connector},
-              {"width", projector_device.width},
-              {"height", projector_device.height},
-              {"bus", projector_device.usb_bus},
-              {"address", projector_device.usb_address}}},
-            {"turntable",
-             {{"gpio_chip", t.gpio_chip},
-              {"step_line", t.step_line},
-              {"dir_line", t.dir_line},
-              {"enable_line", t.enable_line},
-              {"home_line", t.home_line},
-              {"microstep_lines", t.microstep_lines},
-              {"driver", t.driver},
-              {"microstepping", t.microstepping},
-              {"steps_per_turn", t.StepsPerTurn()},
-              {"speed_deg_s", t.speed_deg_s},
-              {"accel_deg_s2", t.accel_deg_s2},
-              {"home_speed_deg_s", t.home_speed_deg_s},
-              {"settle_ms", t.settle_ms},
-              {"enable_active_low", t.enable_active_low},
-              {"home_active_low", t.home_active_low},
-              {"dir_invert", t.dir_invert}}}};
+    json t = KeysOf(turntable_keys, TurntableSchemas(), turntable_backend);
+    t.update(motion);
+    return {{"camera", KeysOf(camera_keys, CameraSchemas(), camera_backend)},
+            {"projector", KeysOf(projector_keys, ProjectorSchemas(), projector_backend)},
+            {"turntable", t}};
   }
   json p = sim;
   json& t = p["turntable"];
   if (!t.is_object()) t = json::object();
-  t["steps_per_turn"] = turntable.StepsPerTurn();
-  t["speed_deg_s"] = turntable.speed_deg_s;
-  t["accel_deg_s2"] = turntable.accel_deg_s2;
-  t["settle_ms"] = turntable.settle_ms;
+  motion.erase("microstepping");
+  t.update(motion);
   return p;
 }
 
@@ -269,6 +269,40 @@ void RigConfig::Check() const {
   for (const auto& s : denoise) s.Check();
 }
 
+namespace {
+
+// Every key a built backend of the section's kind takes (so a rig file keeps its wiring
+// when it is switched to the virtual rig for a test), typed by that backend.
+void GetBackendKeys(Section& section, const std::map<std::string, BackendSchema>& schemas, json* out) {
+  for (const auto& [name, schema] : schemas)
+    for (const auto& key : schema.keys)
+      if (!out->contains(key.name)) section.Get(key, out);
+}
+
+// Each real backend checks its section as it will get it, so a missing wire or a bad
+// address is named with the file's line now, not when the scan opens the device.
+void CheckBackendSections(const RigConfig& c, const Section& cam, const Section& proj, const Section& tt) {
+  if (c.IsVirtual()) return;
+  const json params = c.BackendParams();
+  auto check = [&](const Section& section, const std::map<std::string, BackendSchema>& schemas,
+                   const std::string& backend, const char* kind) {
+    const auto it = schemas.find(backend);
+    if (it == schemas.end() || !it->second.check) return;
+    section.Check("", [&] {
+      try {
+        it->second.check(params[kind]);
+      } catch (const json::exception& e) {  // a type the schema did not name
+        throw InputError(e.what());
+      }
+    });
+  };
+  check(cam, CameraSchemas(), c.camera_backend, "camera");
+  check(proj, ProjectorSchemas(), c.projector_backend, "projector");
+  check(tt, TurntableSchemas(), c.turntable_backend, "turntable");
+}
+
+}  // namespace
+
 RigConfig RigConfigFromJson(const json& j) {
   RigConfig c;
   c.source = j;
@@ -285,11 +319,7 @@ RigConfig RigConfigFromJson(const json& j) {
   cam.Get("gain", &c.camera.gain);
   cam.Get("width", &c.camera.width);
   cam.Get("height", &c.camera.height);
-  cam.Get("device", &c.camera_device.device);
-  cam.Get("id", &c.camera_device.id);
-  cam.Get("pixel_format", &c.camera_device.pixel_format);
-  cam.Get("buffers", &c.camera_device.buffers);
-  cam.Get("strict_controls", &c.camera_device.strict_controls);
+  GetBackendKeys(cam, CameraSchemas(), &c.camera_keys);
   cam.Done();
   cam.Check("", [&] {
     c.camera.Check();
@@ -302,40 +332,13 @@ RigConfig RigConfigFromJson(const json& j) {
 
   Section proj(j, "projector");
   proj.Get("backend", &c.projector_backend);
-  proj.Get("card", &c.projector_device.card);
-  proj.Get("connector", &c.projector_device.connector);
-  proj.Get("width", &c.projector_device.width);
-  proj.Get("height", &c.projector_device.height);
-  proj.Get("usb_bus", &c.projector_device.usb_bus);
-  proj.Get("usb_address", &c.projector_device.usb_address);
+  GetBackendKeys(proj, ProjectorSchemas(), &c.projector_keys);
   proj.Done();
-  proj.Check("", [&] {
-    const auto& d = c.projector_device;
-    SHERD_CHECK_INPUT(d.width >= 0 && d.height >= 0 && (d.width == 0) == (d.height == 0),
-                      "width and height: both 0 (the preferred mode) or both set");
-  });
-  auto usb = [&](const char* key, int v) {
-    proj.Check(key, [&] {
-      SHERD_CHECK_INPUT(v >= -1 && v <= 255, v, " is not a USB bus or address (1..255; -1: the first found)");
-    });
-  };
-  usb("usb_bus", c.projector_device.usb_bus);
-  usb("usb_address", c.projector_device.usb_address);
 
   Section tt(j, "turntable");
   auto& t = c.turntable;
   tt.Get("backend", &c.turntable_backend);
-  tt.Get("gpio_chip", &t.gpio_chip);
-  tt.Get("step_line", &t.step_line);
-  tt.Get("dir_line", &t.dir_line);
-  tt.Get("enable_line", &t.enable_line);
-  tt.Get("home_line", &t.home_line);
-  tt.Get("microstep_lines", &t.microstep_lines);
-  tt.Get("driver", &t.driver);
-  tt.Get("enable_active_low", &t.enable_active_low);
-  tt.Get("home_active_low", &t.home_active_low);
-  tt.Get("dir_invert", &t.dir_invert);
-  tt.Get("home_speed_deg_s", &t.home_speed_deg_s);
+  GetBackendKeys(tt, TurntableSchemas(), &c.turntable_keys);
   tt.Get("steps_per_rev", &t.steps_per_rev);
   tt.Get("microstepping", &t.microstepping);
   tt.Get("gear_ratio", &t.gear_ratio);
@@ -407,6 +410,7 @@ RigConfig RigConfigFromJson(const json& j) {
   top.Skip("processing");
   top.Done();
   top.Check("", [&] { c.Check(); });
+  CheckBackendSections(c, cam, proj, tt);
   return c;
 }
 

@@ -19,14 +19,9 @@
 
 namespace sherd {
 
+// What every turntable backend shares: the gearing, the motion and the timeouts. The
+// wiring (the gpio backend's lines, driver chip and polarities) is the backend's own.
 struct TurntableSettings {
-  // GPIO wiring of the stepper driver (STEP/DIR/ENABLE) and the home switch; -1: not wired.
-  std::string gpio_chip = "gpiochip0";
-  int step_line = -1, dir_line = -1, enable_line = -1, home_line = -1;
-  std::vector<int> microstep_lines;  // MS1..MS3 when the board does not set them by switches
-  std::string driver = "a4988";      // stepper driver chip: a4988 | drv8825 | tmc2208
-  bool enable_active_low = true, home_active_low = true, dir_invert = false;
-  double home_speed_deg_s = 15;
   int steps_per_rev = 200;  // a 1.8 degree motor
   int microstepping = 16;
   double gear_ratio = 9;    // motor turns per platter turn
@@ -40,31 +35,18 @@ struct TurntableSettings {
   void Check() const;
 };
 
-// A real camera's node and how to stream from it (the v4l2 backend).
-struct CameraDevice {
-  std::string device = "/dev/video0";  // v4l2: the capture node
-  std::string id;                      // libcamera: the camera's id; empty: the first camera
-  std::string pixel_format;  // empty: the best grey-convertible format offered
-  int buffers = 4;
-  bool strict_controls = false;  // a missing exposure/gain control fails instead of warning
-};
-
-// A real projector's output (the kms backend).
-struct ProjectorDevice {
-  std::string card;       // "/dev/dri/card0"; empty: the first card with a connected output
-  std::string connector;  // "HDMI-A-1"; empty: the first connected
-  int width = 0, height = 0;  // 0: the output's preferred mode
-  int usb_bus = -1, usb_address = -1;  // dlpc350: which LightCrafter 4500 (-1: the first found)
-};
-
 struct RigConfig {
   std::string name = "virtual rig";
   std::filesystem::path file;  // where it was read from; empty for the embedded default
   std::string camera_backend = "sim", projector_backend = "sim", turntable_backend = "sim";
   CameraConfig camera;
-  CameraDevice camera_device;
-  ProjectorDevice projector_device;
   TurntableSettings turntable;
+  // The keys of [camera], [projector] and [turntable] that belong to a backend (a device
+  // node, a connector, GPIO lines), as read and typed by the backends' schemas
+  // (drivers/devices.h); each backend gets those it declared.
+  nlohmann::json camera_keys = nlohmann::json::object();
+  nlohmann::json projector_keys = nlohmann::json::object();
+  nlohmann::json turntable_keys = nlohmann::json::object();
   std::filesystem::path calibration;  // empty: the virtual rig's own (real backends need one)
   PatternOptions patterns;
   int views = 24;
@@ -79,7 +61,9 @@ struct RigConfig {
   // The projector's pattern timing: one camera frame per pattern, exposed for exposure_us.
   SequenceTiming Timing() const { return {camera.exposure_us, 1e6 / camera.fps, true}; }
   // What the driver factories get: for the virtual rig the world's config, its
-  // turntable filled from `turntable`; for real ones {"camera": ..., "turntable": ...}.
+  // turntable filled from `turntable`; for real ones {"camera": ..., "projector": ...,
+  // "turntable": ...}, each the chosen backend's keys (the turntable's with the gearing
+  // and motion added).
   nlohmann::json BackendParams() const;
   void Check() const;
 };

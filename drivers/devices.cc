@@ -39,6 +39,7 @@ template <typename Device>
 struct Registry {
   std::mutex mutex;
   std::map<std::string, BackendFactory<Device>> factories;
+  std::map<std::string, BackendSchema> schemas;
 };
 
 template <typename Device>
@@ -75,17 +76,35 @@ std::vector<std::string> Names() {
 }
 
 template <typename Device>
-void Register(const std::string& name, BackendFactory<Device> f) {
+void Register(const std::string& name, BackendFactory<Device> f, BackendSchema schema) {
   auto& r = Get<Device>();
   std::lock_guard lock(r.mutex);
   r.factories[name] = std::move(f);
+  r.schemas[name] = std::move(schema);
+}
+
+template <typename Device>
+std::map<std::string, BackendSchema> Schemas() {
+  RegisterBuiltinBackends();
+  auto& r = Get<Device>();
+  std::lock_guard lock(r.mutex);
+  return r.schemas;
 }
 
 }  // namespace
 
-void RegisterCameraBackend(const std::string& n, BackendFactory<Camera> f) { Register<Camera>(n, std::move(f)); }
-void RegisterProjectorBackend(const std::string& n, BackendFactory<Projector> f) { Register<Projector>(n, std::move(f)); }
-void RegisterTurntableBackend(const std::string& n, BackendFactory<Turntable> f) { Register<Turntable>(n, std::move(f)); }
+void RegisterCameraBackend(const std::string& n, BackendFactory<Camera> f, BackendSchema s) {
+  Register<Camera>(n, std::move(f), std::move(s));
+}
+void RegisterProjectorBackend(const std::string& n, BackendFactory<Projector> f, BackendSchema s) {
+  Register<Projector>(n, std::move(f), std::move(s));
+}
+void RegisterTurntableBackend(const std::string& n, BackendFactory<Turntable> f, BackendSchema s) {
+  Register<Turntable>(n, std::move(f), std::move(s));
+}
+std::map<std::string, BackendSchema> CameraSchemas() { return Schemas<Camera>(); }
+std::map<std::string, BackendSchema> ProjectorSchemas() { return Schemas<Projector>(); }
+std::map<std::string, BackendSchema> TurntableSchemas() { return Schemas<Turntable>(); }
 
 std::unique_ptr<Camera> MakeCamera(const std::string& b, const nlohmann::json& p, BackendContext& c) {
   return Make<Camera>("camera", b, p, c);

@@ -159,9 +159,28 @@ inline const nlohmann::json& BackendSection(const nlohmann::json& params, const 
 template <typename Device>
 using BackendFactory = std::function<std::unique_ptr<Device>(const nlohmann::json& params, BackendContext& ctx)>;
 
-void RegisterCameraBackend(const std::string& name, BackendFactory<Camera> factory);
-void RegisterProjectorBackend(const std::string& name, BackendFactory<Projector> factory);
-void RegisterTurntableBackend(const std::string& name, BackendFactory<Turntable> factory);
+// The keys a backend reads from its own rig-file section ([camera], [projector],
+// [turntable]) beyond those every backend of its kind shares (the camera's rate, exposure
+// and size; the turntable's gearing, speeds and timeouts). The rig file checks each key's
+// type, naming its line, and `check` (when set) the whole section as the backend will get
+// it, so a mistake is found when the file is read, not when the scan opens the device.
+struct BackendKey {
+  enum class Type { kInteger, kNumber, kBool, kString, kIntegerList };
+  std::string name;
+  Type type;
+};
+struct BackendSchema {
+  std::vector<BackendKey> keys;
+  std::function<void(const nlohmann::json& section)> check;  // throws InputError
+};
+
+void RegisterCameraBackend(const std::string& name, BackendFactory<Camera> factory, BackendSchema schema = {});
+void RegisterProjectorBackend(const std::string& name, BackendFactory<Projector> factory, BackendSchema schema = {});
+void RegisterTurntableBackend(const std::string& name, BackendFactory<Turntable> factory, BackendSchema schema = {});
+// Each built backend's schema, by name.
+std::map<std::string, BackendSchema> CameraSchemas();
+std::map<std::string, BackendSchema> ProjectorSchemas();
+std::map<std::string, BackendSchema> TurntableSchemas();
 
 // Throws InputError naming the known backends if `backend` is unknown.
 std::unique_ptr<Camera> MakeCamera(const std::string& backend, const nlohmann::json& params, BackendContext& ctx);

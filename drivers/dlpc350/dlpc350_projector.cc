@@ -224,19 +224,26 @@ class Projector final : public Dlpc350Projector {
 Dlpc350Params Dlpc350Params::FromJson(const nlohmann::json& j) {
   Dlpc350Params p;
   if (!j.is_object()) return p;
-  p.bus = j.value("bus", p.bus);
-  p.address = j.value("address", p.address);
+  p.bus = j.value("usb_bus", p.bus);
+  p.address = j.value("usb_address", p.address);
   p.timeout_ms = j.value("timeout_ms", p.timeout_ms);
   SHERD_CHECK_INPUT(p.timeout_ms > 0, "projector timeout_ms must be positive");
+  for (const int v : {p.bus, p.address})
+    SHERD_CHECK_INPUT(v >= -1 && v <= 255, v, " is not a USB bus or address (1..255; -1: the first found)");
   return p;
 }
 
 std::unique_ptr<Dlpc350Projector> OpenProjector(const Dlpc350Params& params) { return std::make_unique<Projector>(params); }
 
 void RegisterBackend() {
-  RegisterProjectorBackend("dlpc350", [](const nlohmann::json& p, BackendContext&) -> std::unique_ptr<sherd::Projector> {
-    return OpenProjector(Dlpc350Params::FromJson(BackendSection(p, "projector")));
-  });
+  using T = BackendKey::Type;
+  RegisterProjectorBackend(
+      "dlpc350",
+      [](const nlohmann::json& p, BackendContext&) -> std::unique_ptr<sherd::Projector> {
+        return OpenProjector(Dlpc350Params::FromJson(BackendSection(p, "projector")));
+      },
+      {{{"usb_bus", T::kInteger}, {"usb_address", T::kInteger}, {"timeout_ms", T::kInteger}},
+       [](const nlohmann::json& s) { (void)Dlpc350Params::FromJson(s); }});
 }
 
 std::vector<std::string> ListUnits() {

@@ -7,6 +7,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <set>
 #include <sstream>
 #include <cerrno>
 #include <cmath>
@@ -357,6 +358,13 @@ void GpioTurntableParams::Check() const {
   SHERD_CHECK_INPUT(step_line >= 0 && dir_line >= 0 && home_line >= 0,
                     "the GPIO turntable needs step_line, dir_line and home_line wired");
   SHERD_CHECK_INPUT(microstep_lines.size() <= 3, "at most 3 microstep lines (MS1..MS3)");
+  std::vector<int> lines = {step_line, dir_line, enable_line, home_line};
+  lines.insert(lines.end(), microstep_lines.begin(), microstep_lines.end());
+  std::set<int> used;
+  for (const int l : lines) {
+    SHERD_CHECK_INPUT(l >= -1, "GPIO line ", l, " is not a line number (-1: not wired)");
+    if (l >= 0) SHERD_CHECK_INPUT(used.insert(l).second, "GPIO line ", l, " is wired twice");
+  }
   if (!microstep_lines.empty()) (void)MicrostepLevels(driver, microstepping);
   SHERD_CHECK_INPUT(steps_per_turn >= 4, "steps_per_turn must be at least 4");
   SHERD_CHECK_INPUT(speed_deg_s > 0 && accel_deg_s2 > 0 && home_speed_deg_s > 0, "turntable speeds must be positive");
@@ -370,9 +378,18 @@ std::unique_ptr<GpioTurntable> OpenTurntable(const GpioTurntableParams& params) 
 }
 
 void RegisterBackend() {
-  RegisterTurntableBackend("gpio", [](const nlohmann::json& p, BackendContext&) -> std::unique_ptr<sherd::Turntable> {
-    return OpenTurntable(GpioTurntableParams::FromJson(BackendSection(p, "turntable")));
-  });
+  using T = BackendKey::Type;
+  RegisterTurntableBackend(
+      "gpio",
+      [](const nlohmann::json& p, BackendContext&) -> std::unique_ptr<sherd::Turntable> {
+        return OpenTurntable(GpioTurntableParams::FromJson(BackendSection(p, "turntable")));
+      },
+      {{{"gpio_chip", T::kString}, {"step_line", T::kInteger}, {"dir_line", T::kInteger},
+        {"enable_line", T::kInteger}, {"home_line", T::kInteger}, {"microstep_lines", T::kIntegerList},
+        {"driver", T::kString}, {"enable_active_low", T::kBool}, {"home_active_low", T::kBool},
+        {"dir_invert", T::kBool}, {"home_speed_deg_s", T::kNumber}, {"pulse_us", T::kNumber},
+        {"home_tolerance_steps", T::kInteger}},
+       [](const nlohmann::json& s) { (void)GpioTurntableParams::FromJson(s); }});
 }
 
 std::vector<ChipInfo> ListChips() {

@@ -303,9 +303,14 @@ KmsParams KmsParams::FromJson(const nlohmann::json& j) {
 std::unique_ptr<KmsProjector> OpenProjector(const KmsParams& params) { return std::make_unique<Projector>(params); }
 
 void RegisterBackend() {
-  RegisterProjectorBackend("kms", [](const nlohmann::json& p, BackendContext&) -> std::unique_ptr<sherd::Projector> {
-    return OpenProjector(KmsParams::FromJson(BackendSection(p, "projector")));
-  });
+  using T = BackendKey::Type;
+  RegisterProjectorBackend(
+      "kms",
+      [](const nlohmann::json& p, BackendContext&) -> std::unique_ptr<sherd::Projector> {
+        return OpenProjector(KmsParams::FromJson(BackendSection(p, "projector")));
+      },
+      {{{"card", T::kString}, {"connector", T::kString}, {"width", T::kInteger}, {"height", T::kInteger}},
+       [](const nlohmann::json& s) { (void)KmsParams::FromJson(s); }});
 }
 
 std::vector<std::string> ListOutputs() {

@@ -401,9 +401,14 @@ std::unique_ptr<Camera> OpenCamera(const LibcameraParams& params) {
 }
 
 void RegisterBackend() {
-  RegisterCameraBackend("libcamera", [](const nlohmann::json& p, BackendContext&) -> std::unique_ptr<Camera> {
-    return OpenCamera(LibcameraParams::FromJson(BackendSection(p, "camera")));
-  });
+  using T = BackendKey::Type;
+  RegisterCameraBackend(
+      "libcamera",
+      [](const nlohmann::json& p, BackendContext&) -> std::unique_ptr<Camera> {
+        return OpenCamera(LibcameraParams::FromJson(BackendSection(p, "camera")));
+      },
+      {{{"id", T::kString}, {"pixel_format", T::kString}, {"buffers", T::kInteger}, {"strict_controls", T::kBool}},
+       [](const nlohmann::json& s) { (void)LibcameraParams::FromJson(s); }});
 }
 
 std::string Describe() {

@@ -426,9 +426,14 @@ std::unique_ptr<Camera> OpenCamera(const V4l2Params& params) {
 }
 
 void RegisterBackend() {
-  RegisterCameraBackend("v4l2", [](const nlohmann::json& p, BackendContext&) -> std::unique_ptr<Camera> {
-    return OpenCamera(V4l2Params::FromJson(BackendSection(p, "camera")));
-  });
+  using T = BackendKey::Type;
+  RegisterCameraBackend(
+      "v4l2",
+      [](const nlohmann::json& p, BackendContext&) -> std::unique_ptr<Camera> {
+        return OpenCamera(V4l2Params::FromJson(BackendSection(p, "camera")));
+      },
+      {{{"device", T::kString}, {"pixel_format", T::kString}, {"buffers", T::kInteger}, {"strict_controls", T::kBool}},
+       [](const nlohmann::json& s) { (void)V4l2Params::FromJson(s); }});
 }
 
 std::string Describe() {

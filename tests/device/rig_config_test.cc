@@ -14,6 +14,11 @@
 namespace sherd {
 namespace {
 
+// A real rig up to its [turntable] table (line 6), whose backend is gpio.
+const std::string kRealRig =
+    "calibration = \"cal.json\"\n[camera]\nbackend = \"v4l2\"\n[projector]\nbackend = \"kms\"\n"
+    "[turntable]\nbackend = \"gpio\"\n";
+
 // The message of the InputError that parsing `text` throws ("" if none).
 std::string ErrorOf(const std::string& text) {
   try {
@@ -81,7 +86,7 @@ corrupt_frame_at = 3
   EXPECT_EQ(c.name, "bench rig");
   EXPECT_EQ(c.camera.fps, 30);
   EXPECT_EQ(c.camera.exposure_us, 20000);
-  EXPECT_EQ(c.turntable.step_line, 17);
+  EXPECT_EQ(c.turntable_keys["step_line"], 17);  // the gpio backend's, kept for it
   EXPECT_EQ(c.turntable.StepsPerTurn(), 200 * 8 * 9 / 2);
   EXPECT_EQ(c.patterns.phase_steps, 8);
   EXPECT_TRUE(c.patterns.rows);
@@ -105,7 +110,9 @@ TEST(RigConfig, ErrorsNameTheLineAndTheKey) {
   EXPECT_NE(ErrorOf("[turntable]\nspeed_deg_s = -3.0\n").find("rig.toml:1: turntable: speed and acceleration must be"),
             std::string::npos)
       << ErrorOf("[turntable]\nspeed_deg_s = -3.0\n");
-  EXPECT_NE(ErrorOf("[turntable]\nstep_line = 4\ndir_line = 4\n").find("wired twice"), std::string::npos);
+  EXPECT_NE(ErrorOf(kRealRig + "step_line = 4\ndir_line = 4\nhome_line = 5\n").find("GPIO line 4 is wired twice"),
+            std::string::npos)
+      << ErrorOf(kRealRig + "step_line = 4\ndir_line = 4\nhome_line = 5\n");
   EXPECT_NE(ErrorOf("[scan]\nviews = 12\nstep_deg = 30.0\n").find("rig.toml:3: scan.step_deg: give views or step_deg"),
             std::string::npos);
   EXPECT_NE(ErrorOf("[scan]\nstep_deg = 7.0\n").find("does not divide the turn"), std::string::npos);
@@ -118,8 +125,18 @@ TEST(RigConfig, ErrorsNameTheLineAndTheKey) {
                 .find("rig.toml:2: turntable.microstep_lines: expected a list of integers"),
             std::string::npos)
       << ErrorOf("[turntable]\nmicrostep_lines = [1, \"two\"]\n");
-  EXPECT_NE(ErrorOf("[turntable]\nstep_line = 4\nmicrostep_lines = [5, 4]\n").find("GPIO line 4 is wired twice"),
+  EXPECT_NE(ErrorOf(kRealRig + "step_line = 4\ndir_line = 6\nhome_line = 7\nmicrostep_lines = [5, 4]\n")
+                .find("GPIO line 4 is wired twice"),
             std::string::npos);
+  // The gpio backend checks its section when the file is read: a missing wire is named
+  // with the section's line before any scan opens the chip.
+  EXPECT_NE(ErrorOf(kRealRig + "step_line = 4\n").find("rig.toml:6: turntable: the GPIO turntable needs step_line"),
+            std::string::npos)
+      << ErrorOf(kRealRig + "step_line = 4\n");
+  // A key no backend of the section's kind takes is unknown, and the message lists them.
+  const std::string unknown = ErrorOf("[turntable]\npulse_width = 3.0\n");
+  EXPECT_EQ(unknown.rfind("rig.toml:2: turntable.pulse_width: unknown key; [turntable] takes:", 0), 0u) << unknown;
+  EXPECT_NE(unknown.find(" pulse_us"), std::string::npos) << unknown;
   EXPECT_NE(ErrorOf("[camera]\nfps = 100\nexposure_us = 20000\n").find("does not fit in a frame"), std::string::npos);
   EXPECT_NE(ErrorOf("[[denoise]]\nmethod = \"median\"\n").find("rig.toml:2: denoise[0].method: unknown denoising method"),
             std::string::npos)
@@ -161,46 +178,44 @@ TEST(RigConfig, LoadsAFileAndItsCalibrationBesideIt) {
 }  // namespace sherd
 
 TEST(RigConfig, RealBackendsGetTheirDeviceAndWiring) {
-  sherd::RigConfig c;
-  c.camera_backend = "v4l2";
-  c.turntable_backend = "gpio";
-  c.camera_device.device = "/dev/video3";
-  c.camera_device.pixel_format = "YUYV";
-  c.projector_backend = "kms";
-  c.projector_device.connector = "HDMI-A-2";
-  c.turntable.gpio_chip = "gpiochip2";
-  c.turntable.step_line = 1;
-  c.turntable.microstep_lines = {4, 5, 6};
+  // Each backend gets the keys it declared (drivers/devices.h), the turntable's with the
+  // gearing and motion every turntable shares.
+  const sherd::RigConfig c = sherd::ParseRigToml(
+      "calibration = \"cal.json\"\n"
+      "[camera]\nbackend = \"v4l2\"\ndevice = \"/dev/video3\"\npixel_format = \"YUYV\"\nid = \"unused\"\n"
+      "[projector]\nbackend = \"kms\"\nconnector = \"HDMI-A-2\"\n"
+      "[turntable]\nbackend = \"gpio\"\ngpio_chip = \"gpiochip2\"\nstep_line = 1\ndir_line = 2\nhome_line = 3\n"
+      "microstep_lines = [4, 5, 6]\npulse_us = 4.0\nhome_tolerance_steps = 40\n",
+      "rig.toml");
   const auto p = c.BackendParams();
-  EXPECT_EQ(p["camera"]["device"], "/dev/video3");
-  EXPECT_EQ(p["camera"]["pixel_format"], "YUYV");
+  EXPECT_EQ(p["camera"], (nlohmann::json{{"device", "/dev/video3"}, {"pixel_format", "YUYV"}}));  // not libcamera's id
   EXPECT_EQ(p["projector"]["connector"], "HDMI-A-2");
   EXPECT_EQ(p["turntable"]["gpio_chip"], "gpiochip2");
   EXPECT_EQ(p["turntable"]["step_line"], 1);
   EXPECT_EQ(p["turntable"]["microstep_lines"], nlohmann::json::array({4, 5, 6}));
+  EXPECT_EQ(p["turntable"]["pulse_us"], 4.0);
+  EXPECT_EQ(p["turntable"]["home_tolerance_steps"], 40);
   EXPECT_EQ(p["turntable"]["steps_per_turn"], 200 * 16 * 9);
   EXPECT_FALSE(p.contains("object"));
   // A libcamera camera is picked by its id, from the rig file.
   const sherd::RigConfig lc = sherd::ParseRigToml(
       "calibration = \"cal.json\"\n[camera]\nbackend = \"libcamera\"\nid = \"/base/soc/i2c0mux/imx477@1a\"\n"
-      "[projector]\nbackend = \"kms\"\n[turntable]\nbackend = \"gpio\"\n",
+      "[projector]\nbackend = \"kms\"\n[turntable]\nbackend = \"gpio\"\nstep_line = 1\ndir_line = 2\nhome_line = 3\n",
       "rig.toml");
   EXPECT_EQ(lc.camera_backend, "libcamera");
   EXPECT_EQ(lc.BackendParams()["camera"]["id"], "/base/soc/i2c0mux/imx477@1a");
   // A LightCrafter is picked by its USB bus and address; unset, the first found.
   const std::string dlp = "calibration = \"cal.json\"\n[camera]\nbackend = \"v4l2\"\n[turntable]\nbackend = \"gpio\"\n"
-                          "[projector]\nbackend = \"dlpc350\"\n";
-  const auto first = sherd::ParseRigToml(dlp, "rig.toml").BackendParams()["projector"];
-  EXPECT_EQ(first["bus"], -1);
-  EXPECT_EQ(first["address"], -1);
+                          "step_line = 1\ndir_line = 2\nhome_line = 3\n[projector]\nbackend = \"dlpc350\"\n";
+  EXPECT_EQ(sherd::ParseRigToml(dlp, "rig.toml").BackendParams()["projector"], nlohmann::json::object());
   const auto chosen = sherd::ParseRigToml(dlp + "usb_bus = 3\nusb_address = 7\n", "rig.toml").BackendParams()["projector"];
-  EXPECT_EQ(chosen["bus"], 3);
-  EXPECT_EQ(chosen["address"], 7);
+  EXPECT_EQ(chosen["usb_bus"], 3);
+  EXPECT_EQ(chosen["usb_address"], 7);
   try {
     sherd::ParseRigToml(dlp + "usb_address = 300\n", "rig.toml");
     FAIL() << "address 300 taken";
   } catch (const sherd::InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("rig.toml:8: projector.usb_address: 300 is not a USB bus or address"),
+    EXPECT_NE(std::string(e.what()).find("rig.toml:9: projector: 300 is not a USB bus or address"),
               std::string::npos)
         << e.what();
   }

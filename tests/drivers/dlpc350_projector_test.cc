@@ -235,11 +235,11 @@ TEST(Dlpc350Projector, TheUnitIsChosenByBusAndAddress) {
   ASSERT_EQ(std::sscanf(units[0].c_str(), "bus %d address %d", &bus, &address), 2) << units[0];
   {
     // As the rig file's projector.usb_bus and usb_address reach the backend.
-    auto proj = OpenProjector(Dlpc350Params::FromJson({{"bus", bus}, {"address", address}}));
+    auto proj = OpenProjector(Dlpc350Params::FromJson({{"usb_bus", bus}, {"usb_address", address}}));
     EXPECT_EQ(proj->Id(), Cat("projector DLPC350 (USB bus ", bus, " address ", address, ")"));
   }
   try {
-    OpenProjector(Dlpc350Params::FromJson({{"bus", bus}, {"address", address + 1}}));
+    OpenProjector(Dlpc350Params::FromJson({{"usb_bus", bus}, {"usb_address", address + 1}}));
     FAIL() << "opened a unit at an address where there is none";
   } catch (const DeviceFault& e) {
     EXPECT_EQ(e.kind(), FaultKind::kDisconnected);
