@@ -114,6 +114,7 @@ endfunction()
 add_test(NAME layers COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)
 set_tests_properties(layers PROPERTIES LABELS unit)
 
+sherd_test(json_util_test common/base/json_util_test.cc LIBS sherd_base LABELS unit)
 sherd_test(transform_test common/geometry/transform_test.cc LIBS sherd_geometry LABELS unit)
 sherd_test(geometry_test common/geometry/geometry_test.cc LIBS sherd_geometry LABELS unit)
 sherd_test(ply_test common/io/ply_test.cc LIBS sherd_io LABELS unit)
