@@ -37,9 +37,8 @@ Runner AddAlign(CLI::App& sub) {
     const Rigid3d init = a->init.empty() ? Rigid3d::Identity() : ReadTransformFile(a->init);
     const auto r = AlignFiles(a->source, a->target, init, icp, a->out);
     if (!ctx.quiet)
-      std::cerr << "wrote " << a->out << ": " << r["iterations"] << " iterations, fitness "
-                << r["fitness"].get<double>() << ", RMSE " << r["rmse_mm"].get<double>() << " mm"
-                << (r["converged"].get<bool>() ? "" : " (not converged)") << "\n";
+      std::cerr << "wrote " << a->out << ": " << r.icp.iterations << " iterations, fitness " << r.icp.fitness
+                << ", RMSE " << r.icp.rmse_mm << " mm" << (r.icp.converged ? "" : " (not converged)") << "\n";
     return 0;
   };
 }

@@ -60,7 +60,7 @@ Runner AddRegister(CLI::App& sub) {
     o.mesh = a->mesh;
     o.poisson.method = PoissonMethodFromName(a->mesher);
     const auto r = RegisterSessions({a->sessions.begin(), a->sessions.end()}, a->out, o);
-    if (!ctx.quiet) PrintSummary(r, a->out, a->mesh);
+    if (!ctx.quiet) PrintSummary(r.ToJson(), a->out, a->mesh);
     return 0;
   };
 }

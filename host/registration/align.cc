@@ -11,8 +11,21 @@ namespace sherd {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-json AlignFiles(const fs::path& source_file, const fs::path& target_file, const Rigid3d& init, const IcpOptions& o,
-                const fs::path& out) {
+json AlignReport::ToJson() const {
+  return {{"source", source.string()},
+          {"target", target.string()},
+          {"target_from_source", TransformToJson(icp.target_from_source)},
+          {"method", "point-to-plane ICP"},
+          {"iterations", icp.iterations},
+          {"converged", icp.converged},
+          {"correspondences", icp.correspondences},
+          {"fitness", icp.fitness},
+          {"rmse_mm", icp.rmse_mm},
+          {"target_normals", target_normals_estimated ? "estimated" : "from the file"}};
+}
+
+AlignReport AlignFiles(const fs::path& source_file, const fs::path& target_file, const Rigid3d& init,
+                       const IcpOptions& o, const fs::path& out) {
   const PointCloud source = ReadPointCloud(source_file);
   PointCloud target = ReadPointCloud(target_file);
   SHERD_CHECK_INPUT(!source.empty(), source_file.string(), ": no points");
@@ -20,20 +33,10 @@ json AlignFiles(const fs::path& source_file, const fs::path& target_file, const 
   const KnnIndex index(target.positions);  // one tree for the normals and the pairing
   const bool estimated = !target.HasNormals();
   if (estimated) EstimateNormals(&target, index);
-  const IcpResult r = AlignPointToPlane(source, target, index, init, o);
-  if (!r.ok()) throw Error(r.failure);
-  const json result = {{"source", source_file.string()},
-                       {"target", target_file.string()},
-                       {"target_from_source", TransformToJson(r.target_from_source)},
-                       {"method", "point-to-plane ICP"},
-                       {"iterations", r.iterations},
-                       {"converged", r.converged},
-                       {"correspondences", r.correspondences},
-                       {"fitness", r.fitness},
-                       {"rmse_mm", r.rmse_mm},
-                       {"target_normals", estimated ? "estimated" : "from the file"}};
-  WriteFileAtomically(out, result.dump(2) + "\n");
-  return result;
+  const AlignReport r{source_file, target_file, AlignPointToPlane(source, target, index, init, o), estimated};
+  if (!r.icp.ok()) throw Error(r.icp.failure);
+  WriteFileAtomically(out, r.ToJson().dump(2) + "\n");
+  return r;
 }
 
 }  // namespace sherd

@@ -13,7 +13,16 @@
 
 namespace sherd {
 
-nlohmann::json AlignFiles(const std::filesystem::path& source, const std::filesystem::path& target,
-                          const Rigid3d& init, const IcpOptions& options, const std::filesystem::path& out);
+// What `sherd align` did; ToJson() is the transform file it writes (docs/formats.md).
+struct AlignReport {
+  std::filesystem::path source, target;
+  IcpResult icp;
+  bool target_normals_estimated = false;  // the target file had none
+  nlohmann::json ToJson() const;
+};
+
+// Throws Error when ICP fails (too few pairs); a fit that did not converge is reported so.
+AlignReport AlignFiles(const std::filesystem::path& source, const std::filesystem::path& target, const Rigid3d& init,
+                       const IcpOptions& options, const std::filesystem::path& out);
 
 }  // namespace sherd

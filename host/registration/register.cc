@@ -161,93 +161,125 @@ JoinResult JoinModels(const PointCloud& source, const PointCloud& target, const 
   return best;
 }
 
-json RegisterSession(const fs::path& dir, const fs::path& out_model, const RegisterOptions& o) {
+namespace {
+
+json JoinReport(const JoinResult& join) {
+  return {{"a_from_b", TransformToJson(join.target_from_source)},
+          {"method", "FPFH + RANSAC, then point-to-plane ICP"},
+          {"global",
+           {{"a_points", join.global.target_points},
+            {"b_points", join.global.source_points},
+            {"matches", join.global.matches},
+            {"inliers", join.global.inliers},
+            {"iterations", join.global.iterations},
+            {"fitness", join.global.fitness},
+            {"attempts", join.attempts}}},
+          {"icp", {{"fitness", join.icp.fitness}, {"rmse_mm", join.icp.rmse_mm}, {"iterations", join.icp.iterations}}},
+          {"note", "the model is in session A's object frame"}};
+}
+
+json MeshJson(const MeshReport& r) {
+  json m = {{"file", r.file.filename().string()}, {"method", PoissonMethodName(r.options.method)}};
+  if (r.options.method == PoissonMethod::kScreened) {
+    m["description"] = "screened Poisson surface reconstruction, marching tetrahedra";
+    m["voxel_mm"] = r.options.screened.voxel_mm;
+    m["screening"] = r.options.screened.screening;
+    json grids = json::array();
+    for (const auto& g : r.solver.grids)
+      grids.push_back({{"step_mm", g.step_mm},
+                       {"nodes", g.nodes},
+                       {"unknowns", g.unknowns},
+                       {"iterations", g.iterations},
+                       {"relative_residual", g.relative_residual}});
+    m["grids"] = grids;
+  } else {
+    m["description"] = "Poisson surface reconstruction (CGAL), Delaunay refinement";
+    m["sample_mm"] = r.options.sample_mm;
+  }
+  m["vertices"] = r.vertices;
+  m["triangles"] = r.triangles;
+  m["seconds"] = r.seconds;
+  return m;
+}
+
+void CheckMeshFile(const fs::path& mesh) {
+  std::string ext = mesh.extension().string();
+  for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  SHERD_CHECK_INPUT(ext == ".ply" || ext == ".stl" || ext == ".obj", mesh.string(),
+                    ": a mesh is written as .ply, .stl or .obj");  // before the work, not after
+}
+
+MeshReport MeshModel(const PointCloud& model, const RegisterOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  MeshReport r;
+  r.file = o.mesh;
+  r.options = o.poisson;
+  const TriangleMesh mesh = PoissonMesh(model, o.poisson, &r.solver);
+  WriteMesh(o.mesh, mesh);
+  r.vertices = mesh.vertices.size();
+  r.triangles = mesh.triangles.size();
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace
+
+json RegistrationReport::ToJson() const {
+  json r = {{"format", "sherd-registration/1"}, {"units", "mm"}, {"model", model.filename().string()}, {"frame", "object"}};
+  r["sessions"] = json::array();
+  for (const auto& s : sessions) r["sessions"].push_back(SessionReport(s));
+  if (join) r["join"] = JoinReport(*join);
+  r["fusion"] = {{"cell_mm", fusion_cell_mm}, {"input_points", fusion.input_points}, {"points", fusion.output_points}};
+  if (mesh) r["mesh"] = MeshJson(*mesh);
+  r["seconds"] = seconds;
+  return r;
+}
+
+RegistrationReport RegisterSession(const fs::path& dir, const fs::path& out_model, const RegisterOptions& o) {
   return RegisterSessions({dir}, out_model, o);
 }
 
-json RegisterSessions(const std::vector<fs::path>& dirs, const fs::path& out_model, const RegisterOptions& o) {
+RegistrationReport RegisterSessions(const std::vector<fs::path>& dirs, const fs::path& out_model,
+                                    const RegisterOptions& o) {
   SHERD_CHECK_INPUT(dirs.size() == 1 || dirs.size() == 2, "register takes one or two sessions, not ", dirs.size());
   const auto t0 = std::chrono::steady_clock::now();
   if (out_model.has_parent_path()) fs::create_directories(out_model.parent_path());
   ProgressBar bar("register", o.quiet);
   if (!o.mesh.empty()) {
-    std::string ext = o.mesh.extension().string();
-    for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-    SHERD_CHECK_INPUT(ext == ".ply" || ext == ".stl" || ext == ".obj", o.mesh.string(),
-                      ": a mesh is written as .ply, .stl or .obj");  // before the work, not after
+    CheckMeshFile(o.mesh);
     if (o.mesh.has_parent_path()) fs::create_directories(o.mesh.parent_path());
   }
   const long steps = (dirs.size() == 1 ? 2 : 4) + (o.mesh.empty() ? 0 : 1);
-  std::vector<RegisteredSession> sessions;
+  RegistrationReport r;
+  r.model = out_model;
   for (std::size_t k = 0; k < dirs.size(); ++k) {
     bar.Update(long(k), steps, Cat("session ", k + 1, ": pairwise ICP and pose graph"));
-    sessions.push_back(RegisterOneSession(dirs[k], o));
+    r.sessions.push_back(RegisterOneSession(dirs[k], o));
   }
-  json r = {{"format", "sherd-registration/1"}, {"units", "mm"}, {"model", out_model.filename().string()}, {"frame", "object"}};
-  std::vector<PointCloud> all = sessions[0].views;
-  if (sessions.size() == 2) {
+  std::vector<PointCloud> all = std::move(r.sessions[0].views);
+  if (r.sessions.size() == 2) {
     bar.Update(2, steps, "joining the sessions (FPFH + RANSAC, ICP)");
-    const PointCloud a = FuseViews(sessions[0].views, {.cell_mm = 1.0}), b = FuseViews(sessions[1].views, {.cell_mm = 1.0});
-    const JoinResult join = JoinModels(b, a, o);
-    for (PointCloud v : sessions[1].views) {
-      TransformCloud(&v, join.target_from_source);
+    const PointCloud a = FuseViews(all, {.cell_mm = 1.0}), b = FuseViews(r.sessions[1].views, {.cell_mm = 1.0});
+    r.join = JoinModels(b, a, o);
+    for (PointCloud& v : r.sessions[1].views) {
+      TransformCloud(&v, r.join->target_from_source);
       all.push_back(std::move(v));
     }
-    r["sessions"] = {SessionReport(sessions[0]), SessionReport(sessions[1])};
-    r["join"] = {{"a_from_b", TransformToJson(join.target_from_source)},
-                 {"method", "FPFH + RANSAC, then point-to-plane ICP"},
-                 {"global",
-                  {{"a_points", join.global.target_points},
-                   {"b_points", join.global.source_points},
-                   {"matches", join.global.matches},
-                   {"inliers", join.global.inliers},
-                   {"iterations", join.global.iterations},
-                   {"fitness", join.global.fitness},
-                   {"attempts", join.attempts}}},
-                 {"icp", {{"fitness", join.icp.fitness}, {"rmse_mm", join.icp.rmse_mm}, {"iterations", join.icp.iterations}}},
-                 {"note", "the model is in session A's object frame"}};
-  } else {
-    // Not `= {x}`: from one json Clang copies x where GCC makes [x].
-    r["sessions"] = json::array({SessionReport(sessions[0])});
   }
+  for (auto& s : r.sessions) s.views.clear();
   bar.Update(long(dirs.size()) * 2 - 1, steps, "fusing");
-  FusionReport fr;
-  const PointCloud model = FuseViews(all, o.fusion, &fr);
+  r.fusion_cell_mm = o.fusion.cell_mm;
+  const PointCloud model = FuseViews(all, o.fusion, &r.fusion);
   WritePly(out_model, model);
-  r["fusion"] = {{"cell_mm", o.fusion.cell_mm}, {"input_points", fr.input_points}, {"points", fr.output_points}};
   if (!o.mesh.empty()) {
     bar.Update(steps - 1, steps, "Poisson surface");
-    const auto tm = std::chrono::steady_clock::now();
-    ScreenedPoissonReport pr;
-    const TriangleMesh mesh = PoissonMesh(model, o.poisson, &pr);
-    WriteMesh(o.mesh, mesh);
-    json m = {{"file", o.mesh.filename().string()}, {"method", PoissonMethodName(o.poisson.method)}};
-    if (o.poisson.method == PoissonMethod::kScreened) {
-      m["description"] = "screened Poisson surface reconstruction, marching tetrahedra";
-      m["voxel_mm"] = o.poisson.screened.voxel_mm;
-      m["screening"] = o.poisson.screened.screening;
-      json grids = json::array();
-      for (const auto& g : pr.grids)
-        grids.push_back({{"step_mm", g.step_mm},
-                         {"nodes", g.nodes},
-                         {"unknowns", g.unknowns},
-                         {"iterations", g.iterations},
-                         {"relative_residual", g.relative_residual}});
-      m["grids"] = grids;
-    } else {
-      m["description"] = "Poisson surface reconstruction (CGAL), Delaunay refinement";
-      m["sample_mm"] = o.poisson.sample_mm;
-    }
-    m["vertices"] = mesh.vertices.size();
-    m["triangles"] = mesh.triangles.size();
-    m["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - tm).count();
-    r["mesh"] = m;
+    r.mesh = MeshModel(model, o);
   }
   bar.Finish();
-  r["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   fs::path report = out_model;
   report.replace_extension(".json");
-  WriteFileAtomically(report, r.dump(2) + "\n");
+  WriteFileAtomically(report, r.ToJson().dump(2) + "\n");
   return r;
 }
 

@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "host/meshing/poisson_mesh.h"
 #include "host/registration/fusion.h"
@@ -61,12 +62,34 @@ struct JoinResult {
 };
 JoinResult JoinModels(const PointCloud& source, const PointCloud& target, const RegisterOptions& options = {});
 
+// The watertight mesh of the model, when one was asked for.
+struct MeshReport {
+  std::filesystem::path file;
+  PoissonOptions options;
+  ScreenedPoissonReport solver;  // the screened mesher's grids
+  std::size_t vertices = 0, triangles = 0;
+  double seconds = 0;
+};
+
+// What a registration did; ToJson() is MODEL.json ("format": "sherd-registration/1",
+// docs/formats.md).
+struct RegistrationReport {
+  std::filesystem::path model;
+  std::vector<RegisteredSession> sessions;  // their views' clouds dropped once fused
+  std::optional<JoinResult> join;           // two sessions: B joined into A's object frame
+  double fusion_cell_mm = 0;
+  FusionReport fusion;
+  std::optional<MeshReport> mesh;
+  double seconds = 0;
+  nlohmann::json ToJson() const;
+};
+
 // One session, or two of the same object (upright, then flipped: the second is joined to
 // the first and the model is in the first one's object frame). Writes the model and,
-// beside it, MODEL.json ("format": "sherd-registration/1").
-nlohmann::json RegisterSessions(const std::vector<std::filesystem::path>& session_dirs,
-                                const std::filesystem::path& out_model, const RegisterOptions& options = {});
-nlohmann::json RegisterSession(const std::filesystem::path& session_dir, const std::filesystem::path& out_model,
-                               const RegisterOptions& options = {});
+// beside it, MODEL.json.
+RegistrationReport RegisterSessions(const std::vector<std::filesystem::path>& session_dirs,
+                                    const std::filesystem::path& out_model, const RegisterOptions& options = {});
+RegistrationReport RegisterSession(const std::filesystem::path& session_dir, const std::filesystem::path& out_model,
+                                   const RegisterOptions& options = {});
 
 }  // namespace sherd

@@ -69,14 +69,14 @@ PieceScan ScanPiece(const fs::path& mesh_file, const fs::path& session_dir, cons
   RegisterOptions ro;
   ro.quiet = true;
   PieceScan out;
-  out.registration = RegisterSessions({session_dir}, model, ro);
+  const RegistrationReport report = RegisterSessions({session_dir}, model, ro);
+  out.registration = report.ToJson();
   // The model's frame is view 0's estimated object frame; the rig's truth for that view
   // says where it lies in the object frame, which is the mesh file's shifted onto the platter.
   const Session session = ReadSession(session_dir);
   SHERD_CHECK_INPUT(!session.views.empty() && session.views[0].true_camera_from_object, session_dir.string(),
                     ": the session has no ground truth for its first view; was it scanned on the virtual rig?");
-  const Rigid3d object_from_camera =
-      TransformFromJson(out.registration["sessions"][0]["views"][0]["object_from_camera"], model.string());
+  const Rigid3d& object_from_camera = report.sessions[0].multiview.object_from_camera[0];
   const Rigid3d model_from_object = object_from_camera * *session.views[0].true_camera_from_object;
   Rigid3d mesh_from_object = Rigid3d::Identity();
   mesh_from_object.translation() = -PlatterShift(ReadMesh(mesh_file));
