@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 
 #include "common/base/error.h"
 #include "common/geometry/knn.h"
@@ -71,6 +73,65 @@ PpfModel::PpfModel(const PointCloud& model, const PpfOptions& o) : model_(model)
   first_.assign(std::size_t(keys) + 1, 0);
   for (const Entry& e : table_) ++first_[std::size_t(e.key) + 1];
   for (std::size_t k = 1; k < first_.size(); ++k) first_[k] += first_[k - 1];
+  // The voting loop reads only these two, in runs: 8 bytes an entry instead of 12.
+  point_.reserve(table_.size());
+  alpha_.reserve(table_.size());
+  for (const Entry& e : table_) point_.push_back(e.point), alpha_.push_back(e.alpha);
+  table_ = {};
+}
+
+// One reference point's accumulator over (model point, alpha bin). Only the cells a
+// reference touched are cleared and searched: a full sweep per reference cost 95 % of the
+// matching time on a dense break (model points x bins cells, a few hundred touched).
+struct PpfModel::Accumulator {
+  std::vector<std::uint32_t> votes;  // whole counts: an integer add, not a float one
+  std::vector<std::uint32_t> touched;
+};
+
+bool PpfModel::Vote(const PointCloud& scene, const KnnIndex& index, std::uint32_t r, Accumulator* acc,
+                    PoseVote* out) const {
+  const PpfOptions& o = options_;
+  const int alpha_bins = int(std::ceil(360 / o.angle_step_deg));
+  const double alpha_step = 2 * M_PI / alpha_bins;
+  if (acc->votes.empty()) acc->votes.assign(model_.size() * std::size_t(alpha_bins), 0);
+  const Rigid3d local = ToLocal(scene.positions[r], scene.normals[r]);
+  std::vector<std::uint32_t> nb;
+  std::vector<float> d2;
+  index.Radius(scene.positions[r], float(o.max_distance_mm), &nb, &d2, false);
+  for (auto j : nb) {
+    std::uint32_t key = 0;
+    if (j == r || !Feature(scene.positions[r], scene.normals[r], scene.positions[j], scene.normals[j], o, &key)) continue;
+    if (std::size_t(key) + 1 >= first_.size()) continue;
+    const float alpha_s = Alpha(local, scene.positions[j]);
+    for (std::uint32_t e = first_[key]; e < first_[std::size_t(key) + 1]; ++e) {
+      // The difference of two angles in [-pi, pi], wrapped into [0, 2 pi) by adding or
+      // taking 2 pi: exactly a - 2 pi floor(a / 2 pi) for every float difference, without
+      // the library call floor is on a baseline x86-64 (most of the time of a vote).
+      double a = double(alpha_s - alpha_[e]);
+      if (a < 0) a += 2 * M_PI;
+      if (a < 0) a += 2 * M_PI;
+      if (a >= 2 * M_PI) a -= 2 * M_PI;
+      const int bin = std::min(alpha_bins - 1, int(a / alpha_step));
+      const std::uint32_t cell = point_[e] * std::uint32_t(alpha_bins) + std::uint32_t(bin);
+      if (acc->votes[cell]++ == 0) acc->touched.push_back(cell);
+    }
+  }
+  // The peak, the lowest cell among equals (as a full sweep would find it).
+  std::uint32_t k = 0;
+  std::uint32_t best = 0;
+  for (auto cell : acc->touched) {
+    const std::uint32_t v = acc->votes[cell];
+    if (v > best || (v == best && cell < k)) best = v, k = cell;
+    acc->votes[cell] = 0;
+  }
+  acc->touched.clear();
+  if (best < 3) return false;
+  const std::uint32_t m = k / std::uint32_t(alpha_bins);
+  const double alpha = (double(k % std::uint32_t(alpha_bins)) + 0.5) * alpha_step;
+  // scene_from_model = local_s^-1 * Rx(alpha) * local_m
+  const Rigid3d rx(Eigen::AngleAxisd(alpha, Eigen::Vector3d::UnitX()));
+  *out = {local.inverse() * rx * ToLocal(model_.positions[m], model_.normals[m]), double(best)};
+  return true;
 }
 
 std::vector<PoseVote> PpfModel::Match(const PointCloud& scene) const {
@@ -78,37 +139,18 @@ std::vector<PoseVote> PpfModel::Match(const PointCloud& scene) const {
   std::vector<PoseVote> raw;
   if (scene.empty() || model_.empty()) return raw;
   const PpfOptions& o = options_;
-  const int alpha_bins = int(std::ceil(360 / o.angle_step_deg));
-  const double alpha_step = 2 * M_PI / alpha_bins;
   const KnnIndex index(scene.positions);
-  std::vector<std::uint32_t> nb;
-  std::vector<float> d2;
-  std::vector<float> acc(model_.size() * std::size_t(alpha_bins));
-  for (std::uint32_t r = 0; r < scene.size(); r += std::uint32_t(o.reference_stride)) {
-    std::fill(acc.begin(), acc.end(), 0.0f);
-    const Rigid3d local = ToLocal(scene.positions[r], scene.normals[r]);
-    index.Radius(scene.positions[r], float(o.max_distance_mm), &nb, &d2, false);
-    for (auto j : nb) {
-      std::uint32_t key = 0;
-      if (j == r || !Feature(scene.positions[r], scene.normals[r], scene.positions[j], scene.normals[j], o, &key)) continue;
-      if (std::size_t(key) + 1 >= first_.size()) continue;
-      const float alpha_s = Alpha(local, scene.positions[j]);
-      for (std::uint32_t e = first_[key]; e < first_[std::size_t(key) + 1]; ++e) {
-        double a = double(alpha_s - table_[e].alpha);
-        a -= 2 * M_PI * std::floor(a / (2 * M_PI));
-        const int bin = std::min(alpha_bins - 1, int(a / alpha_step));
-        acc[std::size_t(table_[e].point) * std::size_t(alpha_bins) + std::size_t(bin)] += 1;
-      }
-    }
-    const auto best = std::max_element(acc.begin(), acc.end());
-    if (*best < 3) continue;
-    const std::size_t k = std::size_t(best - acc.begin());
-    const std::uint32_t m = std::uint32_t(k / std::size_t(alpha_bins));
-    const double alpha = (double(k % std::size_t(alpha_bins)) + 0.5) * alpha_step;
-    // scene_from_model = local_s^-1 * Rx(alpha) * local_m
-    const Rigid3d rx(Eigen::AngleAxisd(alpha, Eigen::Vector3d::UnitX()));
-    raw.push_back({local.inverse() * rx * ToLocal(model_.positions[m], model_.normals[m]), double(*best)});
-  }
+  const std::size_t stride = std::size_t(o.reference_stride), refs = (scene.size() + stride - 1) / stride;
+  // In parallel, each reference's peak into its own slot: the same votes in the same order
+  // as one thread gives.
+  std::vector<PoseVote> peak(refs);
+  std::vector<char> found(refs, 0);
+  tbb::enumerable_thread_specific<Accumulator> accumulators;
+  tbb::parallel_for(std::size_t(0), refs, [&](std::size_t i) {
+    found[i] = Vote(scene, index, std::uint32_t(i * stride), &accumulators.local(), &peak[i]);
+  });
+  for (std::size_t i = 0; i < refs; ++i)
+    if (found[i]) raw.push_back(peak[i]);
   // Cluster: greedily, strongest first; a cluster's votes are its members' sum.
   std::sort(raw.begin(), raw.end(), [](const PoseVote& a, const PoseVote& b) { return a.votes > b.votes; });
   const Eigen::Vector3d centre = Centroid(model_.positions);

@@ -17,6 +17,8 @@
 
 namespace sherd {
 
+class KnnIndex;
+
 struct PpfOptions {
   double distance_step_mm = 2;
   double angle_step_deg = 12;
@@ -38,17 +40,22 @@ class PpfModel {
   PpfModel(const PointCloud& model, const PpfOptions& options);
   // Poses of the model in the scene (which needs unit normals), best first.
   std::vector<PoseVote> Match(const PointCloud& scene) const;
-  std::size_t pairs() const { return table_.size(); }
+  std::size_t pairs() const { return point_.size(); }
 
  private:
+  struct Accumulator;
+  // Reference point r's votes; false if its peak has too few.
+  bool Vote(const PointCloud& scene, const KnnIndex& index, std::uint32_t r, Accumulator* acc, PoseVote* out) const;
   struct Entry {
     std::uint32_t key, point;
     float alpha;
   };
   PointCloud model_;
   PpfOptions options_;
-  std::vector<Entry> table_;  // sorted by key
-  // table_[first_[key], first_[key + 1]) holds a key's entries: a lookup instead of a
+  std::vector<Entry> table_;  // sorted by key while the model is built, then emptied
+  std::vector<std::uint32_t> point_;  // the sorted entries' model points ...
+  std::vector<float> alpha_;          // ... and angles
+  // [first_[key], first_[key + 1]) of point_ and alpha_ holds a key's entries: a lookup instead of a
   // binary search for every scene pair.
   std::vector<std::uint32_t> first_;
 };
