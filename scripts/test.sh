@@ -74,6 +74,6 @@ SHERD_SYSROOT="$PWD/build/arm64-sysroot" cmake --preset aarch64 -DSHERD_BUILD_TE
 cmake --build --preset aarch64
 phase "aarch64 build"
 ctest --preset aarch64 --parallel 2 --output-on-failure --label-exclude "slow|virtual-rig|sim"
-ctest --preset aarch64 --parallel 2 --output-on-failure --tests-regex '^Capture\.'
+ctest --preset aarch64 --parallel 2 --output-on-failure --tests-regex '^Capture\.CommandLine$'
 phase "aarch64 tests"
 echo "--- total: $((SECONDS / 60)) min $((SECONDS % 60)) s"

@@ -243,7 +243,7 @@ if(SHERD_BUILD_HOST)
     sherd_test_needs(register_test sherd)
     sherd_test(scan_pieces_test host/synthetic/scan_pieces_test.cc LIBS sherd_synthetic LABELS "integration;virtual-rig"
       # multiview_test runs the same registration; RunProgram's cases the same spawning
-      SLOW ScanPiece.AWallPieceStaysRegisteredOverTwelveViews ScanPiece.TheCloudLiesOnItsMeshUnderTheTransformGiven)
+      SLOW ScanPiece.TheCloudLiesOnItsMeshUnderTheTransformGiven)
     sherd_test_needs(scan_pieces_test sherd-scan)
     sherd_test(splice_sets_test host/splicing/splice_sets_test.cc LIBS sherd_synthetic LABELS "integration;slow")
     sherd_test_needs(splice_sets_test sherd-scan)

@@ -86,6 +86,50 @@ double Fbm(const Eigen::Vector3d& p, double wavelength, unsigned seed) {
 // of the three axes, and a majority of the three: a ray that grazes an edge of the mesh
 // can miss a crossing or count it twice, and would flip a whole row. Distance from the
 // exact point-to-mesh query near the surface.
+// One of the 26 moves on the grid, and its length (the same float for every use).
+struct GridStep {
+  int dx, dy, dz;
+  float length;
+};
+
+std::vector<GridStep> NeighbourSteps(double voxel_mm) {
+  std::vector<GridStep> steps;
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        if (dx || dy || dz) steps.push_back({dx, dy, dz, float(voxel_mm * std::sqrt(double(dx * dx + dy * dy + dz * dz)))});
+  return steps;
+}
+
+// Distance from the nearest of the domain samples `sources` to every other through the
+// domain (Dijkstra on the 26-neighbour grid); d holds kFar where the domain does not reach.
+// With `bound`, a sample farther than bound + slack is not expanded: what lies beyond it
+// through it is left at kFar or more, which is exact wherever the distance is within bound +
+// slack of its bound (a shortest path through a sample beyond that is beyond it too).
+void GridGeodesic(const VoxelField& sdf, const std::vector<std::uint32_t>& domain, const std::vector<int>& slot,
+                  const std::vector<GridStep>& steps, const std::vector<std::uint32_t>& sources,
+                  const std::vector<float>* bound, float slack, std::vector<float>* d) {
+  using Item = std::pair<float, std::uint32_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
+  for (auto source : sources) (*d)[source] = 0, heap.push({0.0f, source});
+  const unsigned nx = unsigned(sdf.nx), ny = unsigned(sdf.ny);
+  while (!heap.empty()) {
+    const auto [dist, u] = heap.top();
+    heap.pop();
+    if (dist > (*d)[u] || (bound && dist > (*bound)[u] + slack)) continue;
+    const std::uint32_t s = domain[u];
+    const int cx = int(s % nx), cy = int((s / nx) % ny), cz = int(s / (nx * ny));
+    for (const GridStep& st : steps) {
+      const int x = cx + st.dx, y = cy + st.dy, z = cz + st.dz;
+      if (x < 0 || y < 0 || z < 0 || x >= sdf.nx || y >= sdf.ny || z >= sdf.nz) continue;
+      const int v = slot[sdf.Index(x, y, z)];
+      if (v < 0) continue;
+      const float nd = dist + st.length;
+      if (nd < (*d)[std::size_t(v)]) (*d)[std::size_t(v)] = nd, heap.push({nd, std::uint32_t(v)});
+    }
+  }
+}
+
 }  // namespace
 
 VoxelField SignedDistanceField(const TriangleMesh& mesh, double step) {
@@ -176,31 +220,21 @@ std::vector<Fragment> FractureMesh(const TriangleMesh& solid, const FractureOpti
     seeds.push_back(candidates[best]);
   }
 
-  // Distance from each seed through the domain (Dijkstra on the 26-neighbour grid).
+  // Distance from each seed through the domain. Only where a seed comes within reach of
+  // the nearest one is its distance needed: the noise below moves costs by at most the
+  // roughness each way, and a sample that loses by more than twice that and a few steps
+  // is neither in the seed's piece nor next to its surface. So first the distance to the
+  // nearest seed, in one pass, then each seed's out to that bound.
   const std::size_t n = domain.size();
+  const std::vector<GridStep> steps = NeighbourSteps(o.voxel_mm);
+  std::vector<std::uint32_t> sources;
+  for (auto seed : seeds) sources.push_back(std::uint32_t(slot[seed]));
+  std::vector<float> nearest_seed(n, kFar);
+  GridGeodesic(sdf, domain, slot, steps, sources, nullptr, 0, &nearest_seed);
+  const float slack = float(4 * o.roughness_mm + 8 * o.voxel_mm);
   std::vector<std::vector<float>> geo(seeds.size(), std::vector<float>(n, kFar));
   tbb::parallel_for(std::size_t(0), seeds.size(), [&](std::size_t p) {
-    std::vector<float>& d = geo[p];
-    using Item = std::pair<float, std::uint32_t>;
-    std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
-    d[std::size_t(slot[seeds[p]])] = 0;
-    heap.push({0.0f, std::uint32_t(slot[seeds[p]])});
-    while (!heap.empty()) {
-      const auto [dist, u] = heap.top();
-      heap.pop();
-      if (dist > d[u]) continue;
-      const auto c = coords(domain[u]);
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int x = c[0] + dx, y = c[1] + dy, z = c[2] + dz;
-            if ((!dx && !dy && !dz) || x < 0 || y < 0 || z < 0 || x >= nx || y >= ny || z >= nz) continue;
-            const int v = slot[sdf.Index(x, y, z)];
-            if (v < 0) continue;
-            const float nd = dist + float(o.voxel_mm * std::sqrt(double(dx * dx + dy * dy + dz * dz)));
-            if (nd < d[std::size_t(v)]) d[std::size_t(v)] = nd, heap.push({nd, std::uint32_t(v)});
-          }
-    }
+    GridGeodesic(sdf, domain, slot, steps, {sources[p]}, &nearest_seed, slack, &geo[p]);
   });
   // Each seed's distance perturbed by its own noise: the cells' borders become rough, and
   // still partition the solid, so the two sides of a break are one surface.

@@ -2,6 +2,8 @@
 // The improved k-means outlier removal (paper 000, §3.4) against ground-truth labels.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "common/base/error.h"
 #include "common/filters/denoise.h"
 #include "tests/common/filters/denoise_scenes.h"
@@ -52,8 +54,18 @@ TEST(KMeansDenoise, SmallerKrRemovesMore) {
   }
 }
 
+// A quarter of the scene (the middle 30 x 30 mm): still five layers, and a quarter of the
+// time, which counts under an emulator.
+PointCloud Middle(const PointCloud& cloud) {
+  PointCloud out;
+  for (const auto& p : cloud.positions)
+    if (std::abs(p.x()) < 15 && std::abs(p.y()) < 15) out.positions.push_back(p);
+  return out;
+}
+
 TEST(KMeansDenoise, DeterministicForASeed) {
-  const Labelled s = MakeScene(500, 5);
+  const Labelled s{Middle(MakeScene(500, 5).cloud), {}};
+  ASSERT_GT(s.cloud.size(), 15000u);
   const auto a = KMeansKeep(s.cloud);
   EXPECT_EQ(a, KMeansKeep(s.cloud));
   KMeansOptions o;

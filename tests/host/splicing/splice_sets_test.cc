@@ -77,7 +77,15 @@ TEST(SpliceSets, ReassemblesPiecesScannedOnTheVirtualRig) {
   const json truth = ReadJsonFile(dir / "set" / "truth.json");
   EXPECT_EQ(truth["representation"], "scans");
   for (const auto& f : truth["fragments"]) {
-    EXPECT_TRUE(fs::exists(dir / "set" / "scans" / f["name"].get<std::string>() / "session.json"));
+    const std::string name = f["name"].get<std::string>();
+    EXPECT_TRUE(fs::exists(dir / "set" / "scans" / name / "session.json"));
+    // Each wall piece stays registered over its 12 views, 30 degrees apart, from the rig's
+    // exact prior. Between views that share little, registration's wide first stage used to
+    // slide a wall along itself into a pose that paired more and was wrong: 4 degrees and
+    // 15 mm off on one of these pieces, and no splice could use it.
+    const json registered = ReadJsonFile(dir / "set" / "scans" / (name + ".json"))["sessions"][0]["truth"];
+    EXPECT_LT(registered["max_rotation_error_deg"].get<double>(), 0.05) << name << registered;
+    EXPECT_LT(registered["max_translation_error_mm"].get<double>(), 0.2) << name << registered;
     EXPECT_GT(f["coverage"].get<double>(), 0.5);  // 0.87 - 0.97 measured
     EXPECT_LT(f["coverage"].get<double>(), 1.0);
     // The cloud lies on the piece's own mesh where truth.json says.

@@ -98,26 +98,8 @@ TEST(ScanPiece, TheCloudLiesOnItsMeshUnderTheTransformGiven) {
   fs::remove_all(dir);
 }
 
-// A piece of the amphora's wall over 12 views, 30 degrees apart, from the rig's exact
-// prior. Between views that share little, registration's wide first stage used to slide
-// the wall along itself into a pose that paired more and was wrong: 4 degrees and 15 mm
-// off on this piece, and no splice could use it.
-TEST(ScanPiece, AWallPieceStaysRegisteredOverTwelveViews) {
-  const fs::path dir = sherd::testing::ScratchDir("sherd_scan_wall_piece_test");
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  FractureOptions fo;
-  fo.pieces = 4, fo.seed = 1;
-  const std::vector<Fragment> pieces = FractureMesh(*MakeObjectScene("builtin:amphora").mesh, fo);
-  ASSERT_EQ(pieces.size(), 4u);
-  WritePly(dir / "piece.ply", pieces[3].mesh);
-  const PieceScan scan =
-      ScanPiece(dir / "piece.ply", dir / "session", dir / "piece_scan.ply", {.scanner = SHERD_SCAN_EXE, .views = 12});
-  const nlohmann::json& truth = scan.registration["sessions"][0]["truth"];
-  EXPECT_LT(truth["max_rotation_error_deg"].get<double>(), 0.05) << truth;   // 0.003 measured
-  EXPECT_LT(truth["max_translation_error_mm"].get<double>(), 0.2) << truth;  // 0.018 measured
-  fs::remove_all(dir);
-}
+// A wall piece of the amphora over 12 views: SpliceSets.ReassemblesPiecesScannedOnTheVirtualRig
+// checks each of its four scanned pieces stays registered.
 
 }  // namespace
 }  // namespace sherd
