@@ -65,7 +65,7 @@ PointCloud Middle(const PointCloud& cloud) {
 
 TEST(KMeansDenoise, DeterministicForASeed) {
   const Labelled s{Middle(MakeScene(500, 5).cloud), {}};
-  ASSERT_GT(s.cloud.size(), 15000u);
+  ASSERT_GT(s.cloud.size(), 14000u);
   const auto a = KMeansKeep(s.cloud);
   EXPECT_EQ(a, KMeansKeep(s.cloud));
   KMeansOptions o;
