@@ -11,6 +11,7 @@
 #include <cstring>
 #include <limits>
 #include <optional>
+#include <ostream>
 
 #include "common/base/error.h"
 #include "common/base/file_util.h"
@@ -171,6 +172,15 @@ double LoadAs(const char* p, PlyType t, bool swap) {
 }
 
 // Reads scalars one at a time from the body, in either encoding, with bounds checks.
+// Which record a value belongs to, for messages ("vertex 12"): formatted only when one is
+// thrown, since a string built for every value read was most of the time of reading a mesh.
+struct Where {
+  const char* element;
+  std::uint64_t index;
+};
+
+std::ostream& operator<<(std::ostream& os, const Where& w) { return os << w.element << ' ' << w.index; }
+
 class BodyReader {
  public:
   BodyReader(const char* data, std::size_t size, std::size_t pos, PlyFormat format,
@@ -186,7 +196,7 @@ class BodyReader {
   void Skip(std::size_t n) { pos_ += n; }
 
   // `where` describes the record for messages ("vertex 12").
-  double Read(PlyType t, const std::string& where) {
+  double Read(PlyType t, const Where& where) {
     if (ascii_) return ReadAscii(t, where);
     const std::size_t n = SizeOf(t);
     if (n > remaining())
@@ -205,7 +215,7 @@ class BodyReader {
   }
 
  private:
-  double ReadAscii(PlyType t, const std::string& where) {
+  double ReadAscii(PlyType t, const Where& where) {
     while (pos_ < size_ && (data_[pos_] == ' ' || data_[pos_] == '\t' || data_[pos_] == '\n' ||
                             data_[pos_] == '\r'))
       ++pos_;
@@ -378,12 +388,12 @@ void ReadVertices(const PlyElement& e, BodyReader& r, PlyData& out, const std::s
     for (std::size_t k = 0; k < e.properties.size(); ++k) {
       const auto& p = e.properties[k];
       if (p.is_list) {
-        const double count = r.Read(p.count_type, Cat("vertex ", i));
+        const double count = r.Read(p.count_type, Where{"vertex", i});
         if (count < 0) throw InputError(Cat(name, ": vertex ", i, ": negative list length"));
-        for (double j = 0; j < count; ++j) r.Read(p.type, Cat("vertex ", i));
+        for (double j = 0; j < count; ++j) r.Read(p.type, Where{"vertex", i});
         continue;
       }
-      const double value = r.Read(p.type, Cat("vertex ", i));
+      const double value = r.Read(p.type, Where{"vertex", i});
       const Field f = VertexField(p.name);
       if (f != kNone && l.index[f] == static_cast<int>(k)) v[f] = value;
     }
@@ -407,22 +417,22 @@ void ReadFaces(const PlyElement& e, BodyReader& r, PlyData& out, const std::stri
     for (std::size_t k = 0; k < e.properties.size(); ++k) {
       const auto& p = e.properties[k];
       if (!p.is_list) {
-        r.Read(p.type, Cat("face ", i));
+        r.Read(p.type, Where{"face", i});
         continue;
       }
-      const double count = r.Read(p.count_type, Cat("face ", i));
+      const double count = r.Read(p.count_type, Where{"face", i});
       if (count < 0) throw InputError(Cat(name, ": face ", i, ": negative list length"));
       if (!r.ascii() && count * SizeOf(p.type) > r.remaining())
         throw InputError(Cat(name, ": truncated: face ", i, " claims ", count,
                              " indices but the file ends first"));
       if (static_cast<int>(k) != list) {
-        for (double j = 0; j < count; ++j) r.Read(p.type, Cat("face ", i));
+        for (double j = 0; j < count; ++j) r.Read(p.type, Where{"face", i});
         continue;
       }
       if (count < 3) throw InputError(Cat(name, ": face ", i, " has ", count, " vertices (needs 3 or more)"));
       poly.clear();
       for (double j = 0; j < count; ++j) {
-        const double idx = r.Read(p.type, Cat("face ", i));
+        const double idx = r.Read(p.type, Where{"face", i});
         if (idx < 0 || idx > std::numeric_limits<int>::max())
           throw InputError(Cat(name, ": face ", i, " has vertex index ", idx, " out of range"));
         poly.push_back(static_cast<int>(idx));
@@ -449,7 +459,7 @@ void SkipElement(const PlyElement& e, BodyReader& r) {
   }
   for (std::uint64_t i = 0; i < e.count; ++i)
     for (const auto& p : e.properties) {
-      const std::string where = Cat(e.name, " ", i);
+      const Where where{e.name.c_str(), i};
       if (!p.is_list) {
         r.Read(p.type, where);
         continue;
