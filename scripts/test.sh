@@ -5,9 +5,11 @@
 #    subsystems (label `kernel`: V4L2 and GPIO under Debian's kernel in qemu, tests/kernel).
 # 2. asan (AddressSanitizer + UBSan, Clang): the code that reads what users and other tools
 #    hand it, common/ (formats, sessions, calibration, patterns, geometry, filters), every unit
-#    case of it and every fuzz target (libFuzzer, briefly). SHERD_SANITIZE_ALL=1 sanitizes
-#    the host's and the device's libraries and their unit and fault cases too (another half
-#    hour on two cores; the integration cases run in release only either way).
+#    case of it but the virtual world's own (label `sim`: ray casting, the built-in objects,
+#    which read nothing a user hands in) and every fuzz target (libFuzzer, briefly).
+#    SHERD_SANITIZE_ALL=1 sanitizes the host's and the device's libraries and their unit and
+#    fault cases too (another half hour on two cores; the integration cases run in release
+#    only either way).
 # 3. aarch64: the rig's program cross-built against a Debian arm64 sysroot, its unit tests
 #    and its arm64 .deb checked under qemu-user, and one whole capture on the virtual rig
 #    through its command line (the other virtual-rig scans take minutes each under the
@@ -53,7 +55,7 @@ phase "release tests"
 
 echo "=== asan ==="
 asan=(-DSHERD_BUILD_TESTS=ON -DSHERD_BUILD_SLOW_TESTS=OFF -DSHERD_WITH_CGAL=OFF
-      "-DSHERD_TEST_LABELS_SKIP=integration;slow;virtual-rig")
+      "-DSHERD_TEST_LABELS_SKIP=integration;slow;virtual-rig;sim")
 if [ "${SHERD_SANITIZE_ALL:-0}" != 1 ]; then
   asan+=(-DSHERD_BUILD_HOST=OFF -DSHERD_BUILD_DEVICE=OFF)
 fi

@@ -36,9 +36,20 @@ TEST(KMeansDenoise, RemovesScatteredOutliers) {
   EXPECT_GT(report.mean_dbw, 0.0);
 }
 
+// A quarter of the scene (the middle 30 x 30 mm) with its labels: still five layers, and a
+// quarter of the time, which counts under an emulator.
+Labelled Middle(const Labelled& whole) {
+  Labelled out;
+  for (std::size_t i = 0; i < whole.cloud.size(); ++i) {
+    const auto& p = whole.cloud.positions[i];
+    if (std::abs(p.x()) < 15 && std::abs(p.y()) < 15) out.cloud.positions.push_back(p), out.outlier.push_back(whole.outlier[i]);
+  }
+  return out;
+}
+
 // The paper's behaviour: "the smaller the value of K_r, the more subject points are deleted".
 TEST(KMeansDenoise, SmallerKrRemovesMore) {
-  const Labelled s = MakeScene(2000, 0);
+  const Labelled s = Middle(MakeScene(2000, 0));
   long last = -1;
   double last_recall = 2;
   for (double kr : {3.0, 2.5, 2.0, 1.5, 1.2}) {
@@ -54,17 +65,8 @@ TEST(KMeansDenoise, SmallerKrRemovesMore) {
   }
 }
 
-// A quarter of the scene (the middle 30 x 30 mm): still five layers, and a quarter of the
-// time, which counts under an emulator.
-PointCloud Middle(const PointCloud& cloud) {
-  PointCloud out;
-  for (const auto& p : cloud.positions)
-    if (std::abs(p.x()) < 15 && std::abs(p.y()) < 15) out.positions.push_back(p);
-  return out;
-}
-
 TEST(KMeansDenoise, DeterministicForASeed) {
-  const Labelled s{Middle(MakeScene(500, 5).cloud), {}};
+  const Labelled s = Middle(MakeScene(500, 5));
   ASSERT_GT(s.cloud.size(), 14000u);
   const auto a = KMeansKeep(s.cloud);
   EXPECT_EQ(a, KMeansKeep(s.cloud));
