@@ -75,7 +75,7 @@ SHERD_SYSROOT="$PWD/build/arm64-sysroot" cmake --preset aarch64 -DSHERD_BUILD_TE
   "-DSHERD_TEST_LABELS_SKIP=virtual-rig;slow;sim" >/dev/null
 cmake --build --preset aarch64
 phase "aarch64 build"
-ctest --preset aarch64 --parallel 2 --output-on-failure --label-exclude "slow|virtual-rig|sim"
-ctest --preset aarch64 --parallel 2 --output-on-failure --tests-regex '^Capture\.CommandLine$'
+# One run, so that the capture (minutes under the emulator) overlaps the unit cases.
+ctest --preset aarch64 --parallel 2 --output-on-failure --label-regex '^(unit|packaging|emulated)$' --label-exclude 'slow|sim'
 phase "aarch64 tests"
 echo "--- total: $((SECONDS / 60)) min $((SECONDS % 60)) s"

@@ -51,7 +51,7 @@ function(sherd_test_needs name)
 endfunction()
 
 function(sherd_test name source)
-  cmake_parse_arguments(T "WHOLE" "" "LIBS;LABELS;SLOW;SESSION" ${ARGN})
+  cmake_parse_arguments(T "WHOLE" "" "LIBS;LABELS;SLOW;SESSION;EMULATED" ${ARGN})
   if(NOT SHERD_BUILD_SLOW_TESTS AND "slow" IN_LIST T_LABELS)
     return()
   endif()
@@ -104,6 +104,14 @@ function(sherd_test name source)
                           "    message(FATAL_ERROR \"${name}: no test case ${t} (SLOW in tests/CMakeLists.txt)\")\n"
                           "  endif()\n"
                           "  set_tests_properties(\"${t}\" PROPERTIES LABELS \"${T_LABELS};slow\" COST 100)\n")
+  endforeach()
+  # EMULATED cases also get `emulated`: the few integration cases the arm64 build runs under
+  # the emulator beside its unit cases.
+  foreach(t IN LISTS T_EMULATED)
+    string(APPEND content "  list(FIND ${name}_TESTS \"${t}\" found)\n  if(found LESS 0)\n"
+                          "    message(FATAL_ERROR \"${name}: no test case ${t} (EMULATED in tests/CMakeLists.txt)\")\n"
+                          "  endif()\n"
+                          "  set_tests_properties(\"${t}\" PROPERTIES LABELS \"${T_LABELS};emulated\")\n")
   endforeach()
   file(WRITE "${label_file}" "${content}endif()\n")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${label_file}")
@@ -188,7 +196,8 @@ if(SHERD_BUILD_SLOW_TESTS)
   set_tests_properties(default_session PROPERTIES FIXTURES_SETUP default_session LABELS "integration;virtual-rig;slow"
                        COST 200)
 endif()
-sherd_test(capture_test device/capture_test.cc LIBS sherd_device LABELS "integration;virtual-rig;faults")
+sherd_test(capture_test device/capture_test.cc LIBS sherd_device LABELS "integration;virtual-rig;faults"
+  EMULATED Capture.CommandLine)  # one whole capture on the virtual rig, through the command line
 sherd_test_needs(capture_test sherd-scan)
 sherd_test(structured_light_test common/sl/structured_light_test.cc LIBS sherd_sim LABELS "integration;virtual-rig")
 sherd_test(rig_config_test device/rig_config_test.cc LIBS sherd_device LABELS unit)
