@@ -99,19 +99,18 @@ function(sherd_test name source)
     string(APPEND content "  set_tests_properties(\"${t}\" PROPERTIES FIXTURES_REQUIRED default_session\n"
                           "    ENVIRONMENT SHERD_DEFAULT_SESSION=${SHERD_DEFAULT_SESSION})\n")
   endforeach()
-  foreach(t IN LISTS T_SLOW)
-    string(APPEND content "  list(FIND ${name}_TESTS \"${t}\" found)\n  if(found LESS 0)\n"
-                          "    message(FATAL_ERROR \"${name}: no test case ${t} (SLOW in tests/CMakeLists.txt)\")\n"
-                          "  endif()\n"
-                          "  set_tests_properties(\"${t}\" PROPERTIES LABELS \"${T_LABELS};slow\" COST 100)\n")
-  endforeach()
   # EMULATED cases also get `emulated`: the few integration cases the arm64 build runs under
   # the emulator beside its unit cases.
-  foreach(t IN LISTS T_EMULATED)
+  foreach(t IN LISTS T_SLOW T_EMULATED)
     string(APPEND content "  list(FIND ${name}_TESTS \"${t}\" found)\n  if(found LESS 0)\n"
-                          "    message(FATAL_ERROR \"${name}: no test case ${t} (EMULATED in tests/CMakeLists.txt)\")\n"
-                          "  endif()\n"
-                          "  set_tests_properties(\"${t}\" PROPERTIES LABELS \"${T_LABELS};emulated\")\n")
+                          "    message(FATAL_ERROR \"${name}: no test case ${t} (SLOW or EMULATED in tests/CMakeLists.txt)\")\n"
+                          "  endif()\n")
+  endforeach()
+  foreach(t IN LISTS T_SLOW)
+    string(APPEND content "  set_tests_properties(\"${t}\" PROPERTIES LABELS \"${T_LABELS};slow\" COST 100)\n")
+  endforeach()
+  foreach(t IN LISTS T_EMULATED)
+    string(APPEND content "  set_tests_properties(\"${t}\" PROPERTIES LABELS \"${T_LABELS};emulated\")\n")
   endforeach()
   file(WRITE "${label_file}" "${content}endif()\n")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${label_file}")

@@ -171,7 +171,6 @@ double LoadAs(const char* p, PlyType t, bool swap) {
   return 0;
 }
 
-// Reads scalars one at a time from the body, in either encoding, with bounds checks.
 // Which record a value belongs to, for messages ("vertex 12"): formatted only when one is
 // thrown, since a string built for every value read was most of the time of reading a mesh.
 struct Where {
@@ -181,6 +180,7 @@ struct Where {
 
 std::ostream& operator<<(std::ostream& os, const Where& w) { return os << w.element << ' ' << w.index; }
 
+// Reads scalars one at a time from the body, in either encoding, with bounds checks.
 class BodyReader {
  public:
   BodyReader(const char* data, std::size_t size, std::size_t pos, PlyFormat format,

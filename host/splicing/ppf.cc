@@ -56,6 +56,11 @@ float Alpha(const Rigid3d& local, const Eigen::Vector3f& p2) {
 PpfModel::PpfModel(const PointCloud& model, const PpfOptions& o) : model_(model), options_(o) {
   o.Check();
   SHERD_CHECK_INPUT(model.HasNormals(), "PPF: the model needs normals");
+  struct Entry {
+    std::uint32_t key, point;
+    float alpha;
+  };
+  std::vector<Entry> table;
   const KnnIndex index(model_.positions);
   std::vector<std::uint32_t> nb;
   std::vector<float> d2;
@@ -65,27 +70,28 @@ PpfModel::PpfModel(const PointCloud& model, const PpfOptions& o) : model_(model)
     for (auto j : nb) {
       std::uint32_t key = 0;
       if (j == i || !Feature(model_.positions[i], model_.normals[i], model_.positions[j], model_.normals[j], o, &key)) continue;
-      table_.push_back({key, i, Alpha(local, model_.positions[j])});
+      table.push_back({key, i, Alpha(local, model_.positions[j])});
     }
   }
-  std::sort(table_.begin(), table_.end(), [](const Entry& a, const Entry& b) { return a.key < b.key; });
-  const std::uint32_t keys = table_.empty() ? 0 : table_.back().key + 1;
+  std::sort(table.begin(), table.end(), [](const Entry& a, const Entry& b) { return a.key < b.key; });
+  const std::uint32_t keys = table.empty() ? 0 : table.back().key + 1;
   first_.assign(std::size_t(keys) + 1, 0);
-  for (const Entry& e : table_) ++first_[std::size_t(e.key) + 1];
+  for (const Entry& e : table) ++first_[std::size_t(e.key) + 1];
   for (std::size_t k = 1; k < first_.size(); ++k) first_[k] += first_[k - 1];
   // The voting loop reads only these two, in runs: 8 bytes an entry instead of 12.
-  point_.reserve(table_.size());
-  alpha_.reserve(table_.size());
-  for (const Entry& e : table_) point_.push_back(e.point), alpha_.push_back(e.alpha);
-  table_ = {};
+  point_.reserve(table.size());
+  alpha_.reserve(table.size());
+  for (const Entry& e : table) point_.push_back(e.point), alpha_.push_back(e.alpha);
 }
 
-// One reference point's accumulator over (model point, alpha bin). Only the cells a
-// reference touched are cleared and searched: a full sweep per reference cost 95 % of the
-// matching time on a dense break (model points x bins cells, a few hundred touched).
+// One thread's accumulator over (model point, alpha bin), reused reference after
+// reference: only the cells a reference touched are cleared and searched, not all model
+// points x bins of them. And the buffers of its neighbour query.
 struct PpfModel::Accumulator {
   std::vector<std::uint32_t> votes;  // whole counts: an integer add, not a float one
   std::vector<std::uint32_t> touched;
+  std::vector<std::uint32_t> nb;
+  std::vector<float> d2;
 };
 
 bool PpfModel::Vote(const PointCloud& scene, const KnnIndex& index, std::uint32_t r, Accumulator* acc,
@@ -95,10 +101,8 @@ bool PpfModel::Vote(const PointCloud& scene, const KnnIndex& index, std::uint32_
   const double alpha_step = 2 * M_PI / alpha_bins;
   if (acc->votes.empty()) acc->votes.assign(model_.size() * std::size_t(alpha_bins), 0);
   const Rigid3d local = ToLocal(scene.positions[r], scene.normals[r]);
-  std::vector<std::uint32_t> nb;
-  std::vector<float> d2;
-  index.Radius(scene.positions[r], float(o.max_distance_mm), &nb, &d2, false);
-  for (auto j : nb) {
+  index.Radius(scene.positions[r], float(o.max_distance_mm), &acc->nb, &acc->d2, false);
+  for (auto j : acc->nb) {
     std::uint32_t key = 0;
     if (j == r || !Feature(scene.positions[r], scene.normals[r], scene.positions[j], scene.normals[j], o, &key)) continue;
     if (std::size_t(key) + 1 >= first_.size()) continue;
@@ -106,7 +110,7 @@ bool PpfModel::Vote(const PointCloud& scene, const KnnIndex& index, std::uint32_
     for (std::uint32_t e = first_[key]; e < first_[std::size_t(key) + 1]; ++e) {
       // The difference of two angles in [-pi, pi], wrapped into [0, 2 pi) by adding or
       // taking 2 pi: exactly a - 2 pi floor(a / 2 pi) for every float difference, without
-      // the library call floor is on a baseline x86-64 (most of the time of a vote).
+      // the library call floor is on a baseline x86-64 (a sixth of the matching time).
       double a = double(alpha_s - alpha_[e]);
       if (a < 0) a += 2 * M_PI;
       if (a < 0) a += 2 * M_PI;

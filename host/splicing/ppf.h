@@ -46,17 +46,13 @@ class PpfModel {
   struct Accumulator;
   // Reference point r's votes; false if its peak has too few.
   bool Vote(const PointCloud& scene, const KnnIndex& index, std::uint32_t r, Accumulator* acc, PoseVote* out) const;
-  struct Entry {
-    std::uint32_t key, point;
-    float alpha;
-  };
   PointCloud model_;
   PpfOptions options_;
-  std::vector<Entry> table_;  // sorted by key while the model is built, then emptied
-  std::vector<std::uint32_t> point_;  // the sorted entries' model points ...
-  std::vector<float> alpha_;          // ... and angles
-  // [first_[key], first_[key + 1]) of point_ and alpha_ holds a key's entries: a lookup instead of a
-  // binary search for every scene pair.
+  // The model's pairs sorted by key, as two arrays (the voting loop reads only these):
+  // [first_[key], first_[key + 1]) holds a key's entries, a lookup instead of a binary
+  // search for every scene pair.
+  std::vector<std::uint32_t> point_;  // the pair's first model point
+  std::vector<float> alpha_;          // its angle about that point's normal
   std::vector<std::uint32_t> first_;
 };
 

@@ -82,10 +82,12 @@ double Fbm(const Eigen::Vector3d& p, double wavelength, unsigned seed) {
   return v / total;
 }
 
-// Inside/outside by the parity of crossings along rays through the grid's rows, in each
-// of the three axes, and a majority of the three: a ray that grazes an edge of the mesh
-// can miss a crossing or count it twice, and would flip a whole row. Distance from the
-// exact point-to-mesh query near the surface.
+// The grid coordinates of sample s.
+std::array<int, 3> GridCoords(const VoxelField& f, std::uint32_t s) {
+  const unsigned nx = unsigned(f.nx), ny = unsigned(f.ny);
+  return {int(s % nx), int((s / nx) % ny), int(s / (nx * ny))};
+}
+
 // One of the 26 moves on the grid, and its length (the same float for every use).
 struct GridStep {
   int dx, dy, dz;
@@ -112,15 +114,13 @@ void GridGeodesic(const VoxelField& sdf, const std::vector<std::uint32_t>& domai
   using Item = std::pair<float, std::uint32_t>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
   for (auto source : sources) (*d)[source] = 0, heap.push({0.0f, source});
-  const unsigned nx = unsigned(sdf.nx), ny = unsigned(sdf.ny);
   while (!heap.empty()) {
     const auto [dist, u] = heap.top();
     heap.pop();
     if (dist > (*d)[u] || (bound && dist > (*bound)[u] + slack)) continue;
-    const std::uint32_t s = domain[u];
-    const int cx = int(s % nx), cy = int((s / nx) % ny), cz = int(s / (nx * ny));
+    const auto c = GridCoords(sdf, domain[u]);
     for (const GridStep& st : steps) {
-      const int x = cx + st.dx, y = cy + st.dy, z = cz + st.dz;
+      const int x = c[0] + st.dx, y = c[1] + st.dy, z = c[2] + st.dz;
       if (x < 0 || y < 0 || z < 0 || x >= sdf.nx || y >= sdf.ny || z >= sdf.nz) continue;
       const int v = slot[sdf.Index(x, y, z)];
       if (v < 0) continue;
@@ -130,6 +130,10 @@ void GridGeodesic(const VoxelField& sdf, const std::vector<std::uint32_t>& domai
   }
 }
 
+// Inside/outside by the parity of crossings along rays through the grid's rows, in each
+// of the three axes, and a majority of the three: a ray that grazes an edge of the mesh
+// can miss a crossing or count it twice, and would flip a whole row. Distance from the
+// exact point-to-mesh query near the surface.
 }  // namespace
 
 VoxelField SignedDistanceField(const TriangleMesh& mesh, double step) {
@@ -202,7 +206,7 @@ std::vector<Fragment> FractureMesh(const TriangleMesh& solid, const FractureOpti
     if (sdf.values[s] < 0) inside.push_back(s);
   SHERD_CHECK_INPUT(long(inside.size()) >= 8L * o.pieces, "fracture: only ", inside.size(),
                     " grid samples inside the solid at ", o.voxel_mm, " mm; is the mesh closed?");
-  auto coords = [&](std::uint32_t s) { return std::array<int, 3>{int(s % unsigned(nx)), int((s / unsigned(nx)) % unsigned(ny)), int(s / (unsigned(nx) * unsigned(ny)))}; };
+  auto coords = [&](std::uint32_t s) { return GridCoords(sdf, s); };
   auto pos = [&](std::uint32_t s) { const auto c = coords(s); return sdf.Position(c[0], c[1], c[2]); };
 
   // Seeds spread through the solid: farthest-point picks among random inside samples.

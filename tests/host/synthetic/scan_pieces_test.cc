@@ -8,9 +8,7 @@
 #include "common/io/obj.h"
 #include "common/io/ply.h"
 #include "common/sim/mesh_distance.h"
-#include "common/sim/object_scene.h"
 #include "host/registration/register.h"
-#include "host/synthetic/fracture.h"
 #include "tests/cli_util.h"
 #include "tests/host/meshing/mesh_checks.h"
 
