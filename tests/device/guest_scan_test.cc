@@ -28,14 +28,15 @@ std::string VividNode() {
 }
 
 // A plausible calibration for this rig's sizes: what decoding needs to run, not a measured one.
+// The camera is vivid's smallest webcam size (320 x 180): every view is decoded on the emulated CPU.
 Calibration GuestCalibration(const ProjectorInfo& proj) {
   Calibration c;
   CameraCalibration cam;
-  cam.intrinsics.width = 640;
-  cam.intrinsics.height = 480;
-  cam.intrinsics.fx = cam.intrinsics.fy = 800;
-  cam.intrinsics.cx = 320;
-  cam.intrinsics.cy = 240;
+  cam.intrinsics.width = 320;
+  cam.intrinsics.height = 180;
+  cam.intrinsics.fx = cam.intrinsics.fy = 400;
+  cam.intrinsics.cx = 160;
+  cam.intrinsics.cy = 90;
   cam.camera_from_projector = Rigid3d(Eigen::AngleAxisd(0.25, Eigen::Vector3d::UnitY()));
   cam.camera_from_projector.translation() = Eigen::Vector3d(-120, 0, 20);
   cam.camera_from_turntable = Rigid3d::Identity();
@@ -69,7 +70,7 @@ TEST(GuestScan, ARealRigScansThroughTheSameCodeAsTheVirtualRig) {
   WriteCalibration(dir / "calibration.json", GuestCalibration(proj));
   std::ofstream(dir / "rig.toml") << "name = \"guest rig\"\ncalibration = \"calibration.json\"\n\n"
                                   << "[camera]\nbackend = \"v4l2\"\ndevice = \"" << node << "\"\n"
-                                  << "pixel_format = \"GREY\"\nwidth = 640\nheight = 480\nfps = 25\nexposure_us = 10000\n\n"
+                                  << "pixel_format = \"GREY\"\nwidth = 320\nheight = 180\nfps = 25\nexposure_us = 10000\n\n"
                                   << "[projector]\nbackend = \"kms\"\n\n"
                                   << "[turntable]\nbackend = \"gpio\"\ngpio_chip = \"" << chip.chip() << "\"\n"
                                   << "step_line = 0\ndir_line = 1\nenable_line = 2\nhome_line = 3\n"

@@ -163,8 +163,18 @@ TEST(V4l2Camera, FaultsAreNamedAndTheStreamGoesOn) {
   EXPECT_EQ(KindOf([&] { cam->Capture(std::chrono::milliseconds(10)); }), FaultKind::kNotConfigured);
   cam->Start();
   cam->Capture(std::chrono::milliseconds(2000));
-  // The next frame is a frame period away: 1 ms is too short.
-  EXPECT_EQ(KindOf([&] { cam->Capture(std::chrono::milliseconds(1)); }), FaultKind::kTimeout);
+  // Once the frames already queued are taken, the next is a frame period away and 1 ms is too
+  // short. A loaded machine may have queued a few while this test ran, so drain them first.
+  bool timed_out = false;
+  for (int i = 0; i < 8 && !timed_out; ++i) {
+    try {
+      cam->Capture(std::chrono::milliseconds(1));
+    } catch (const DeviceFault& e) {
+      EXPECT_EQ(e.kind(), FaultKind::kTimeout) << e.what();
+      timed_out = true;
+    }
+  }
+  EXPECT_TRUE(timed_out) << "eight 1 ms captures in a row returned a frame";
   // A buffer the driver marks as failed is a corrupt frame, and the one after it is fine.
   SetControl(node, kDqbufError, 1);
   bool corrupt = false;

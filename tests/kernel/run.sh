@@ -108,12 +108,13 @@ done
 poweroff -f
 INIT
 chmod +x "$root/init"
-(cd "$root" && find . | cpio -o -H newc --quiet | gzip -1) > "$work/initrd.gz"
+# Not compressed: the emulated CPU would take half a minute to unpack it.
+(cd "$root" && find . | cpio -o -H newc --quiet) > "$work/initrd.cpio"
 
 log="$work/guest.log"
-echo "booting $abi with $# test programs ($(du -h "$work/initrd.gz" | cut -f1) initramfs); log: $log"
+echo "booting $abi with $# test programs ($(du -h "$work/initrd.cpio" | cut -f1) initramfs); log: $log"
 timeout 900 qemu-system-x86_64 -accel tcg -cpu max -smp 1 -m 2048 -nographic -no-reboot \
-  -kernel "$kernel/vmlinuz" -initrd "$work/initrd.gz" \
+  -kernel "$kernel/vmlinuz" -initrd "$work/initrd.cpio" \
   -append "console=ttyS0 quiet loglevel=3 panic=-1 rdinit=/init" </dev/null >"$log" 2>&1 || true
 tr -d '\r' <"$log" >"$log.txt"
 cat "$log.txt"
