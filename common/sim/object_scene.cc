@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "common/sim/object_scene.h"
 
+#include <algorithm>
+#include <filesystem>
+
 #include "common/base/error.h"
 #include "common/io/obj.h"
 #include "common/sim/builtin_objects.h"
@@ -24,6 +27,19 @@ Rigid3d FacingCamera(double tilt_rad, double center_z) {
 Eigen::Vector3d PlatterShift(const TriangleMesh& m) {
   const BoundingBox b = m.Bounds();
   return {-(b.min.x() + b.max.x()) / 2, -(b.min.y() + b.max.y()) / 2, -b.min.z()};
+}
+
+void CheckObjectSpec(const std::string& spec) {
+  const std::string prefix = "builtin:";
+  if (spec.rfind(prefix, 0) != 0) {
+    SHERD_CHECK_INPUT(std::filesystem::is_regular_file(spec), spec, ": no such mesh file");
+    return;
+  }
+  const auto names = BuiltinObjectNames();
+  if (std::find(names.begin(), names.end(), spec.substr(prefix.size())) != names.end()) return;
+  std::string list;
+  for (const auto& n : names) list += " " + n;
+  throw InputError(Cat("unknown object '", spec, "'; builtin objects are:", list));
 }
 
 ObjectScene MakeObjectScene(const std::string& spec, const ObjectSceneOptions& o) {
@@ -52,9 +68,7 @@ ObjectScene MakeObjectScene(const std::string& spec, const ObjectSceneOptions& o
       board.label = SurfaceLabel::kBoard;
       out.scene.AddRectangle(FacingCamera(0.2, 80), 67.5, 52.5, board);
     } else {
-      std::string names;
-      for (const auto& n : BuiltinObjectNames()) names += " " + n;
-      throw InputError(Cat("unknown object '", spec, "'; builtin objects are:", names));
+      CheckObjectSpec(spec);
     }
   } else {
     TriangleMesh m = ReadMesh(spec);

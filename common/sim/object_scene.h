@@ -29,6 +29,10 @@ struct ObjectScene {
 // the file's plus this shift.
 Eigen::Vector3d PlatterShift(const TriangleMesh& mesh);
 
+// Throws InputError for an unknown builtin name or a mesh file that is not there: what can be
+// told without building the scene.
+void CheckObjectSpec(const std::string& spec);
+
 // Throws InputError for an unknown builtin name or an unreadable mesh.
 ObjectScene MakeObjectScene(const std::string& spec, const ObjectSceneOptions& options = {});
 

@@ -106,8 +106,9 @@ WorldConfig WorldConfig::FromJson(const json& j) {
   return c;
 }
 
-World::World(WorldConfig config) : config_(std::move(config)), scene_(MakeObjectScene(config_.object, config_.scene)) {
+World::World(WorldConfig config) : config_(std::move(config)) {
   config_.Check();
+  CheckObjectSpec(config_.object);
   const auto& p = config_.rig.projector.intrinsics;
   black_ = PreparePattern(cv::Mat(p.height, p.width, CV_8U, cv::Scalar(0)), config_.rig.projector);
 }
@@ -172,9 +173,19 @@ void World::StopSequence() {
   shown_ = -1;
 }
 
+const ObjectScene& World::SceneLocked() const {
+  if (!scene_) scene_.emplace(MakeObjectScene(config_.object, config_.scene));
+  return *scene_;
+}
+
+const ObjectScene& World::scene() const {
+  std::lock_guard lock(mutex_);
+  return SceneLocked();
+}
+
 const ViewTrace& World::TraceLocked() {
   if (!trace_ || trace_angle_ != angle_) {
-    trace_.emplace(TraceView(scene_.scene, config_.rig, config_.rig.camera_from_turntable * RotZ(angle_)));
+    trace_.emplace(TraceView(SceneLocked().scene, config_.rig, config_.rig.camera_from_turntable * RotZ(angle_)));
     trace_angle_ = angle_;
     repeats_.assign(emitted_.size() + 1, 0);
   }
@@ -243,6 +254,7 @@ class SimCamera : public Camera {
     if ((config.width && config.width != c.width) || (config.height && config.height != c.height))
       throw DeviceFault("camera sim0", FaultKind::kNotConfigured,
                         Cat("size ", config.width, "x", config.height, " not supported; the sensor is ", c.width, "x", c.height));
+    world_->scene();  // a mesh file that cannot be read is refused here, before any frame
     config_ = config;
   }
   void Start() override { started_ = true; }

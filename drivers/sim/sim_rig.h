@@ -50,7 +50,9 @@ class World {
 
   const WorldConfig& config() const { return config_; }
   const VirtualRigModel& rig() const { return config_.rig; }
-  const ObjectScene& scene() const { return scene_; }
+  // Built on first use (a camera's Configure() asks for it): listing the rig's devices
+  // needs no world to look at, and building one takes a minute on an emulated CPU.
+  const ObjectScene& scene() const;
 
   // Turntable side.
   void SetAngle(double angle_rad);
@@ -80,9 +82,10 @@ class World {
 
  private:
   const ViewTrace& TraceLocked();
+  const ObjectScene& SceneLocked() const;
 
   WorldConfig config_;
-  ObjectScene scene_;
+  mutable std::optional<ObjectScene> scene_;
   mutable std::mutex mutex_;
   double angle_ = 0;
   std::optional<ViewTrace> trace_;

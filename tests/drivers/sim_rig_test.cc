@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <numbers>
 
 #include "drivers/devices.h"
@@ -175,6 +177,27 @@ TEST(SimRig, WrongPatternSizeNamesThePattern) {
     EXPECT_NE(std::string(e.what()).find("pattern 2"), std::string::npos) << e.what();
   }
   EXPECT_THROW(proj->Show(5), DeviceFault);
+}
+
+// The world is built when a camera is configured, not when the rig's devices are listed; an
+// object that is not there at all is refused at once.
+TEST(SimRig, TheWorldIsBuiltWhenTheCameraIsConfigured) {
+  const std::filesystem::path bad = std::filesystem::temp_directory_path() / "sherd_sim_rig_not_a_mesh.ply";
+  std::ofstream(bad) << "ply\nformat ascii 1.0\nelement vertex 3\n";
+  BackendContext ctx;
+  auto cam = MakeCamera("sim", {{"object", bad.string()}}, ctx);
+  EXPECT_EQ(cam->Modes().size(), 1u);
+  EXPECT_EQ(MakeProjector("sim", {}, ctx)->Info().width, 1280);
+  try {
+    cam->Configure({});
+    FAIL() << "a mesh that cannot be read was configured";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(bad.filename().string()), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(bad);
+  BackendContext other;
+  EXPECT_THROW(MakeCamera("sim", {{"object", "/nonexistent/mesh.ply"}}, other), InputError);
+  EXPECT_THROW(MakeCamera("sim", {{"object", "builtin:teapot"}}, other), InputError);
 }
 
 }  // namespace
