@@ -29,8 +29,17 @@ int main() {
     const double frames = bench::BestSeconds(2, [&] {
       for (int k = 0; k < 44; ++k) RenderFrame(tr, emitted[k], rig, 0, k);
     });
-    std::printf("%dx%d camera, %d ray(s)/pixel: trace %.2f s, 44 frames %.2f s (%.1f ms/frame), view total %.2f s\n",
-                rig.camera.width, rig.camera.height, ss * ss, trace, frames, 1000 * frames / 44, trace + frames);
+    const cv::Mat irradiance = RenderIrradiance(tr, emitted[5], rig);
+    const double light = bench::BestSeconds(2, [&] {
+      for (int k = 0; k < 44; ++k) RenderIrradiance(tr, emitted[k], rig);
+    });
+    const double sensor = bench::BestSeconds(2, [&] {
+      for (int k = 0; k < 44; ++k) ApplySensor(irradiance, rig.sensor, k);
+    });
+    std::printf("%dx%d camera, %d ray(s)/pixel: trace %.2f s, 44 frames %.2f s (%.1f ms/frame: light %.1f, sensor %.1f), "
+                "view total %.2f s\n",
+                rig.camera.width, rig.camera.height, ss * ss, trace, frames, 1000 * frames / 44, 1000 * light / 44,
+                1000 * sensor / 44, trace + frames);
   }
   return 0;
 }

@@ -3,10 +3,12 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "common/base/error.h"
 
@@ -223,54 +225,109 @@ inline std::uint64_t SplitMix(std::uint64_t& s) {
 
 }  // namespace
 
+namespace {
+
+// N(0, 1) at the 2^16 quantiles (i + 1/2) / 2^16, by Newton's method on the normal CDF. A
+// draw is one look-up: within 4e-5 sigma of an exact draw near the centre, and the 1.5e-5
+// of draws beyond 4.3 sigma are clipped there, which a sensor's read noise never shows.
+// OpenCV's ziggurat, called per pixel, took a third of a virtual scan's time.
+const std::vector<float>& NormalQuantiles() {
+  static const std::vector<float> table = [] {
+    constexpr int kN = 1 << 16;
+    std::vector<float> t(kN);
+    double x = 0;
+    for (int i = kN / 2; i < kN; ++i) {  // the upper half; the lower is its mirror
+      const double p = (i + 0.5) / kN;
+      for (int it = 0; it < 100; ++it) {
+        const double step = (0.5 * std::erfc(-x / std::numbers::sqrt2) - p) /
+                            (std::exp(-0.5 * x * x) / std::sqrt(2 * std::numbers::pi));
+        x -= step;
+        if (std::abs(step) < 1e-13) break;
+      }
+      t[i] = float(x);
+      t[kN - 1 - i] = float(-x);
+    }
+    return t;
+  }();
+  return table;
+}
+
+// Normal draws for one row, four from each 64-bit counter-based number.
+void RowNormals(std::uint64_t seed, float* out, int n) {
+  const float* table = NormalQuantiles().data();
+  for (int x = 0; x < n; x += 4) {
+    const std::uint64_t bits = SplitMix(seed);
+    for (int k = 0; k < 4 && x + k < n; ++k) out[x + k] = table[(bits >> (16 * k)) & 0xFFFF];
+  }
+}
+
+template <typename T>
+void SensorRow(const float* in, T* out, int n, const CameraSensor& sensor, std::uint64_t seed) {
+  const bool shot = sensor.full_well_e > 0, read = sensor.read_noise_dn > 0;
+  thread_local std::vector<float> normals;
+  normals.resize(std::size_t(n) * (shot + read));
+  RowNormals(seed, normals.data(), int(normals.size()));
+  const float* g_shot = normals.data();
+  const float* g_read = normals.data() + (shot ? n : 0);
+  const float max_level = float(sensor.MaxLevel()), inv_gamma = float(1.0 / sensor.gamma);
+  const float well = float(sensor.full_well_e), sigma = float(sensor.read_noise_dn / sensor.MaxLevel());
+  for (int x = 0; x < n; ++x) {
+    float s = std::max(0.f, in[x]);
+    if (shot) s += std::sqrt(std::min(s, 4.f) * well) / well * g_shot[x];  // Poisson, Gaussian limit
+    if (read) s += sigma * g_read[x];
+    float level = std::clamp(s, 0.f, 1.f);
+    if (inv_gamma != 1.f) level = std::pow(level, inv_gamma);
+    out[x] = static_cast<T>(static_cast<unsigned>(level * max_level + 0.5f));  // level >= 0: rounds as std::round
+  }
+}
+
+}  // namespace
+
+namespace {
+
+void IrradianceRow(const ViewTrace& tr, const cv::Mat& emitted, const VirtualRigModel& rig, int y, float* row) {
+  const int S = tr.samples;
+  const float ambient = float(rig.ambient), exposure = float(rig.sensor.exposure), inv_s = 1.f / S;
+  for (int x = 0; x < tr.width; ++x) {
+    const std::size_t base = (std::size_t(y) * tr.width + x) * S;
+    float sum = 0;
+    for (int s = 0; s < S; ++s) {
+      const std::size_t k = base + s;
+      float e = ambient;
+      if (tr.lit[k] > 0) e += tr.lit[k] * Bilinear(emitted, tr.u[k], tr.v[k]);
+      sum += tr.albedo[k] * e;
+    }
+    row[x] = exposure * sum * inv_s;
+  }
+}
+
+}  // namespace
+
 cv::Mat RenderIrradiance(const ViewTrace& tr, const cv::Mat& emitted, const VirtualRigModel& rig) {
   SHERD_CHECK_INPUT(emitted.type() == CV_32F, "RenderIrradiance needs a prepared (float) pattern");
   cv::Mat out(tr.height, tr.width, CV_32F);
-  const int S = tr.samples;
-  const float ambient = float(rig.ambient), exposure = float(rig.sensor.exposure), inv_s = 1.f / S;
-  tbb::parallel_for(0, tr.height, [&](int y) {
-    float* row = out.ptr<float>(y);
-    for (int x = 0; x < tr.width; ++x) {
-      const std::size_t base = (std::size_t(y) * tr.width + x) * S;
-      float sum = 0;
-      for (int s = 0; s < S; ++s) {
-        const std::size_t k = base + s;
-        float e = ambient;
-        if (tr.lit[k] > 0) e += tr.lit[k] * Bilinear(emitted, tr.u[k], tr.v[k]);
-        sum += tr.albedo[k] * e;
-      }
-      row[x] = exposure * sum * inv_s;
-    }
-  });
+  tbb::parallel_for(0, tr.height, [&](int y) { IrradianceRow(tr, emitted, rig, y, out.ptr<float>(y)); });
   if (rig.sensor.defocus_px > 0)
     cv::GaussianBlur(out, out, cv::Size(0, 0), rig.sensor.defocus_px, rig.sensor.defocus_px, cv::BORDER_REPLICATE);
   return out;
 }
 
+namespace {
+
+void SensorRowAt(const float* in, cv::Mat& out, int y, const CameraSensor& sensor, std::uint64_t key) {
+  std::uint64_t seed = key ^ (0xD1B54A32D192ED03ull * std::uint64_t(y + 1));
+  seed = SplitMix(seed);
+  if (sensor.bits == 8) SensorRow(in, out.ptr<std::uint8_t>(y), out.cols, sensor, seed);
+  else SensorRow(in, out.ptr<std::uint16_t>(y), out.cols, sensor, seed);
+}
+
+}  // namespace
+
 cv::Mat ApplySensor(const cv::Mat& irradiance, const CameraSensor& sensor, std::uint64_t key) {
   sensor.Check();
-  const double max_level = sensor.MaxLevel();
+  SHERD_CHECK_INPUT(irradiance.type() == CV_32F, "ApplySensor needs a float irradiance image");
   cv::Mat out(irradiance.size(), sensor.bits == 8 ? CV_8U : CV_16U);
-  const double inv_gamma = 1.0 / sensor.gamma, well = sensor.full_well_e;
-  tbb::parallel_for(0, irradiance.rows, [&](int y) {
-    std::uint64_t seed = key ^ (0xD1B54A32D192ED03ull * std::uint64_t(y + 1));
-    // OpenCV's generator draws normals by the ziggurat: a table look-up for most draws,
-    // where Box-Muller's log and sine took half of a virtual scan's time.
-    cv::RNG rng(SplitMix(seed));
-    auto gauss = [&rng] { return rng.gaussian(1.0); };
-    const float* in = irradiance.ptr<float>(y);
-    for (int x = 0; x < irradiance.cols; ++x) {
-      double s = std::max(0.0, double(in[x]));
-      if (well > 0) s += std::sqrt(std::min(s, 4.0) * well) / well * gauss();  // Poisson, Gaussian limit
-      double level = s * max_level;
-      if (sensor.read_noise_dn > 0) level += sensor.read_noise_dn * gauss();
-      level = std::clamp(level / max_level, 0.0, 1.0);
-      if (sensor.gamma != 1.0) level = std::pow(level, inv_gamma);
-      const auto q = static_cast<unsigned>(level * max_level + 0.5);  // level >= 0: rounds as std::round
-      if (sensor.bits == 8) out.ptr<std::uint8_t>(y)[x] = static_cast<std::uint8_t>(q);
-      else out.ptr<std::uint16_t>(y)[x] = static_cast<std::uint16_t>(q);
-    }
-  });
+  tbb::parallel_for(0, irradiance.rows, [&](int y) { SensorRowAt(irradiance.ptr<float>(y), out, y, sensor, key); });
   return out;
 }
 
@@ -280,7 +337,19 @@ cv::Mat RenderFrame(const ViewTrace& tr, const cv::Mat& emitted, const VirtualRi
   const std::uint64_t a = SplitMix(s);
   s ^= frame_key * 0xC2B2AE3D27D4EB4Full;
   const std::uint64_t key = a ^ SplitMix(s);
-  return ApplySensor(RenderIrradiance(tr, emitted, rig), rig.sensor, key);
+  if (rig.sensor.defocus_px > 0) return ApplySensor(RenderIrradiance(tr, emitted, rig), rig.sensor, key);
+  // Without a lens blur each row goes from light to grey levels at once: the same numbers as
+  // the two steps, without a frame of floats written and read back.
+  SHERD_CHECK_INPUT(emitted.type() == CV_32F, "RenderFrame needs a prepared (float) pattern");
+  rig.sensor.Check();
+  cv::Mat out(tr.height, tr.width, rig.sensor.bits == 8 ? CV_8U : CV_16U);
+  tbb::parallel_for(0, tr.height, [&](int y) {
+    thread_local std::vector<float> row;
+    row.resize(std::size_t(tr.width));
+    IrradianceRow(tr, emitted, rig, y, row.data());
+    SensorRowAt(row.data(), out, y, rig.sensor, key);
+  });
+  return out;
 }
 
 }  // namespace sherd

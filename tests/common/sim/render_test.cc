@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+
 #include <cmath>
 
 #include "common/base/error.h"
@@ -143,6 +145,45 @@ TEST(Render, ReadNoiseHasTheConfiguredSigma) {
   EXPECT_NEAR(mean, 0, 0.02);
   // Quantisation adds 1/12 of a level squared to the variance.
   EXPECT_NEAR(sigma, std::sqrt(4.0 + 1.0 / 12), 0.03);
+}
+
+TEST(Render, ReadNoiseIsNormalInItsTails) {
+  // 16 bits and a wide sigma, so quantisation does not blur the shape: a normal puts 31.7 %,
+  // 4.55 % and 0.27 % of draws beyond 1, 2 and 3 sigma (a sum of uniforms would put 0.1 %
+  // beyond 3).
+  CameraSensor s;
+  s.bits = 16;
+  s.read_noise_dn = 500;
+  const cv::Mat out = ApplySensor(cv::Mat(500, 1000, CV_32F, cv::Scalar(0.5)), s, 7);
+  const double centre = 0.5 * 65535;
+  std::array<long, 3> beyond{};
+  for (int y = 0; y < out.rows; ++y)
+    for (int x = 0; x < out.cols; ++x) {
+      const double z = std::abs(out.at<std::uint16_t>(y, x) - centre) / s.read_noise_dn;
+      for (int k = 0; k < 3; ++k) beyond[k] += z > k + 1;
+    }
+  const double n = double(out.total());
+  EXPECT_NEAR(beyond[0] / n, 0.3173, 0.003);
+  EXPECT_NEAR(beyond[1] / n, 0.0455, 0.0015);
+  EXPECT_NEAR(beyond[2] / n, 0.0027, 0.0004);
+}
+
+TEST(Render, OnePassFrameIsTheLightThenTheSensor) {
+  // Without noise or blur, RenderFrame's single pass must give RenderIrradiance's light at
+  // the sensor's grey levels.
+  Bench b;
+  b.AddPlane();
+  b.scene.Commit();
+  b.rig.sensor.read_noise_dn = 0;
+  const ViewTrace tr = TraceView(b.scene, b.rig, Rigid3d::Identity());
+  const auto& proj = b.rig.projector.intrinsics;
+  cv::Mat stripes(proj.height, proj.width, CV_8U);
+  for (int x = 0; x < proj.width; ++x) stripes.col(x).setTo((x / 7) % 2 ? 255 : 30);
+  const cv::Mat emitted = PreparePattern(stripes, b.rig.projector);
+  const cv::Mat two_steps = ApplySensor(RenderIrradiance(tr, emitted, b.rig), b.rig.sensor, 0);
+  const cv::Mat one_pass = RenderFrame(tr, emitted, b.rig, 1, 2);
+  EXPECT_EQ(cv::norm(one_pass, two_steps, cv::NORM_INF), 0);
+  EXPECT_GT(cv::norm(one_pass, cv::NORM_L1), 0);
 }
 
 TEST(Render, ShotNoiseVarianceGrowsWithSignal) {
