@@ -153,6 +153,7 @@ ViewTrace TraceView(const Scene& scene, const VirtualRigModel& rig, const Rigid3
   tbb::parallel_for(0, H, [&](int y) {
     for (int x = 0; x < W; ++x) {
       const std::size_t base = (std::size_t(y) * W + x) * S;
+      Sample only;
       for (int sy = 0; sy < n; ++sy)
         for (int sx = 0; sx < n; ++sx) {
           const Eigen::Vector2d px(x + (sx + 0.5) / n - 0.5, y + (sy + 0.5) / n - 0.5);
@@ -164,8 +165,10 @@ ViewTrace TraceView(const Scene& scene, const VirtualRigModel& rig, const Rigid3
             tr.v[k] = float(s.v);
             tr.lit[k] = float(s.lit_weight);
           }
+          if (n == 1) only = s;
         }
-      const Sample c = trace(Eigen::Vector2d(x, y));  // truth: the pixel centre's ray
+      // Truth: the pixel centre's ray, which one ray per pixel has just traced.
+      const Sample c = n == 1 ? only : trace(Eigen::Vector2d(x, y));
       if (!c.hit) continue;
       const Eigen::Vector3d p = camera_from_object * c.h.point;
       const Eigen::Vector3d nrm = camera_from_object.linear() * c.h.normal;
