@@ -51,28 +51,52 @@ std::vector<std::uint32_t> EdgePointsOtsu(const PointCloud& cloud, const KnnInde
   return edges;
 }
 
-std::vector<std::uint8_t> BoundaryPoints(const PointCloud& cloud, const KnnIndex& index, int k, double ratio) {
+namespace {
+
+void CheckBoundaryInput(const PointCloud& cloud, const KnnIndex& index, int k) {
   SHERD_CHECK_INPUT(k >= 3, "boundary points: k must be >= 3");
   SHERD_CHECK_INPUT(index.size() == cloud.size(), "boundary points: the index holds ", index.size(),
                     " points, the cloud ", cloud.size());
+}
+
+bool OnBoundary(const PointCloud& cloud, const KnnIndex& index, std::size_t i, int k, double ratio,
+                std::vector<std::uint32_t>* idx, std::vector<float>* d2) {
+  index.Knn(cloud.positions[i], k, idx, d2);
+  if (idx->size() < 3) return true;
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (auto j : *idx) c += cloud.positions[j].cast<double>();
+  c /= double(idx->size());
+  const double radius = std::sqrt(double(d2->back()));
+  return (cloud.positions[i].cast<double>() - c).norm() > ratio * radius;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> BoundaryPoints(const PointCloud& cloud, const KnnIndex& index, int k, double ratio) {
+  CheckBoundaryInput(cloud, index, k);
   std::vector<std::uint8_t> flag(cloud.size(), 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cloud.size(), 2048), [&](const tbb::blocked_range<std::size_t>& r) {
     std::vector<std::uint32_t> idx;
     std::vector<float> d2;
-    for (std::size_t i = r.begin(); i < r.end(); ++i) {
-      index.Knn(cloud.positions[i], k, &idx, &d2);
-      if (idx.size() < 3) {
-        flag[i] = 1;
-        continue;
-      }
-      Eigen::Vector3d c = Eigen::Vector3d::Zero();
-      for (auto j : idx) c += cloud.positions[j].cast<double>();
-      c /= double(idx.size());
-      const double radius = std::sqrt(double(d2.back()));
-      flag[i] = (cloud.positions[i].cast<double>() - c).norm() > ratio * radius;
-    }
+    for (std::size_t i = r.begin(); i < r.end(); ++i) flag[i] = OnBoundary(cloud, index, i, k, ratio, &idx, &d2);
   });
   return flag;
+}
+
+BoundaryTest::BoundaryTest(const PointCloud& cloud, const KnnIndex& index, int k, double ratio)
+    : cloud_(&cloud), index_(&index), k_(k), ratio_(ratio), state_(cloud.size()) {
+  CheckBoundaryInput(cloud, index, k);
+}
+
+bool BoundaryTest::operator()(std::uint32_t i) const {
+  std::uint8_t s = state_[i].load(std::memory_order_relaxed);
+  if (s == 0) {
+    thread_local std::vector<std::uint32_t> idx;
+    thread_local std::vector<float> d2;
+    s = OnBoundary(*cloud_, *index_, i, k_, ratio_, &idx, &d2) ? 2 : 1;
+    state_[i].store(s, std::memory_order_relaxed);
+  }
+  return s == 2;
 }
 
 }  // namespace sherd

@@ -15,6 +15,7 @@
 // rim: the centroid's offset over the neighbourhood's radius (a half disc puts it at
 // 4/(3 pi) = 0.42 of the radius, a full one near 0).
 
+#include <atomic>
 #include <cstdint>
 #include <vector>
 
@@ -35,5 +36,23 @@ std::vector<std::uint32_t> EdgePointsOtsu(const PointCloud& cloud, const KnnInde
 // One flag per point: 1 where the neighbours' centroid is more than `ratio` of the
 // neighbourhood's radius away.
 std::vector<std::uint8_t> BoundaryPoints(const PointCloud& cloud, const KnnIndex& index, int k = 16, double ratio = 0.25);
+
+// BoundaryPoints' flag of one point, computed when first asked for and kept. ICP asks only
+// about the points its pairs end on, a small part of a dense view, so most are never
+// computed. Safe to ask from many threads: two asking at once compute the same answer.
+// The cloud and the index must outlive it.
+class BoundaryTest {
+ public:
+  BoundaryTest(const PointCloud& cloud, const KnnIndex& index, int k = 16, double ratio = 0.25);
+  bool operator()(std::uint32_t i) const;
+  std::size_t size() const { return state_.size(); }
+
+ private:
+  const PointCloud* cloud_;
+  const KnnIndex* index_;
+  int k_;
+  double ratio_;
+  mutable std::vector<std::atomic<std::uint8_t>> state_;  // 0: not asked yet, 1: inside, 2: boundary
+};
 
 }  // namespace sherd

@@ -65,7 +65,7 @@ constexpr std::uint32_t kNoPair = std::numeric_limits<std::uint32_t>::max();
 // the start — the nearest point is no farther than the last one — which spares most of
 // the k-d tree's backtracking; the answer is the same.
 System Linearise(const PointCloud& source, const PointCloud& target, const KnnIndex& index, const Rigid3d& t,
-                 const IcpOptions& o, const std::vector<std::uint8_t>* skip,
+                 const IcpOptions& o, const BoundaryTest* skip,
                  std::vector<std::uint32_t>* last_pair = nullptr) {
   // Pairs at exactly the maximum distance count, as they always have.
   const float max_d2 = std::nextafter(float(o.max_correspondence_mm * o.max_correspondence_mm), INFINITY);
@@ -86,7 +86,7 @@ System Linearise(const PointCloud& source, const PointCloud& target, const KnnIn
           bool found = index.NearestWithin(pf, bound, &j, &d2);
           if (!found && bound < max_d2) found = index.NearestWithin(pf, max_d2, &j, &d2);
           if (last_pair) (*last_pair)[i] = found ? j : kNoPair;
-          if (!found || (skip && (*skip)[j])) continue;
+          if (!found || (skip && (*skip)(j))) continue;
           const Eigen::Vector3d q = target.positions[j].cast<double>();
           const Eigen::Vector3d n = target.normals[j].cast<double>();
           if (check_normals && std::abs((t.linear() * source.normals[i].cast<double>()).dot(n)) < min_cos) continue;
@@ -135,13 +135,13 @@ void AddPrior(const Rigid3d& t, const Rigid3d& init, const Eigen::Vector3d& c, c
 }  // namespace
 
 IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, const KnnIndex& index,
-                            const Rigid3d& init, const IcpOptions& o, const std::vector<std::uint8_t>* skip) {
+                            const Rigid3d& init, const IcpOptions& o, const BoundaryTest* skip) {
   o.Check();
   SHERD_CHECK_INPUT(target.HasNormals(), "ICP: the target needs normals (EstimateNormals)");
   SHERD_CHECK_INPUT(index.size() == target.size(), "ICP: the index holds ", index.size(), " points, the target ",
                     target.size());
   SHERD_CHECK_INPUT(!source.empty() && !target.empty(), "ICP: empty point cloud");
-  SHERD_CHECK_INPUT(!skip || skip->size() == target.size(), "ICP: ", skip ? skip->size() : 0, " skip flags for ",
+  SHERD_CHECK_INPUT(!skip || skip->size() == target.size(), "ICP: a rim test of ", skip ? skip->size() : 0, " points for ",
                     target.size(), " target points");
   IcpResult r;
   r.target_from_source = init;
@@ -203,7 +203,7 @@ IcpResult AlignEdgePointsFirst(const PointCloud& source, const KnnIndex& source_
 
 Eigen::Matrix<double, 6, 6> IcpInformation(const PointCloud& source, const PointCloud& target, const KnnIndex& index,
                                            const Rigid3d& t, double max_correspondence_mm, const IcpOptions& options,
-                                           const std::vector<std::uint8_t>* skip) {
+                                           const BoundaryTest* skip) {
   IcpOptions o = options;
   o.max_correspondence_mm = max_correspondence_mm;
   o.Check();

@@ -9,6 +9,7 @@
 
 #include <string>
 
+#include "common/filters/edge_points.h"
 #include "common/geometry/geometry.h"
 #include "common/geometry/knn.h"
 #include "common/geometry/transform.h"
@@ -55,11 +56,11 @@ struct IcpResult {
 
 // The target's normals are required (from the scanner, or EstimateNormals). `target_index`
 // must index target.positions.
-// `skip_target`, if given, flags target points no pair may end on (a view's rim: see
-// common/edge_points.h BoundaryPoints).
+// `skip_target`, if given, tells the target points no pair may end on (a view's rim: see
+// common/filters/edge_points.h BoundaryTest).
 IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, const KnnIndex& target_index,
                             const Rigid3d& target_from_source_init, const IcpOptions& options = {},
-                            const std::vector<std::uint8_t>* skip_target = nullptr);
+                            const BoundaryTest* skip_target = nullptr);
 
 // Paper 000 §3.5's speed-up: ICP of the source's edge points alone (EdgePointsOtsu,
 // eqs. 12-21), then at most `refine_iterations` on the whole source. The source index is
@@ -80,7 +81,7 @@ IcpResult AlignEdgePointsFirst(const PointCloud& source, const KnnIndex& source_
 Eigen::Matrix<double, 6, 6> IcpInformation(const PointCloud& source, const PointCloud& target, const KnnIndex& target_index,
                                            const Rigid3d& target_from_source, double max_correspondence_mm,
                                            const IcpOptions& options = {},
-                                           const std::vector<std::uint8_t>* skip_target = nullptr);
+                                           const BoundaryTest* skip_target = nullptr);
 
 // Unit normals from the principal axes of each point's k nearest neighbours, turned to
 // face `viewpoint` (the sign matters for fusion, not for point-to-plane ICP).

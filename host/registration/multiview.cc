@@ -56,11 +56,11 @@ MultiviewResult RegisterViews(const std::vector<PointCloud>& views, const std::v
 
   std::vector<std::unique_ptr<KnnIndex>> index(views.size());
   std::vector<PointCloud> samples(views.size());
-  std::vector<std::vector<std::uint8_t>> rim(views.size());
+  std::vector<std::unique_ptr<BoundaryTest>> rim(views.size());
   tbb::parallel_for(0, n, [&](int k) {
     index[std::size_t(k)] = std::make_unique<KnnIndex>(views[k].positions);
     samples[std::size_t(k)] = SampleOnePerCell(views[k], o.sample_mm);
-    rim[std::size_t(k)] = BoundaryPoints(views[k], *index[std::size_t(k)]);
+    rim[std::size_t(k)] = std::make_unique<BoundaryTest>(views[k], *index[std::size_t(k)]);
   });
 
   MultiviewResult result;
@@ -94,7 +94,7 @@ MultiviewResult RegisterViews(const std::vector<PointCloud>& views, const std::v
           stage.max_correspondence_mm = final_mm;
         }
         r = AlignPointToPlane(samples[std::size_t(e.j)], views[std::size_t(e.i)], *index[std::size_t(e.i)], t, stage,
-                              &rim[std::size_t(e.i)]);
+                              rim[std::size_t(e.i)].get());
         if (!r.ok()) return std::nullopt;
         t = r.target_from_source;
       }
@@ -126,7 +126,7 @@ MultiviewResult RegisterViews(const std::vector<PointCloud>& views, const std::v
     // The last stage's normal equations at the solution: how well the overlap pins each
     // direction of motion (a surface of revolution barely pins the turn about its axis).
     g.information = IcpInformation(samples[std::size_t(e.j)], views[std::size_t(e.i)], *index[std::size_t(e.i)],
-                                   e.i_from_j, final_mm, o.icp, &rim[std::size_t(e.i)]);
+                                   e.i_from_j, final_mm, o.icp, rim[std::size_t(e.i)].get());
     graph.push_back(g);
   }
   result.object_from_camera = init;

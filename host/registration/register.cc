@@ -112,7 +112,7 @@ JoinResult JoinModels(const PointCloud& source, const PointCloud& target, const 
   // ends) are kept out of the pairing, as for the views.
   const PointCloud sample = SampleOnePerCell(source, o.multiview.sample_mm);
   const KnnIndex index(target.positions);
-  const std::vector<std::uint8_t> rim = BoundaryPoints(target, index);
+  const BoundaryTest rim(target, index);
   const std::vector<double> schedule = {2 * o.global.inlier_mm, o.global.inlier_mm, 1.0};
   auto refine = [&](JoinResult* j) {
     Rigid3d t = j->global.target_from_source;

@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
 #include <random>
 
 #include "common/base/error.h"
@@ -63,6 +66,25 @@ TEST(EdgePoints, BoundaryFlagsTheRimAndNotTheInside) {
   EXPECT_EQ(inside_flagged, 0);
 }
 
+TEST(EdgePoints, BoundaryTestAnswersAsBoundaryPointsInAnyOrder) {
+  std::mt19937 rng(3);
+  const PointCloud c = Grid(rng);
+  const KnnIndex index(c.positions);
+  const auto flag = BoundaryPoints(c, index);
+  const BoundaryTest test(c, index);
+  ASSERT_EQ(test.size(), c.size());
+  std::vector<std::uint32_t> order(c.size());
+  for (std::uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::shuffle(order.begin(), order.end(), rng);
+  std::vector<std::uint8_t> asked(c.size(), 9);
+  tbb::parallel_for(std::size_t(0), order.size(), [&](std::size_t k) {
+    asked[order[k]] = test(order[k]);
+    asked[order[k]] = test(order[k]);  // the kept answer
+  });
+  EXPECT_EQ(asked, flag);
+  EXPECT_GT(std::count(flag.begin(), flag.end(), 1), 300);
+}
+
 TEST(EdgePoints, EdgeFirstIcpRecoversAMotion) {
   TriangleMesh m = MakeSherd();
   m.ComputeVertexNormals();
@@ -94,6 +116,7 @@ TEST(EdgePoints, BadInputIsRefused) {
   PointCloud other = c;
   other.positions.resize(10);
   EXPECT_THROW(BoundaryPoints(other, index), InputError);
+  EXPECT_THROW(BoundaryTest(other, index), InputError);
 }
 
 }  // namespace
