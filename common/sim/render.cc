@@ -226,10 +226,6 @@ inline std::uint64_t SplitMix(std::uint64_t& s) {
   return z ^ (z >> 31);
 }
 
-}  // namespace
-
-namespace {
-
 // N(0, 1) at the 2^16 quantiles (i + 1/2) / 2^16, by Newton's method on the normal CDF. A
 // draw is one look-up: within 4e-5 sigma of an exact draw near the centre, and the 1.5e-5
 // of draws beyond 4.3 sigma are clipped there, which a sensor's read noise never shows.
@@ -284,10 +280,6 @@ void SensorRow(const float* in, T* out, int n, const CameraSensor& sensor, std::
   }
 }
 
-}  // namespace
-
-namespace {
-
 void IrradianceRow(const ViewTrace& tr, const cv::Mat& emitted, const VirtualRigModel& rig, int y, float* row) {
   const int S = tr.samples;
   const float ambient = float(rig.ambient), exposure = float(rig.sensor.exposure), inv_s = 1.f / S;
@@ -304,6 +296,24 @@ void IrradianceRow(const ViewTrace& tr, const cv::Mat& emitted, const VirtualRig
   }
 }
 
+// The sensor's grey levels, row by row, from the light `light(y, buffer)` gives for row y
+// (pointing into `buffer`, a row of floats, or elsewhere).
+template <typename Light>
+cv::Mat SensorImage(int rows, int cols, const CameraSensor& sensor, std::uint64_t key, Light light) {
+  sensor.Check();
+  cv::Mat out(rows, cols, sensor.bits == 8 ? CV_8U : CV_16U);
+  tbb::parallel_for(0, rows, [&](int y) {
+    thread_local std::vector<float> buffer;
+    buffer.resize(std::size_t(cols));
+    const float* in = light(y, buffer.data());
+    std::uint64_t seed = key ^ (0xD1B54A32D192ED03ull * std::uint64_t(y + 1));
+    seed = SplitMix(seed);
+    if (sensor.bits == 8) SensorRow(in, out.ptr<std::uint8_t>(y), cols, sensor, seed);
+    else SensorRow(in, out.ptr<std::uint16_t>(y), cols, sensor, seed);
+  });
+  return out;
+}
+
 }  // namespace
 
 cv::Mat RenderIrradiance(const ViewTrace& tr, const cv::Mat& emitted, const VirtualRigModel& rig) {
@@ -315,23 +325,10 @@ cv::Mat RenderIrradiance(const ViewTrace& tr, const cv::Mat& emitted, const Virt
   return out;
 }
 
-namespace {
-
-void SensorRowAt(const float* in, cv::Mat& out, int y, const CameraSensor& sensor, std::uint64_t key) {
-  std::uint64_t seed = key ^ (0xD1B54A32D192ED03ull * std::uint64_t(y + 1));
-  seed = SplitMix(seed);
-  if (sensor.bits == 8) SensorRow(in, out.ptr<std::uint8_t>(y), out.cols, sensor, seed);
-  else SensorRow(in, out.ptr<std::uint16_t>(y), out.cols, sensor, seed);
-}
-
-}  // namespace
-
 cv::Mat ApplySensor(const cv::Mat& irradiance, const CameraSensor& sensor, std::uint64_t key) {
-  sensor.Check();
   SHERD_CHECK_INPUT(irradiance.type() == CV_32F, "ApplySensor needs a float irradiance image");
-  cv::Mat out(irradiance.size(), sensor.bits == 8 ? CV_8U : CV_16U);
-  tbb::parallel_for(0, irradiance.rows, [&](int y) { SensorRowAt(irradiance.ptr<float>(y), out, y, sensor, key); });
-  return out;
+  return SensorImage(irradiance.rows, irradiance.cols, sensor, key,
+                     [&](int y, float*) { return irradiance.ptr<float>(y); });
 }
 
 cv::Mat RenderFrame(const ViewTrace& tr, const cv::Mat& emitted, const VirtualRigModel& rig,
@@ -344,15 +341,10 @@ cv::Mat RenderFrame(const ViewTrace& tr, const cv::Mat& emitted, const VirtualRi
   // Without a lens blur each row goes from light to grey levels at once: the same numbers as
   // the two steps, without a frame of floats written and read back.
   SHERD_CHECK_INPUT(emitted.type() == CV_32F, "RenderFrame needs a prepared (float) pattern");
-  rig.sensor.Check();
-  cv::Mat out(tr.height, tr.width, rig.sensor.bits == 8 ? CV_8U : CV_16U);
-  tbb::parallel_for(0, tr.height, [&](int y) {
-    thread_local std::vector<float> row;
-    row.resize(std::size_t(tr.width));
-    IrradianceRow(tr, emitted, rig, y, row.data());
-    SensorRowAt(row.data(), out, y, rig.sensor, key);
+  return SensorImage(tr.height, tr.width, rig.sensor, key, [&](int y, float* row) {
+    IrradianceRow(tr, emitted, rig, y, row);
+    return static_cast<const float*>(row);
   });
-  return out;
 }
 
 }  // namespace sherd
