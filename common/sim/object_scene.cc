@@ -22,6 +22,12 @@ Rigid3d FacingCamera(double tilt_rad, double center_z) {
   return t;
 }
 
+InputError UnknownObject(const std::string& spec) {
+  std::string names;
+  for (const auto& n : BuiltinObjectNames()) names += " " + n;
+  return InputError(Cat("unknown object '", spec, "'; builtin objects are:", names));
+}
+
 }  // namespace
 
 Eigen::Vector3d PlatterShift(const TriangleMesh& m) {
@@ -36,10 +42,7 @@ void CheckObjectSpec(const std::string& spec) {
     return;
   }
   const auto names = BuiltinObjectNames();
-  if (std::find(names.begin(), names.end(), spec.substr(prefix.size())) != names.end()) return;
-  std::string list;
-  for (const auto& n : names) list += " " + n;
-  throw InputError(Cat("unknown object '", spec, "'; builtin objects are:", list));
+  if (std::find(names.begin(), names.end(), spec.substr(prefix.size())) == names.end()) throw UnknownObject(spec);
 }
 
 ObjectScene MakeObjectScene(const std::string& spec, const ObjectSceneOptions& o) {
@@ -68,7 +71,7 @@ ObjectScene MakeObjectScene(const std::string& spec, const ObjectSceneOptions& o
       board.label = SurfaceLabel::kBoard;
       out.scene.AddRectangle(FacingCamera(0.2, 80), 67.5, 52.5, board);
     } else {
-      CheckObjectSpec(spec);
+      throw UnknownObject(spec);
     }
   } else {
     TriangleMesh m = ReadMesh(spec);
