@@ -53,12 +53,6 @@ std::vector<std::uint32_t> EdgePointsOtsu(const PointCloud& cloud, const KnnInde
 
 namespace {
 
-void CheckBoundaryInput(const PointCloud& cloud, const KnnIndex& index, int k) {
-  SHERD_CHECK_INPUT(k >= 3, "boundary points: k must be >= 3");
-  SHERD_CHECK_INPUT(index.size() == cloud.size(), "boundary points: the index holds ", index.size(),
-                    " points, the cloud ", cloud.size());
-}
-
 bool OnBoundary(const PointCloud& cloud, const KnnIndex& index, std::size_t i, int k, double ratio,
                 std::vector<std::uint32_t>* idx, std::vector<float>* d2) {
   index.Knn(cloud.positions[i], k, idx, d2);
@@ -72,20 +66,11 @@ bool OnBoundary(const PointCloud& cloud, const KnnIndex& index, std::size_t i, i
 
 }  // namespace
 
-std::vector<std::uint8_t> BoundaryPoints(const PointCloud& cloud, const KnnIndex& index, int k, double ratio) {
-  CheckBoundaryInput(cloud, index, k);
-  std::vector<std::uint8_t> flag(cloud.size(), 0);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cloud.size(), 2048), [&](const tbb::blocked_range<std::size_t>& r) {
-    std::vector<std::uint32_t> idx;
-    std::vector<float> d2;
-    for (std::size_t i = r.begin(); i < r.end(); ++i) flag[i] = OnBoundary(cloud, index, i, k, ratio, &idx, &d2);
-  });
-  return flag;
-}
-
 BoundaryTest::BoundaryTest(const PointCloud& cloud, const KnnIndex& index, int k, double ratio)
     : cloud_(&cloud), index_(&index), k_(k), ratio_(ratio), state_(cloud.size()) {
-  CheckBoundaryInput(cloud, index, k);
+  SHERD_CHECK_INPUT(k >= 3, "boundary points: k must be >= 3");
+  SHERD_CHECK_INPUT(index.size() == cloud.size(), "boundary points: the index holds ", index.size(),
+                    " points, the cloud ", cloud.size());
 }
 
 bool BoundaryTest::operator()(std::uint32_t i) const {

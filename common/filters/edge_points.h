@@ -11,7 +11,7 @@
 // paper thresholds D with t; we take the histogram of D, quantised to 256 levels, as the
 // "image" Otsu splits). The ICP speed-up registers these points alone first.
 //
-// BoundaryPoints is the scale-free test the registration uses to keep pairs off a view's
+// BoundaryTest is the scale-free test the registration uses to keep pairs off a view's
 // rim: the centroid's offset over the neighbourhood's radius (a half disc puts it at
 // 4/(3 pi) = 0.42 of the radius, a full one near 0).
 
@@ -33,13 +33,10 @@ struct EdgePointsReport {
 std::vector<std::uint32_t> EdgePointsOtsu(const PointCloud& cloud, const KnnIndex& index, int k = 16,
                                           EdgePointsReport* report = nullptr);
 
-// One flag per point: 1 where the neighbours' centroid is more than `ratio` of the
-// neighbourhood's radius away.
-std::vector<std::uint8_t> BoundaryPoints(const PointCloud& cloud, const KnnIndex& index, int k = 16, double ratio = 0.25);
-
-// BoundaryPoints' flag of one point, computed when first asked for and kept. ICP asks only
-// about the points its pairs end on, a small part of a dense view, so most are never
-// computed. Safe to ask from many threads: two asking at once compute the same answer.
+// Whether a point is on the boundary: its neighbours' centroid is more than `ratio` of the
+// neighbourhood's radius away. Each point's answer is computed when first asked for and
+// kept: ICP asks only about the points its pairs end on, a small part of a dense view, so
+// most are never computed. Safe to ask from many threads: two asking at once compute the same answer.
 // The cloud and the index must outlive it.
 class BoundaryTest {
  public:

@@ -52,25 +52,27 @@ TEST(EdgePoints, BoundaryFlagsTheRimAndNotTheInside) {
   std::mt19937 rng(2);
   const PointCloud c = Grid(rng);
   const KnnIndex index(c.positions);
-  const auto flag = BoundaryPoints(c, index);
+  const BoundaryTest flag(c, index);
   long rim = 0, rim_flagged = 0, inside_flagged = 0;
   for (std::size_t i = 0; i < c.size(); ++i) {
     if (NearBorder(c.positions[i], 0.3f)) {
       ++rim;
-      rim_flagged += flag[i];
+      rim_flagged += flag(std::uint32_t(i));
     } else if (!NearBorder(c.positions[i], 1.6f)) {
-      inside_flagged += flag[i];
+      inside_flagged += flag(std::uint32_t(i));
     }
   }
   EXPECT_EQ(rim_flagged, rim);
   EXPECT_EQ(inside_flagged, 0);
 }
 
-TEST(EdgePoints, BoundaryTestAnswersAsBoundaryPointsInAnyOrder) {
+TEST(EdgePoints, BoundaryTestAnswersTheSameInAnyOrder) {
   std::mt19937 rng(3);
   const PointCloud c = Grid(rng);
   const KnnIndex index(c.positions);
-  const auto flag = BoundaryPoints(c, index);
+  const BoundaryTest in_order(c, index);
+  std::vector<std::uint8_t> flag(c.size());
+  for (std::uint32_t i = 0; i < flag.size(); ++i) flag[i] = in_order(i);
   const BoundaryTest test(c, index);
   ASSERT_EQ(test.size(), c.size());
   std::vector<std::uint32_t> order(c.size());
@@ -115,7 +117,6 @@ TEST(EdgePoints, BadInputIsRefused) {
   EXPECT_THROW(EdgePointsOtsu(c, index, 2), InputError);
   PointCloud other = c;
   other.positions.resize(10);
-  EXPECT_THROW(BoundaryPoints(other, index), InputError);
   EXPECT_THROW(BoundaryTest(other, index), InputError);
 }
 
