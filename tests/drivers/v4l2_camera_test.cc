@@ -11,6 +11,8 @@
 #include <sys/ioctl.h>
 #include <unistd.h>
 
+#include <optional>
+
 #include <opencv2/core.hpp>
 
 #include "tests/drivers/fault_util.h"
@@ -153,6 +155,18 @@ TEST(V4l2Camera, StrictControlsRefuseAMissingExposure) {
   }
 }
 
+// The fault of the first of up to `tries` captures that throws one; none if all return a frame.
+std::optional<FaultKind> FirstFault(Camera& cam, std::chrono::milliseconds timeout, int tries) {
+  for (int i = 0; i < tries; ++i) {
+    try {
+      cam.Capture(timeout);
+    } catch (const DeviceFault& e) {
+      return e.kind();
+    }
+  }
+  return std::nullopt;
+}
+
 TEST(V4l2Camera, FaultsAreNamedAndTheStreamGoesOn) {
   REQUIRE_VIVID(node);
   V4l2Params p;
@@ -165,28 +179,11 @@ TEST(V4l2Camera, FaultsAreNamedAndTheStreamGoesOn) {
   cam->Capture(std::chrono::milliseconds(2000));
   // Once the frames already queued are taken, the next is a frame period away and 1 ms is too
   // short. A loaded machine may have queued a few while this test ran, so drain them first.
-  bool timed_out = false;
-  for (int i = 0; i < 8 && !timed_out; ++i) {
-    try {
-      cam->Capture(std::chrono::milliseconds(1));
-    } catch (const DeviceFault& e) {
-      EXPECT_EQ(e.kind(), FaultKind::kTimeout) << e.what();
-      timed_out = true;
-    }
-  }
-  EXPECT_TRUE(timed_out) << "eight 1 ms captures in a row returned a frame";
+  EXPECT_EQ(FirstFault(*cam, std::chrono::milliseconds(1), 8), FaultKind::kTimeout)
+      << "eight 1 ms captures in a row returned a frame";
   // A buffer the driver marks as failed is a corrupt frame, and the one after it is fine.
   SetControl(node, kDqbufError, 1);
-  bool corrupt = false;
-  for (int i = 0; i < 3 && !corrupt; ++i) {
-    try {
-      cam->Capture(std::chrono::milliseconds(2000));
-    } catch (const DeviceFault& e) {
-      EXPECT_EQ(e.kind(), FaultKind::kCorruptFrame) << e.what();
-      corrupt = true;
-    }
-  }
-  EXPECT_TRUE(corrupt);
+  EXPECT_EQ(FirstFault(*cam, std::chrono::milliseconds(2000), 3), FaultKind::kCorruptFrame);
   EXPECT_NO_THROW(cam->Capture(std::chrono::milliseconds(2000)));
   // Dropped frames show as gaps in the sequence numbers, and are reported.
   SetControl(node, kPercDropped, 50);
