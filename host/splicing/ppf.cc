@@ -15,6 +15,7 @@ void PpfOptions::Check() const {
   SHERD_CHECK_INPUT(distance_step_mm > 0 && max_distance_mm > distance_step_mm, "PPF: need 0 < distance step < max distance");
   SHERD_CHECK_INPUT(angle_step_deg > 0 && angle_step_deg <= 45, "PPF: angle step in (0, 45]");
   SHERD_CHECK_INPUT(reference_stride >= 1 && poses >= 1, "PPF: stride and poses must be >= 1");
+  SHERD_CHECK_INPUT(max_key_share > 0, "PPF: max_key_share must be > 0");
 }
 
 namespace {
@@ -51,15 +52,33 @@ float Alpha(const Rigid3d& local, const Eigen::Vector3f& p2) {
   return float(std::atan2(q.z(), q.y()));
 }
 
+struct Entry {
+  std::uint32_t key, point;
+  float alpha;
+};
+
+// Drops the keys of a table sorted by key that more than `cap` pairs share. Such a key is
+// one the whole surface has (on a smooth shell, the pairs whose normals are parallel and
+// square to the line between them): its votes spread over every model point, raising the
+// accumulator's floor and not its peak, while each scene pair with it reads the whole run.
+// On a real bottle's smooth shell they were 94 % of the matching time.
+std::size_t DropCommonKeys(std::vector<Entry>* table, std::size_t cap) {
+  std::vector<Entry> kept;
+  kept.reserve(table->size());
+  for (std::size_t b = 0, e = 0; b < table->size(); b = e) {
+    while (e < table->size() && (*table)[e].key == (*table)[b].key) ++e;
+    if (e - b <= cap) kept.insert(kept.end(), table->begin() + long(b), table->begin() + long(e));
+  }
+  const std::size_t dropped = table->size() - kept.size();
+  table->swap(kept);
+  return dropped;
+}
+
 }  // namespace
 
 PpfModel::PpfModel(const PointCloud& model, const PpfOptions& o) : model_(model), options_(o) {
   o.Check();
   SHERD_CHECK_INPUT(model.HasNormals(), "PPF: the model needs normals");
-  struct Entry {
-    std::uint32_t key, point;
-    float alpha;
-  };
   std::vector<Entry> table;
   const KnnIndex index(model_.positions);
   std::vector<std::uint32_t> nb;
@@ -74,6 +93,7 @@ PpfModel::PpfModel(const PointCloud& model, const PpfOptions& o) : model_(model)
     }
   }
   std::sort(table.begin(), table.end(), [](const Entry& a, const Entry& b) { return a.key < b.key; });
+  dropped_ = DropCommonKeys(&table, std::size_t(std::ceil(o.max_key_share * double(model_.size()))));
   const std::uint32_t keys = table.empty() ? 0 : table.back().key + 1;
   first_.assign(std::size_t(keys) + 1, 0);
   for (const Entry& e : table) ++first_[std::size_t(e.key) + 1];

@@ -26,6 +26,9 @@ struct PpfOptions {
   int reference_stride = 3;      // every n-th scene point is a reference
   int poses = 8;                 // clusters returned, most votes first
   double cluster_rotation_deg = 8, cluster_translation_mm = 4;
+  // A feature more than this many pairs per model point share is not voted with: the whole
+  // surface has it, so it tells no pose (ppf.cc, DropCommonKeys).
+  double max_key_share = 2;
   void Check() const;
 };
 
@@ -41,6 +44,7 @@ class PpfModel {
   // Poses of the model in the scene (which needs unit normals), best first.
   std::vector<PoseVote> Match(const PointCloud& scene) const;
   std::size_t pairs() const { return point_.size(); }
+  std::size_t dropped_pairs() const { return dropped_; }  // of features too common to vote
 
  private:
   struct Accumulator;
@@ -54,6 +58,7 @@ class PpfModel {
   std::vector<std::uint32_t> point_;  // the pair's first model point
   std::vector<float> alpha_;          // its angle about that point's normal
   std::vector<std::uint32_t> first_;
+  std::size_t dropped_ = 0;
 };
 
 }  // namespace sherd

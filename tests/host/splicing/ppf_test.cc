@@ -56,6 +56,42 @@ TEST(Ppf, FindsThePoseOfARoughPatch) {
   }
 }
 
+// A flat plate beside a rough patch, and the same moved: the plate's pairs all share a few
+// features (normals parallel, square to the line between them), which tell no pose.
+TEST(Ppf, FeaturesTheWholeSurfaceSharesDoNotVote) {
+  auto plate_and_patch = [](unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(-30, 30);
+    PointCloud c = RoughPatch(seed, 500);
+    for (int i = 0; i < 1500; ++i) {
+      c.positions.push_back(Eigen::Vector3f(u(rng) + 55, u(rng), 0));
+      c.normals.push_back(Eigen::Vector3f::UnitZ());
+    }
+    return c;
+  };
+  const PointCloud model = plate_and_patch(1);
+  Rigid3d truth = Rigid3d::Identity();
+  truth.linear() = Eigen::AngleAxisd(-1.1, Eigen::Vector3d(1, 0.4, -0.2).normalized()).toRotationMatrix();
+  truth.translation() = Eigen::Vector3d(-40, 70, 15);
+  PointCloud scene = plate_and_patch(2);
+  for (std::size_t i = 0; i < scene.size(); ++i) {
+    scene.positions[i] = (truth * scene.positions[i].cast<double>()).cast<float>();
+    scene.normals[i] = (truth.linear() * scene.normals[i].cast<double>()).cast<float>();
+  }
+  PpfOptions all;
+  all.max_key_share = 1e9;
+  EXPECT_EQ(PpfModel(model, all).dropped_pairs(), 0u);
+  const PpfModel ppf(model, PpfOptions{});
+  // Most of the plate's pairs go; the patch's stay.
+  EXPECT_GT(ppf.dropped_pairs(), ppf.pairs());
+  EXPECT_GT(ppf.pairs(), 50000u);
+  const auto poses = ppf.Match(scene);
+  ASSERT_FALSE(poses.empty());
+  const Rigid3d err = truth.inverse() * poses[0].scene_from_model;
+  EXPECT_LT(RotationAngle(err) * 180 / M_PI, 6);
+  EXPECT_LT((poses[0].scene_from_model * Eigen::Vector3d::Zero() - truth * Eigen::Vector3d::Zero()).norm(), 3);
+}
+
 TEST(Ppf, RefusesCloudsWithoutNormals) {
   PointCloud bare;
   bare.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
@@ -63,6 +99,9 @@ TEST(Ppf, RefusesCloudsWithoutNormals) {
   PpfOptions bad;
   bad.max_distance_mm = 1;
   EXPECT_THROW(bad.Check(), InputError);
+  PpfOptions no_keys;
+  no_keys.max_key_share = 0;
+  EXPECT_THROW(no_keys.Check(), InputError);
 }
 
 }  // namespace

@@ -107,16 +107,20 @@ TEST(SpliceSets, ReassemblesASherdInSevenAndInTenPieces) {
   const fs::path dir = sherd::testing::ScratchDir("sherd_splice_sherd710");
   sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:sherd", 7, 2}, dir), 7);
   // Ten pieces, three seeds. Such small pieces are sampled at 0.8 mm; at 1 mm seed 2 was
-  // solved less well (0.45 deg), seed 1 placed 8 and seed 3 placed one wrong.
+  // solved less well (0.45 deg), seed 1 placed 8 and seed 3 placed one wrong (before the
+  // features every pair of a smooth face shares stopped voting, host/splicing/ppf.h).
+  double fine_deg = 0;
   for (unsigned seed : {1u, 2u, 3u}) {
     SCOPED_TRACE(seed);
-    sherd::testing::ExpectSolved(sherd::testing::SpliceAndEvaluate({"builtin:sherd", 10, seed}, dir), 10);
+    const json e = sherd::testing::SpliceAndEvaluate({"builtin:sherd", 10, seed}, dir);
+    sherd::testing::ExpectSolved(e, 10);
+    fine_deg = e["rotation_rmse_deg"].get<double>();
   }
-  // The last set again (seed 3), at 1 mm.
+  // The last set again (seed 3), at 1 mm: placed, but with twice the rotation error.
   SpliceOptions coarse;
   coarse.small_points = 0;
   const json e = sherd::testing::SpliceAndEvaluate({"builtin:sherd", 10, 3}, dir, coarse, true);
-  EXPECT_LT(e["part_accuracy"].get<double>(), 1.0) << "seed 3 at 1 mm";
+  EXPECT_GT(e["rotation_rmse_deg"].get<double>(), 1.5 * fine_deg) << "seed 3 at 1 mm";
   fs::remove_all(dir);
 }
 
