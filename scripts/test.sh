@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # The whole test suite, from a fresh Debian 12 machine, with warnings as errors:
 # 1. release (GCC): every test, including the hardware backends' tests against real kernel
-#    subsystems (label `kernel`: V4L2 and GPIO under Debian's kernel in qemu, tests/kernel).
+#    subsystems (label `kernel`: V4L2 and GPIO under Debian's kernel in qemu, tests/kernel;
+#    these run beside the sanitizer build below).
 # 2. asan (AddressSanitizer + UBSan, Clang): the code that reads what users and other tools
 #    hand it, common/ (formats, sessions, calibration, patterns, geometry, filters), every unit
 #    case of it but the virtual world's own (label `sim`: ray casting, the built-in objects,
@@ -50,8 +51,15 @@ cmake --build --preset release
 phase "release build"
 await "$kernel_pid" "the test kernel (scripts/test-kernel.sh)" build/test-kernel.log
 phase "test kernel (waited for)"
-ctest --preset release --parallel 2 --output-on-failure
+ctest --preset release --parallel 2 --output-on-failure --label-exclude kernel
 phase "release tests"
+
+# The backends' tests in the test kernel (label kernel) run beside the sanitizer build. The
+# guest's emulated CPU is one host thread, asleep through most of the turntable's pulses: run
+# alone, it would leave a core idle for minutes. The build beside it runs at the lowest
+# priority, so that the guest never waits for a compiler (its timers would jump).
+ctest --preset release --label-regex kernel --output-on-failure >build/kernel-tests.log 2>&1 &
+kernel_tests_pid=$!
 
 echo "=== asan ==="
 asan=(-DSHERD_BUILD_TESTS=ON -DSHERD_BUILD_SLOW_TESTS=OFF -DSHERD_WITH_CGAL=OFF
@@ -60,8 +68,11 @@ if [ "${SHERD_SANITIZE_ALL:-0}" != 1 ]; then
   asan+=(-DSHERD_BUILD_HOST=OFF -DSHERD_BUILD_DEVICE=OFF)
 fi
 cmake --preset asan "${asan[@]}" >/dev/null
-cmake --build --preset asan
+nice -n 19 cmake --build --preset asan
 phase "asan build"
+await "$kernel_tests_pid" "the tests in the test kernel (ctest -L kernel)" build/kernel-tests.log
+tail -n 3 build/kernel-tests.log
+phase "kernel tests (waited for)"
 ctest --preset asan --parallel 2 --output-on-failure --label-regex 'unit|fuzz|faults' --label-exclude 'slow|kernel'
 phase "asan tests"
 
