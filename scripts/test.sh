@@ -71,7 +71,7 @@ cmake --preset asan "${asan[@]}" >/dev/null
 nice -n 19 cmake --build --preset asan
 phase "asan build"
 await "$kernel_tests_pid" "the tests in the test kernel (ctest -L kernel)" build/kernel-tests.log
-tail -n 3 build/kernel-tests.log
+grep -E 'tests passed|Total Test time' build/kernel-tests.log
 phase "kernel tests (waited for)"
 ctest --preset asan --parallel 2 --output-on-failure --label-regex 'unit|fuzz|faults' --label-exclude 'slow|kernel'
 phase "asan tests"
