@@ -82,7 +82,8 @@ TEST(Ppf, FeaturesTheWholeSurfaceSharesDoNotVote) {
   all.max_key_share = 1e9;
   EXPECT_EQ(PpfModel(model, all).dropped_pairs(), 0u);
   const PpfModel ppf(model, PpfOptions{});
-  // Most of the plate's pairs go; the patch's stay.
+  // Most of the plate's pairs go; the patch's stay. With every feature voting, the plate's
+  // out-voted the patch: the pose found was 90 degrees and 73 mm off.
   EXPECT_GT(ppf.dropped_pairs(), ppf.pairs());
   EXPECT_GT(ppf.pairs(), 50000u);
   const auto poses = ppf.Match(scene);
