@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "common/geometry/transform.h"
 
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -15,17 +16,31 @@ Rigid3d RotZ(double angle) {
   return t;
 }
 
+namespace {
+
+// The polar factor U V^T of R = U S V^T: the rotation nearest R in the Frobenius norm
+// (R's determinant is positive, so no reflection needs undoing).
+Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& r) {
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(r, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  return svd.matrixU() * svd.matrixV().transpose();
+}
+
+}  // namespace
+
 Rigid3d RigidFromRowMajor(const std::array<double, 16>& m, const std::string& what) {
   for (double v : m) SHERD_CHECK_INPUT(std::isfinite(v), what, ": transform holds a non-finite number");
   SHERD_CHECK_INPUT(m[12] == 0 && m[13] == 0 && m[14] == 0 && m[15] == 1, what,
                     ": last row of the 4x4 transform must be 0 0 0 1");
   Eigen::Matrix3d r;
   r << m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10];
+  // Other tools write rotations in float, or to 6-9 digits: orthogonal to 1e-7-1e-5 only. Up
+  // to 1e-3 (a shear of 0.06 degrees) the matrix is taken as the rotation nearest it; beyond,
+  // it is not rigid (a scale, a shear, a reflection) and is refused with the figure.
   const double ortho = (r * r.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-  SHERD_CHECK_INPUT(ortho < 1e-6 && r.determinant() > 0, what,
-                    ": rotation part is not a proper rotation (|R R^T - I| = ", ortho, ")");
+  SHERD_CHECK_INPUT(ortho < 1e-3 && r.determinant() > 0, what,
+                    ": rotation part is not a proper rotation (|R R^T - I| = ", ortho, ", at most 1e-3 is taken)");
   Rigid3d t = Rigid3d::Identity();
-  t.linear() = r;
+  t.linear() = ortho > 1e-12 ? NearestRotation(r) : r;  // what Sherd writes is kept to the bit
   t.translation() = Eigen::Vector3d(m[3], m[7], m[11]);
   return t;
 }

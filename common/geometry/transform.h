@@ -18,7 +18,8 @@ Rigid3d RotZ(double angle);
 
 // Rotation and translation from a row-major 4x4 (docs/frames.md's 16-number JSON form).
 // Throws InputError naming `what` if the last row is not 0 0 0 1 or the rotation is not
-// orthonormal with determinant +1 (tolerance 1e-6).
+// orthonormal with determinant +1 to within 1e-3 (|R R^T - I|); a rotation orthogonal only
+// to within that (written in float or to a few digits) becomes the rotation nearest it.
 Rigid3d RigidFromRowMajor(const std::array<double, 16>& m, const std::string& what);
 std::array<double, 16> RowMajor(const Rigid3d& t);
 

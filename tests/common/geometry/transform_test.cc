@@ -19,13 +19,37 @@ TEST(Transform, RowMajorRoundTrip) {
   EXPECT_DOUBLE_EQ(m[11], 3);
   EXPECT_DOUBLE_EQ(m[15], 1);
   const Rigid3d back = RigidFromRowMajor(m, "t");
-  EXPECT_LT((back.matrix() - t.matrix()).norm(), 1e-15);
+  EXPECT_TRUE(back.matrix() == t.matrix()) << "what Sherd writes is read back to the bit";
+}
+
+TEST(Transform, ARotationWrittenToFewDigitsIsMadeOrthonormal) {
+  // As another tool writes it: a rotation rounded to 5 decimals, orthogonal to ~1e-5 only.
+  Rigid3d t = Rigid3d::Identity();
+  t.linear() = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, -0.5).normalized()).toRotationMatrix();
+  std::array<double, 16> m = RowMajor(t);
+  for (double& v : m) v = std::round(v * 1e5) / 1e5;
+  Eigen::Matrix3d r;
+  r << m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10];
+  ASSERT_GT((r * r.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-6);
+  const Rigid3d back = RigidFromRowMajor(m, "t");
+  EXPECT_LT((back.linear() * back.linear().transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-14);
+  EXPECT_NEAR(back.linear().determinant(), 1, 1e-14);
+  EXPECT_LT(RotationAngle(back.inverse() * t), 1e-5);
 }
 
 TEST(Transform, RejectsNonRigid) {
   std::array<double, 16> m = RowMajor(Rigid3d::Identity());
   m[0] = 2;  // a scale
   EXPECT_THROW(RigidFromRowMajor(m, "t"), InputError);
+  m[0] = 1.01;  // a scale of 1 %: not a rounding, refused with the figure
+  try {
+    RigidFromRowMajor(m, "pose.txt");
+    ADD_FAILURE() << "a 1 % scale was taken as a rotation";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("pose.txt: rotation part is not a proper rotation (|R R^T - I| = 0.0201"),
+              std::string::npos)
+        << e.what();
+  }
   m = RowMajor(Rigid3d::Identity());
   m[0] = -1;  // a reflection
   EXPECT_THROW(RigidFromRowMajor(m, "t"), InputError);
