@@ -63,14 +63,16 @@ struct Entry {
 // accumulator's floor and not its peak, while each scene pair with it reads the whole run.
 // On a real bottle's smooth shell they were 94 % of the matching time.
 std::size_t DropCommonKeys(std::vector<Entry>* table, std::size_t cap) {
-  std::vector<Entry> kept;
-  kept.reserve(table->size());
-  for (std::size_t b = 0, e = 0; b < table->size(); b = e) {
-    while (e < table->size() && (*table)[e].key == (*table)[b].key) ++e;
-    if (e - b <= cap) kept.insert(kept.end(), table->begin() + long(b), table->begin() + long(e));
+  std::vector<Entry>& t = *table;
+  std::size_t kept = 0;  // compacted in place: the table can hold millions of entries
+  for (std::size_t b = 0, e = 0; b < t.size(); b = e) {
+    while (e < t.size() && t[e].key == t[b].key) ++e;
+    if (e - b > cap) continue;
+    std::copy(t.begin() + long(b), t.begin() + long(e), t.begin() + long(kept));
+    kept += e - b;
   }
-  const std::size_t dropped = table->size() - kept.size();
-  table->swap(kept);
+  const std::size_t dropped = t.size() - kept;
+  t.resize(kept);
   return dropped;
 }
 

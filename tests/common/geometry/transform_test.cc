@@ -28,11 +28,14 @@ TEST(Transform, ARotationWrittenToFewDigitsIsMadeOrthonormal) {
   t.linear() = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, -0.5).normalized()).toRotationMatrix();
   std::array<double, 16> m = RowMajor(t);
   for (double& v : m) v = std::round(v * 1e5) / 1e5;
+  auto ortho = [](const Eigen::Matrix3d& r) {
+    return (r * r.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  };
   Eigen::Matrix3d r;
   r << m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10];
-  ASSERT_GT((r * r.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-6);
+  ASSERT_GT(ortho(r), 1e-6);
   const Rigid3d back = RigidFromRowMajor(m, "t");
-  EXPECT_LT((back.linear() * back.linear().transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-14);
+  EXPECT_LT(ortho(back.linear()), 1e-14);
   EXPECT_NEAR(back.linear().determinant(), 1, 1e-14);
   EXPECT_LT(RotationAngle(back.inverse() * t), 1e-5);
 }

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "common/base/error.h"
+#include "host/registration/register.h"  // TransformCloud
 
 namespace sherd {
 namespace {
@@ -34,10 +35,7 @@ TEST(Ppf, FindsThePoseOfARoughPatch) {
   truth.translation() = Eigen::Vector3d(120, -35, 60);
   // The scene: other samples of the same surface, moved, with a distractor beside it.
   PointCloud scene = RoughPatch(2, 500);
-  for (std::size_t i = 0; i < scene.size(); ++i) {
-    scene.positions[i] = (truth * scene.positions[i].cast<double>()).cast<float>();
-    scene.normals[i] = (truth.linear() * scene.normals[i].cast<double>()).cast<float>();
-  }
+  TransformCloud(&scene, truth);
   PointCloud other = RoughPatch(3, 300);
   for (auto& p : other.positions) p = Eigen::Vector3f(p.y() + 60, p.z() - 80, p.x() + 10);
   for (auto& n : other.normals) n = Eigen::Vector3f(n.y(), n.z(), n.x());
@@ -74,10 +72,7 @@ TEST(Ppf, FeaturesTheWholeSurfaceSharesDoNotVote) {
   truth.linear() = Eigen::AngleAxisd(-1.1, Eigen::Vector3d(1, 0.4, -0.2).normalized()).toRotationMatrix();
   truth.translation() = Eigen::Vector3d(-40, 70, 15);
   PointCloud scene = plate_and_patch(2);
-  for (std::size_t i = 0; i < scene.size(); ++i) {
-    scene.positions[i] = (truth * scene.positions[i].cast<double>()).cast<float>();
-    scene.normals[i] = (truth.linear() * scene.normals[i].cast<double>()).cast<float>();
-  }
+  TransformCloud(&scene, truth);
   PpfOptions all;
   all.max_key_share = 1e9;
   EXPECT_EQ(PpfModel(model, all).dropped_pairs(), 0u);
