@@ -301,7 +301,68 @@ TriangleMesh MakeSherd(const SherdOptions& o) {
   return m;
 }
 
-std::vector<std::string> BuiltinObjectNames() { return {"amphora", "sherd", "sphere", "plane", "board"}; }
+namespace {
+
+// Relief on the unit sphere: plane waves along seeded directions, amplitude falling with
+// frequency (1/f), so no rotation maps the surface onto itself.
+struct SphereRelief {
+  std::vector<Eigen::Vector3d> direction;
+  std::vector<double> frequency, phase, amplitude;
+  explicit SphereRelief(std::uint64_t seed) {
+    std::uint64_t s = seed;
+    auto next = [&s] {
+      s = s * 6364136223846793005ull + 1442695040888963407ull;
+      return double(s >> 11) * 0x1.0p-53;
+    };
+    for (int k = 0; k < 48; ++k) {
+      const double z = 2 * next() - 1, a = 2 * kPi * next(), r = std::sqrt(1 - z * z);
+      direction.emplace_back(r * std::cos(a), r * std::sin(a), z);
+      frequency.push_back(1.5 + 22 * std::pow(double(k) / 47, 2));
+      phase.push_back(2 * kPi * next());
+      amplitude.push_back(0.09 / frequency.back());
+    }
+  }
+  double operator()(const Eigen::Vector3d& u) const {
+    double v = 0;
+    for (std::size_t k = 0; k < direction.size(); ++k) v += amplitude[k] * std::sin(frequency[k] * direction[k].dot(u) + phase[k]);
+    return v;
+  }
+};
+
+}  // namespace
+
+TriangleMesh MakeStone(const StoneOptions& o) {
+  SHERD_CHECK_INPUT(o.rows >= 8 && o.segments >= 16, "stone resolution too small");
+  SHERD_CHECK_INPUT(o.width_mm > 0 && o.depth_mm > 0 && o.height_mm > 0, "stone size must be positive");
+  const SphereRelief relief(o.seed);
+  const Eigen::Vector3d half(o.width_mm / 2, o.depth_mm / 2, o.height_mm / 2);
+  TriangleMesh m;
+  auto vertex = [&](double polar, double azimuth) {
+    const Eigen::Vector3d u(std::sin(polar) * std::cos(azimuth), std::sin(polar) * std::sin(azimuth), std::cos(polar));
+    m.vertices.push_back((u.cwiseProduct(half) * (1 + relief(u))).cast<float>());
+  };
+  vertex(0, 0);  // north pole
+  for (int r = 1; r < o.rows; ++r)
+    for (int k = 0; k < o.segments; ++k) vertex(kPi * r / o.rows, 2 * kPi * k / o.segments);
+  vertex(kPi, 0);  // south pole
+  const int south = int(m.vertices.size()) - 1;
+  auto at = [&](int r, int k) { return 1 + (r - 1) * o.segments + (k % o.segments); };
+  for (int k = 0; k < o.segments; ++k) {
+    m.triangles.emplace_back(0, at(1, k), at(1, k + 1));
+    m.triangles.emplace_back(south, at(o.rows - 1, k + 1), at(o.rows - 1, k));
+    for (int r = 1; r + 1 < o.rows; ++r) {
+      m.triangles.emplace_back(at(r, k), at(r + 1, k), at(r + 1, k + 1));
+      m.triangles.emplace_back(at(r, k), at(r + 1, k + 1), at(r, k + 1));
+    }
+  }
+  float low = m.vertices[0].z();
+  for (const auto& v : m.vertices) low = std::min(low, v.z());
+  for (auto& v : m.vertices) v.z() -= low;  // standing on z = 0
+  m.ComputeVertexNormals();
+  return m;
+}
+
+std::vector<std::string> BuiltinObjectNames() { return {"amphora", "sherd", "stone", "sphere", "plane", "board"}; }
 
 double SignedVolume(const TriangleMesh& m) {
   double v = 0;

@@ -39,6 +39,19 @@ struct SherdOptions {
 // outer face and a rough fracture face all round.
 TriangleMesh MakeSherd(const SherdOptions& options = {});
 
+struct StoneOptions {
+  std::uint64_t seed = 3;
+  double width_mm = 90, depth_mm = 70, height_mm = 110;
+  int rows = 300;       // pole to pole
+  int segments = 600;   // around
+};
+
+// A weathered stone carving: a lumpy ellipsoid whose surface carries seeded relief at
+// several scales, from lobes to chisel marks. A solid with no symmetry at all, as statues,
+// figurines and worked stones are (the amphora and the sherd are nearly symmetric, which
+// no registration without a prior can undo).
+TriangleMesh MakeStone(const StoneOptions& options = {});
+
 // Names accepted after "builtin:".
 std::vector<std::string> BuiltinObjectNames();
 

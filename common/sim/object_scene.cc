@@ -54,8 +54,8 @@ ObjectScene MakeObjectScene(const std::string& spec, const ObjectSceneOptions& o
   const std::string prefix = "builtin:";
   if (spec.rfind(prefix, 0) == 0) {
     const std::string name = spec.substr(prefix.size());
-    if (name == "amphora" || name == "sherd") {
-      TriangleMesh m = name == "amphora" ? MakeAmphora() : MakeSherd();
+    if (name == "amphora" || name == "sherd" || name == "stone") {
+      TriangleMesh m = name == "amphora" ? MakeAmphora() : name == "sherd" ? MakeSherd() : MakeStone();
       object.use_vertex_colors = true;
       out.scene.AddMesh(m, Rigid3d::Identity(), object);
       out.mesh = std::move(m);

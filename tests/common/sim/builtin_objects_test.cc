@@ -88,6 +88,29 @@ TEST(BuiltinObjects, SherdIsClosedOutwardAndRough) {
   EXPECT_NE(MakeSherd(o2).vertices[500], m.vertices[500]);
 }
 
+// The stone: closed, outward, standing on z = 0, and like no turned copy of itself (the
+// registration of scans without a prior needs an object no rotation maps onto itself).
+TEST(BuiltinObjects, StoneIsClosedOutwardAndHasNoSymmetry) {
+  StoneOptions o;
+  o.rows = 60, o.segments = 120;
+  const TriangleMesh m = MakeStone(o);
+  EXPECT_NO_THROW(m.Check());
+  EXPECT_EQ(BadEdges(m), 0);
+  EXPECT_GT(SignedVolume(m), 0);
+  const BoundingBox b = m.Bounds();
+  EXPECT_NEAR(b.min.z(), 0, 1e-4);
+  EXPECT_NEAR(b.Size().z(), o.height_mm, 0.25 * o.height_mm);
+  const MeshDistance distance(m);
+  const Eigen::Vector3f centre = (0.5 * (b.min + b.max)).cast<float>();
+  for (const auto& axis : {Eigen::Vector3f::UnitZ(), Eigen::Vector3f::UnitX(), Eigen::Vector3f::UnitY()})
+    for (float angle : {float(M_PI / 2), float(M_PI)}) {
+      const Eigen::Matrix3f r = Eigen::AngleAxisf(angle, axis).toRotationMatrix();
+      double sum = 0;
+      for (const auto& v : m.vertices) sum += distance.Distance((r * (v - centre) + centre).cast<double>());
+      EXPECT_GT(sum / double(m.vertices.size()), 2.0) << "turned " << angle << " rad about " << axis.transpose();
+    }
+}
+
 TEST(BuiltinObjects, ObjectScenes) {
   for (const auto& name : BuiltinObjectNames()) {
     if (name == "amphora") continue;  // covered above; slow under sanitizers
