@@ -178,6 +178,8 @@ json JoinReport(const JoinResult& join) {
           {"note", "the model is in session A's object frame"}};
 }
 
+}  // namespace
+
 json MeshJson(const MeshReport& r) {
   json m = {{"file", r.file.filename().string()}, {"method", PoissonMethodName(r.options.method)}};
   if (r.options.method == PoissonMethod::kScreened) {
@@ -222,7 +224,11 @@ MeshReport MeshModel(const PointCloud& model, const RegisterOptions& o) {
   return r;
 }
 
-}  // namespace
+void WriteReportBeside(const fs::path& model, const json& report) {
+  fs::path file = model;
+  file.replace_extension(".json");
+  WriteFileAtomically(file, report.dump(2) + "\n");
+}
 
 json RegistrationReport::ToJson() const {
   json r = {{"format", "sherd-registration/1"}, {"units", "mm"}, {"model", model.filename().string()}, {"frame", "object"}};
@@ -277,9 +283,7 @@ RegistrationReport RegisterSessions(const std::vector<fs::path>& dirs, const fs:
   }
   bar.Finish();
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  fs::path report = out_model;
-  report.replace_extension(".json");
-  WriteFileAtomically(report, r.ToJson().dump(2) + "\n");
+  WriteReportBeside(out_model, r.ToJson());
   return r;
 }
 

@@ -71,6 +71,17 @@ struct MeshReport {
   double seconds = 0;
 };
 
+// MODEL.json beside MODEL.ply (or any extension), written atomically.
+void WriteReportBeside(const std::filesystem::path& model, const nlohmann::json& report);
+
+// One registered session as MODEL.json reports it.
+nlohmann::json SessionReport(const RegisteredSession& session);
+
+// The mesh file's extension, checked before the work (InputError); the mesh made and written.
+void CheckMeshFile(const std::filesystem::path& mesh);
+MeshReport MeshModel(const PointCloud& model, const RegisterOptions& options);
+nlohmann::json MeshJson(const MeshReport& report);
+
 // What a registration did; ToJson() is MODEL.json ("format": "sherd-registration/1",
 // docs/formats.md).
 struct RegistrationReport {
