@@ -60,5 +60,44 @@ TEST(Align, CommandLineRecoversTheMotionAndNamesBadInput) {
   fs::remove_all(dir);
 }
 
+// From a start 40 degrees off, ICP alone fails and says so (exit 1, its figures, no file);
+// --global finds the motion, in metres as in millimetres.
+TEST(Align, FarFromTheTruthGlobalFindsItAndICPAloneSaysItFailed) {
+  const fs::path dir = sherd::testing::ScratchDir("sherd_align_far_test");
+  fs::create_directories(dir);
+  TriangleMesh m = MakeSherd();
+  m.ComputeVertexNormals();
+  const PointCloud target = m.ToPointCloud();
+  Rigid3d moved = Rigid3d::Identity();
+  moved.linear() = Eigen::AngleAxisd(40 * M_PI / 180, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();
+  moved.translation() = Eigen::Vector3d(30, -20, 15);
+  PointCloud source;
+  for (std::size_t i = 0; i < target.size(); i += 2)
+    source.positions.push_back((moved * target.positions[i].cast<double>()).cast<float>());
+  const std::string exe = SHERD_SHERD_EXE;
+  for (double scale : {1.0, 0.001}) {
+    PointCloud s = source, t = target;
+    for (auto& p : s.positions) p *= float(scale);
+    for (auto& p : t.positions) p *= float(scale);
+    WritePly(dir / "src.ply", s);
+    WritePly(dir / "tgt.ply", t);
+    const std::string files = (dir / "src.ply").string() + " " + (dir / "tgt.ply").string();
+    if (scale == 1) {  // in metres the default reach (2 units) spans the whole object
+      const auto r = RunCommand(exe + " align " + files + " --out " + (dir / "icp.json").string());
+      EXPECT_EQ(r.status, 1) << r.output;
+      EXPECT_NE(r.output.find("fitness"), std::string::npos) << r.output;
+      EXPECT_FALSE(fs::exists(dir / "icp.json"));
+    }
+    const auto r = RunCommand(exe + " align " + files + " --global --out " + (dir / "global.json").string());
+    ASSERT_EQ(r.status, 0) << r.output;
+    Rigid3d moved_here = moved;
+    moved_here.translation() *= scale;
+    const Rigid3d error = ReadTransformFile(dir / "global.json") * moved_here;
+    EXPECT_LT(RotationAngle(error) * 180 / M_PI, 0.02) << "scale " << scale;
+    EXPECT_LT(error.translation().norm(), 0.02 * scale) << "scale " << scale;
+  }
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace sherd
