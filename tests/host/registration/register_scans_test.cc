@@ -167,6 +167,35 @@ TEST(RegisterScans, APreviousRunsPosesAreAPrior) {
   EXPECT_FALSE(again.multiway.placed[n]);
 }
 
+// A turntable scanner's raw views of the stone (twelve 30 degree steps, each in the camera's
+// frame as such a scanner writes them, no calibration): --turntable 30 pairs only
+// neighbours up to two steps apart and checks their turn; all placed as the truth has it.
+TEST(RegisterScans, TurntableViewsWithTheTurntablePrior) {
+  const fs::path dir = Scans().dir / "turntable";
+  fs::create_directories(dir);
+  const ObjectScene stone = MakeObjectScene("builtin:stone", {.platter = false});
+  const VirtualRigModel rig = VirtualRigModel::Default();
+  std::vector<fs::path> files;
+  std::vector<Rigid3d> object_from_camera;
+  for (int k = 0; k < 12; ++k) {
+    object_from_camera.push_back((rig.camera_from_turntable * RotZ(k * M_PI / 6)).inverse());
+    files.push_back(dir / Cat("view_", k, ".ply"));
+    WritePly(files.back(), ScanFromViewpoint(stone, rig, object_from_camera.back(), std::uint64_t(200 + k)));
+  }
+  RegisterOptions o;
+  o.quiet = true;
+  ScanFileOptions f;
+  f.turntable_deg = 30;
+  const auto r = RegisterScanFiles(files, dir / "model.ply", o, f);
+  EXPECT_EQ(r.multiway.pairs_tried, 24);  // of 66
+  ASSERT_EQ(r.placed(), 12);
+  const PoseErrors e = ComparePoses(r.multiway.model_from_scan, object_from_camera);
+  std::cerr << "turntable views: " << r.multiway.pairs_tried << " pairs in " << r.multiway.seconds << " s; max pose error "
+            << e.max_rotation_deg << " deg, " << e.max_translation_mm << " mm\n";
+  EXPECT_LE(e.max_rotation_deg, 0.05);
+  EXPECT_LE(e.max_translation_mm, 0.2);
+}
+
 TEST(RegisterScans, CommandLine) {
   const std::string exe = SHERD_SHERD_EXE;
   const auto& files = Scans().files;
