@@ -222,7 +222,7 @@ if(SHERD_BUILD_HOST)
   # WHOLE: its cases share one set of scans and one registration of them.
   sherd_test(register_scans_test host/registration/register_scans_test.cc WHOLE LIBS sherd_registration sherd_synthetic
     LABELS "integration;virtual-rig;cli")
-  sherd_test_needs(register_scans_test sherd)
+  sherd_test_needs(register_scans_test sherd sherd-scan)
   sherd_test(pose_graph_test host/registration/pose_graph_test.cc LIBS sherd_registration LABELS unit)
   sherd_test(fusion_test host/registration/fusion_test.cc LIBS sherd_registration LABELS unit)
   sherd_test(multiview_test host/registration/multiview_test.cc LIBS sherd_registration sherd_sim LABELS unit)

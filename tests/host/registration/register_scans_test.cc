@@ -16,6 +16,7 @@
 #include "common/base/json_util.h"
 #include "common/io/ply.h"
 #include "common/sim/mesh_distance.h"
+#include "host/synthetic/scan_pieces.h"
 #include "host/synthetic/viewpoint_scans.h"
 #include "tests/cli_util.h"
 
@@ -194,6 +195,40 @@ TEST(RegisterScans, TurntableViewsWithTheTurntablePrior) {
             << e.max_rotation_deg << " deg, " << e.max_translation_mm << " mm\n";
   EXPECT_LE(e.max_rotation_deg, 0.05);
   EXPECT_LE(e.max_translation_mm, 0.2);
+}
+
+// A turntable session of the stone (eight views, from the rig's 20 degrees above the platter)
+// with two of the scans from all round among plain files: the session takes part as one
+// scan, its views registered from the rig's prior first; the scans land where the truth has
+// them in the session's object frame.
+TEST(RegisterScans, ASessionAmongThePlainScans) {
+  const std::string scanner = FindScanner("");
+  const fs::path session = Scans().dir / "session";
+  try {
+    RunProgram({scanner, "--quiet", "scan", "--rig", "sim", "--object", "builtin:stone", "--views", "8", "--out",
+                session.string()},
+               "the virtual rig's scan");
+  } catch (const InputError& e) {  // a host-only build has no sherd-scan
+    GTEST_SKIP() << e.what();
+  }
+  const std::vector<std::size_t> picked = {2, 7};
+  std::vector<fs::path> inputs = {session};
+  for (std::size_t k : picked) inputs.push_back(Scans().files[k]);
+  RegisterOptions o;
+  o.quiet = true;
+  const auto r = RegisterScanFiles(inputs, Scans().dir / "mixed.ply", o, {});
+  ASSERT_EQ(r.placed(), 3) << r.multiway.why_not[1] << " / " << r.multiway.why_not[2];
+  EXPECT_TRUE(r.inputs[0].session);
+  ASSERT_EQ(r.sessions.size(), 1u);
+  // The session's frame is the rig's object frame, the truth's.
+  const Rigid3d object_from_model = r.multiway.model_from_scan[0].inverse();
+  for (std::size_t k = 0; k < picked.size(); ++k) {
+    const Rigid3d e = Scans().object_from_file[picked[k]].inverse() * object_from_model * r.multiway.model_from_scan[k + 1];
+    std::cerr << "scan " << picked[k] << " against the session: " << RotationAngle(e) * 180 / M_PI << " deg, "
+              << e.translation().norm() << " mm\n";
+    EXPECT_LT(RotationAngle(e) * 180 / M_PI, 0.05);
+    EXPECT_LT(e.translation().norm(), 0.2);
+  }
 }
 
 TEST(RegisterScans, CommandLine) {
