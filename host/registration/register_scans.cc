@@ -3,6 +3,8 @@
 
 #include <tbb/parallel_for.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <chrono>
 #include <cmath>
 
@@ -72,6 +74,32 @@ PointCloud ReadScan(const fs::path& file) {
   return c;
 }
 
+// Normals for a scan that has none, facing out of the object whatever the file's frame: one
+// view is near a height field over its view direction, the points' axis of least spread; of
+// its two senses, the one the surface bulges toward (the middle stands out, the rim lies
+// back, as a solid seen from outside shows).
+void EstimateOutwardNormals(PointCloud* c) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : c->positions) mean += p.cast<double>();
+  mean /= double(c->size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : c->positions) cov += (p.cast<double>() - mean) * (p.cast<double>() - mean).transpose();
+  Eigen::Vector3d d = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(0);
+  double r2_mean = 0;
+  for (const auto& p : c->positions) {
+    const Eigen::Vector3d q = p.cast<double>() - mean;
+    r2_mean += (q.squaredNorm() - std::pow(q.dot(d), 2)) / double(c->size());
+  }
+  double bulge = 0;  // the covariance of height and squared distance from the middle
+  for (const auto& p : c->positions) {
+    const Eigen::Vector3d q = p.cast<double>() - mean;
+    bulge += q.dot(d) * (q.squaredNorm() - std::pow(q.dot(d), 2) - r2_mean);
+  }
+  if (bulge > 0) d = -d;
+  const BoundingBox b = c->Bounds();
+  EstimateNormals(c, 16, (mean + 10 * double((b.max - b.min).norm()) * d).cast<float>());
+}
+
 void Scale(PointCloud* c, double s) {
   if (s != 1)
     for (auto& p : c->positions) p *= float(s);
@@ -113,7 +141,7 @@ Inputs ReadInputs(const std::vector<fs::path>& paths, const RegisterOptions& o, 
     Scale(&c, si.units.to_mm);
     si.points = long(c.size());
     si.normals_estimated = !c.HasNormals();
-    if (si.normals_estimated) EstimateNormals(&c);  // facing the file's origin, where a range scanner sits
+    if (si.normals_estimated) EstimateOutwardNormals(&c);
     in.clouds[plain_at[k]] = std::move(c);
   });
   for (std::size_t k = 0; k < paths.size(); ++k)

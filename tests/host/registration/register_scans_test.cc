@@ -235,14 +235,31 @@ TEST(RegisterScans, CommandLine) {
   const std::string exe = SHERD_SHERD_EXE;
   const auto& files = Scans().files;
   const fs::path out = Scans().dir / "cli" / "model.ply";
-  // Three overlapping scans, one in metres: placed, the units told.
-  auto r = testing::RunCommand(exe + " register " + files[0].string() + " " + files[1].string() + " " +
-                               files[3].string() + " --out " + out.string());
+  // Three overlapping scans, one in metres, written without normals (as range scanners
+  // write them): placed, the units told, the normals estimated.
+  std::string bare;
+  for (std::size_t k : {0, 1, 3}) {
+    PointCloud c = ReadPly(files[k]).cloud;
+    c.normals.clear();
+    const fs::path f = Scans().dir / Cat("bare_", k, ".ply");
+    WritePly(f, c);
+    bare += " " + f.string();
+  }
+  auto r = testing::RunCommand(exe + " register" + bare + " --out " + out.string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("read in m"), std::string::npos) << r.output;
   const json j = ReadJsonFile(Scans().dir / "cli" / "model.json");
   EXPECT_EQ(j["scans"][1]["unit"], "m");
   EXPECT_TRUE(j["scans"][2]["placed"].get<bool>());
+  EXPECT_EQ(j["scans"][0]["normals"], "estimated");
+  {  // estimated facing out of the stone, whatever frame each file is in
+    const PointCloud model = ReadPly(out).cloud;
+    Eigen::Vector3f centre = Eigen::Vector3f::Zero();
+    for (const auto& p : model.positions) centre += p / float(model.size());
+    long outward = 0;
+    for (std::size_t i = 0; i < model.size(); ++i) outward += model.normals[i].dot(model.positions[i] - centre) > 0;
+    EXPECT_GT(double(outward), 0.9 * double(model.size()));
+  }
   // The stone and the sherd: nothing to join, exit 1 naming the scans left out.
   r = testing::RunCommand(exe + " register " + files[0].string() + " " + files.back().string() + " --out " + out.string());
   EXPECT_EQ(r.status, 1) << r.output;
