@@ -135,10 +135,17 @@ Placement Grow(const Motions& m, int start, int n, const Setup& s, const Multiwa
   }
 }
 
-// The best placement over every starting motion (the most scans, then the most agreement).
+// The best placement over the starting motions (the most scans, then the most agreement).
+// Each growth costs about 2 H^2 agreement tests for H motions, so many scans start from the
+// 4 n motions that overlap most, not from all of them.
 Placement Place(const Motions& m, int n, const Setup& s, const MultiwayOptions& o) {
-  std::vector<Placement> tries(m.all.size());
-  tbb::parallel_for(std::size_t(0), m.all.size(), [&](std::size_t k) { tries[k] = Grow(m, int(k), n, s, o); });
+  std::vector<int> starts(m.all.size());
+  for (std::size_t k = 0; k < starts.size(); ++k) starts[k] = int(k);
+  std::stable_sort(starts.begin(), starts.end(),
+                   [&](int a, int b) { return m.all[std::size_t(a)].overlap > m.all[std::size_t(b)].overlap; });
+  starts.resize(std::min(starts.size(), std::size_t(4 * n)));
+  std::vector<Placement> tries(starts.size());
+  tbb::parallel_for(std::size_t(0), starts.size(), [&](std::size_t k) { tries[k] = Grow(m, starts[k], n, s, o); });
   Placement best;
   best.placed.assign(std::size_t(n), false);
   best.pose.assign(std::size_t(n), Rigid3d::Identity());
