@@ -8,8 +8,9 @@
 //     a fluted vessel seen without its handles, fits turned by a flute as well as it fits
 //     right): which one is right only the other scans can tell.
 //  2. the scans are placed one by one, each by the motion that agrees with the most pairs
-//     to the scans already placed, from every starting pair; the placement whose loops
-//     agree best wins (a wrong motion pairs well on its own but breaks the loops it is in);
+//     to the scans already placed, starting from each of the motions that overlap most;
+//     the placement whose loops agree best wins (a wrong motion pairs well on its own but
+//     breaks the loops it is in);
 //  3. a pose graph over the kept edges, ICP of every overlapping pair from its poses, and
 //     the graph again, so the loops' error is spread instead of piled on one scan.
 // Scans that no edge joins to the largest group are reported with the reason, not forced in.

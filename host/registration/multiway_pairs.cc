@@ -154,7 +154,7 @@ std::string Reject(const MultiwayEdge& e, const Setup& s, int n, const MultiwayO
   if (e.overlap < o.min_overlap)
     return Cat("overlap ", std::lround(100 * e.overlap), " % (at least ", std::lround(100 * o.min_overlap), " % needed)");
   // A true fit lies on the surface to within the scans' noise; a near miss of a similar
-  // shape lies off it by a fraction of the sample spacing.
+  // shape, or another object, lies off it by about a sample spacing.
   const double noise = std::max(s[e.i].noise_mm, s[e.j].noise_mm), bound = o.noise_factor * noise + 0.1 * s.spacing_mm;
   if (e.plane_median_mm > bound)
     return Cat("lies ", e.plane_median_mm, " mm off the other scan's surface (median; the scans' noise is ", noise,
