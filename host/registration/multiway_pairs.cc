@@ -88,10 +88,10 @@ IcpResult Coarse(const Setup& s, int i, int j, Rigid3d i_from_j) {
   return r;
 }
 
-// ICP of j onto all of i's points in two stages, the second at the data's kernel scale:
-// `first` moves in the first, `second` in the second. A motion that pairs less than
-// `min_fitness` after the first goes no further.
-IcpResult Fine(const Setup& s, int i, int j, Rigid3d i_from_j, const PointCloud& first, const PointCloud& second,
+// ICP of a scan's samples onto all of scan i's points in two stages, the second at the
+// data's kernel scale: `first` moves in the first, `second` in the second. A motion that
+// pairs less than `min_fitness` after the first goes no further.
+IcpResult Fine(const Setup& s, int i, const Rigid3d& i_from_j, const PointCloud& first, const PointCloud& second,
                double min_fitness) {
   IcpResult r = AlignPointToPlane(first, *s[i].cloud, *s[i].index, i_from_j,
                                   Stage(s.global.voxel_mm / 2, s.global.voxel_mm / 6), s[i].rim.get());
@@ -170,8 +170,8 @@ std::string Reject(const MultiwayEdge& e, const Setup& s, int n, const MultiwayO
 MultiwayEdge RefineFrom(const Setup& s, int i, int j, const Rigid3d& i_from_j, const MultiwayOptions& o, bool mid) {
   MultiwayEdge e;
   e.i = i, e.j = j;
-  const IcpResult icp = mid ? Fine(s, i, j, i_from_j, s[j].features->sample(), s[j].mid, o.min_overlap / 2)
-                            : Fine(s, i, j, i_from_j, s[j].mid, s[j].sample, o.min_overlap / 2);
+  const IcpResult icp = mid ? Fine(s, i, i_from_j, s[j].features->sample(), s[j].mid, o.min_overlap / 2)
+                            : Fine(s, i, i_from_j, s[j].mid, s[j].sample, o.min_overlap / 2);
   if (!icp.ok()) {
     e.i_from_j = i_from_j;
     e.dropped = icp.failure;
