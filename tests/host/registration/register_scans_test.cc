@@ -14,6 +14,7 @@
 
 #include "common/base/error.h"
 #include "common/base/json_util.h"
+#include "common/io/obj.h"
 #include "common/io/ply.h"
 #include "common/sim/mesh_distance.h"
 #include "host/synthetic/scan_pieces.h"
@@ -78,6 +79,14 @@ const ScanSet& Scans() {
     write(sherd, ViewpointsAround((0.5 * (sb.min + sb.max)).cast<double>(), 1, 400, 60, 9)[0], 10, false);
     return s;
   }();
+  // The scratch folder goes when the program ends (all the cases share it).
+  static const struct Cleanup {
+    fs::path dir;
+    ~Cleanup() {
+      std::error_code ignored;
+      fs::remove_all(dir, ignored);
+    }
+  } cleanup{set.dir};
   return set;
 }
 
@@ -245,8 +254,10 @@ TEST(RegisterScans, CommandLine) {
     WritePly(f, c);
     bare += " " + f.string();
   }
-  auto r = testing::RunCommand(exe + " register" + bare + " --out " + out.string());
+  const fs::path mesh = Scans().dir / "cli" / "mesh.ply";
+  auto r = testing::RunCommand(exe + " register" + bare + " --out " + out.string() + " --mesh " + mesh.string());
   ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_GT(ReadMesh(mesh).triangles.size(), 10000u);
   EXPECT_NE(r.output.find("read in m"), std::string::npos) << r.output;
   const json j = ReadJsonFile(Scans().dir / "cli" / "model.json");
   EXPECT_EQ(j["scans"][1]["unit"], "m");
