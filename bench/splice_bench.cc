@@ -2,7 +2,8 @@
 // Splicing speed and accuracy: the amphora broken into 4, 7 and 10 pieces, each given as a
 // scanner-like cloud of about 300 000 points (seen from many sides, 0.03 mm noise), and the
 // same pieces as clean meshes. Time from reading the files to the assembly, against the
-// times paper 000 reports (Table 3: 39 s for 4 fragments, 99 s for 7, of 140-420 k points).
+// times paper 000 reports (Table 3: 39.3 s for 4 fragments of 141 k points, 98.8 s for 5 of
+// 419 k, 75.9 s for 7 of 302 k).
 // Not a test: the tests check correctness, this prints figures.
 #include <chrono>
 #include <cstdio>
@@ -40,15 +41,15 @@ int main() {
       quiet.report = false;
       WriteSplice(r, set / "out", quiet);
       const auto e = EvaluateAssembly(set / "out" / "assembly.json", set / "truth.json");
-      const double paper = pieces == 4 ? 39 : pieces == 7 ? 99 : 0;
+      const double paper = pieces == 4 ? 39.302 : pieces == 5 ? 98.763 : pieces == 7 ? 75.945 : 0;
       char vs[32] = "-";
       if (paper > 0) std::snprintf(vs, sizeof vs, "%.0fx", paper / total);
       std::printf("%-6d %-7s %10ld %8.2f %8.2f %8.2f %8.2f %4d/%-2d %9.3f %10.4f %9s\n", pieces, clouds ? "clouds" : "meshes",
                   points / pieces, r.seconds_analysis, r.seconds_matching, r.seconds_assembly, total, e.placed,
                   pieces, e.part_accuracy, e.splicing_error_mm, vs);
     }
-  std::printf("points: per piece, on average; times in seconds on this machine; paper 000 Table 3: 39 s (4 pieces) "
-              "and 99 s (7 pieces) for 140-420 k points; its mean splicing error 1.72 mm\n");
+  std::printf("points: per piece, on average; times in seconds on this machine; paper 000 Table 3: 39.3 s (4 pieces, "
+              "141 k points), 98.8 s (5, 419 k), 75.9 s (7, 302 k); its mean splicing error 1.72 mm\n");
   fs::remove_all(root);
   return 0;
 }
