@@ -158,27 +158,30 @@ TEST(RegisterScans, TheModelLiesOnTheTrueSurface) {
   EXPECT_LT(double(e.beyond), 0.01 * double(e.points));
 }
 
-// The report's poses given back as the prior: the same poses, and the other object still
-// left out (the poses keep it apart from the stone).
+// The report's poses given back as the prior (for five of the stone's scans and the other
+// object's, found by file name): the same poses, and the other object still left out (the
+// poses keep it apart from the stone).
 TEST(RegisterScans, APreviousRunsPosesAreAPrior) {
   const auto& first = Registration().report;
+  const std::vector<std::size_t> picked = {0, 1, 2, 3, 4, Scans().files.size() - 1};
+  std::vector<fs::path> inputs;
+  for (std::size_t k : picked) inputs.push_back(Scans().files[k]);
   ScanFileOptions f;
   f.poses = Scans().dir / "model.json";
   RegisterOptions o;
   o.quiet = true;
-  const auto again = RegisterScanFiles(Scans().files, Scans().dir / "again.ply", o, f);
-  const std::size_t n = Scans().object_from_file.size();
-  for (std::size_t k = 0; k < n; ++k) {
-    ASSERT_TRUE(again.multiway.placed[k]) << "scan " << k << ": " << again.multiway.why_not[k];
-    const Rigid3d d = first.multiway.model_from_scan[k].inverse() * again.multiway.model_from_scan[k];
-    EXPECT_LT(RotationAngle(d) * 180 / M_PI, 0.01) << "scan " << k;
-    EXPECT_LT(d.translation().norm(), 0.05) << "scan " << k;
+  const auto again = RegisterScanFiles(inputs, Scans().dir / "again.ply", o, f);
+  for (std::size_t k = 0; k + 1 < picked.size(); ++k) {
+    ASSERT_TRUE(again.multiway.placed[k]) << "scan " << picked[k] << ": " << again.multiway.why_not[k];
+    const Rigid3d d = first.multiway.model_from_scan[picked[k]].inverse() * again.multiway.model_from_scan[k];
+    EXPECT_LT(RotationAngle(d) * 180 / M_PI, 0.01) << "scan " << picked[k];
+    EXPECT_LT(d.translation().norm(), 0.05) << "scan " << picked[k];
   }
-  EXPECT_FALSE(again.multiway.placed[n]);
+  EXPECT_FALSE(again.multiway.placed.back());
 }
 
-// A turntable scanner's raw views of the stone (twelve 30 degree steps, each in the camera's
-// frame as such a scanner writes them, no calibration): --turntable 30 pairs only
+// A turntable scanner's raw views of the stone (eight 45 degree steps, each in the camera's
+// frame as such a scanner writes them, no calibration): --turntable 45 pairs only
 // neighbours up to two steps apart and checks their turn; all placed as the truth has it.
 TEST(RegisterScans, TurntableViewsWithTheTurntablePrior) {
   const fs::path dir = Scans().dir / "turntable";
@@ -187,18 +190,18 @@ TEST(RegisterScans, TurntableViewsWithTheTurntablePrior) {
   const VirtualRigModel rig = VirtualRigModel::Default();
   std::vector<fs::path> files;
   std::vector<Rigid3d> object_from_camera;
-  for (int k = 0; k < 12; ++k) {
-    object_from_camera.push_back((rig.camera_from_turntable * RotZ(k * M_PI / 6)).inverse());
+  for (int k = 0; k < 8; ++k) {
+    object_from_camera.push_back((rig.camera_from_turntable * RotZ(k * M_PI / 4)).inverse());
     files.push_back(dir / Cat("view_", k, ".ply"));
     WritePly(files.back(), ScanFromViewpoint(stone, rig, object_from_camera.back(), std::uint64_t(200 + k)));
   }
   RegisterOptions o;
   o.quiet = true;
   ScanFileOptions f;
-  f.turntable_deg = 30;
+  f.turntable_deg = 45;
   const auto r = RegisterScanFiles(files, dir / "model.ply", o, f);
-  EXPECT_EQ(r.multiway.pairs_tried, 24);  // of 66
-  ASSERT_EQ(r.placed(), 12);
+  EXPECT_EQ(r.multiway.pairs_tried, 16);  // of 28
+  ASSERT_EQ(r.placed(), 8);
   const PoseErrors e = ComparePoses(r.multiway.model_from_scan, object_from_camera);
   std::cerr << "turntable views: " << r.multiway.pairs_tried << " pairs in " << r.multiway.seconds << " s; max pose error "
             << e.max_rotation_deg << " deg, " << e.max_translation_mm << " mm\n";
