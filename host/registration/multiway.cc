@@ -51,14 +51,11 @@ ScanScale MeasureScale(const std::vector<PointCloud>& scans) {
 
 namespace {
 
-// Turntable steps between views i and j (the shorter way round).
-int Steps(int i, int j, int n) { return std::min(std::abs(i - j), n - std::abs(i - j)); }
-
 std::vector<std::pair<int, int>> PairsToTry(int n, const MultiwayOptions& o) {
   std::vector<std::pair<int, int>> pairs;
   for (int i = 0; i < n; ++i)
     for (int j = i + 1; j < n; ++j)
-      if (o.turntable_deg == 0 || Steps(i, j, n) <= 2) pairs.emplace_back(i, j);
+      if (o.turntable_deg == 0 || multiway::Steps(i, j, n) <= 2) pairs.emplace_back(i, j);
   return pairs;
 }
 

@@ -108,9 +108,6 @@ void Measure(const Setup& s, const IcpResult& icp, bool mid, MultiwayEdge* e) {
   e->plane_median_mm = PlaneMedian(a, mid ? b.mid : b.sample, e->i_from_j, s.reach());
 }
 
-// Turntable steps between views i and j (the shorter way round).
-int Steps(int i, int j, int n) { return std::min(std::abs(i - j), n - std::abs(i - j)); }
-
 }  // namespace
 
 Setup Prepare(const std::vector<PointCloud>& scans, const MultiwayOptions& o, const ScanScale& scale) {
@@ -123,7 +120,6 @@ Setup Prepare(const std::vector<PointCloud>& scans, const MultiwayOptions& o, co
     d->sample = SampleOnePerCell(scans[k], setup.sample_mm);
     d->mid = SampleOnePerCell(scans[k], std::max(setup.sample_mm, setup.global.voxel_mm / 2));
     d->index = std::make_unique<KnnIndex>(scans[k].positions);
-    d->sample_index = std::make_unique<KnnIndex>(d->sample.positions);
     d->rim = std::make_unique<BoundaryTest>(scans[k], *d->index);
     d->features = std::make_unique<GlobalFeatures>(scans[k], setup.global);
     d->noise_mm = PlaneNoise(scans[k], *d->index);

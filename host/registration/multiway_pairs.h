@@ -4,6 +4,8 @@
 // each pair's candidate motions, registered globally and refined by ICP, with the figures
 // that tell a fit from a near miss. Internal to host/registration.
 
+#include <algorithm>
+#include <cstdlib>
 #include <memory>
 #include <vector>
 
@@ -12,14 +14,14 @@
 
 namespace sherd::multiway {
 
-// What each scan is described by once: its ICP sample, indices over its points and its
-// sample, its rim (where its coverage ends: no pair may end there), its global features
-// and its noise (the median distance of its points from their neighbours' plane).
+// What each scan is described by once: its ICP samples, an index over its points, its rim
+// (where its coverage ends: no pair may end there), its global features and its noise
+// (the median distance of its points from their neighbours' plane).
 struct ScanData {
   const PointCloud* cloud = nullptr;
   PointCloud sample;
   PointCloud mid;  // a coarser sample (half the global cell), for the pairs' first fits
-  std::unique_ptr<KnnIndex> index, sample_index;
+  std::unique_ptr<KnnIndex> index;
   std::unique_ptr<BoundaryTest> rim;
   std::unique_ptr<GlobalFeatures> features;
   double noise_mm = 0;
@@ -37,6 +39,9 @@ Setup Prepare(const std::vector<PointCloud>& scans, const MultiwayOptions& optio
 
 // The share of b's sample (or its coarser one) within `reach` of a's points, b placed by a_from_b.
 double Share(const ScanData& a, const ScanData& b, const Rigid3d& a_from_b, double reach, bool mid = false);
+
+// Turntable steps between views i and j of n (the shorter way round).
+inline int Steps(int i, int j, int n) { return std::min(std::abs(i - j), n - std::abs(i - j)); }
 
 // True when two estimates of one relative pose agree within the loop tolerances.
 bool Agrees(const Rigid3d& a, const Rigid3d& b, const Setup& s, const MultiwayOptions& o);
