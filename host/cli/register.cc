@@ -41,7 +41,7 @@ void PrintScansSummary(const ScanRegistrationReport& r, const std::string& out) 
 
 // Sessions alone (one, or two of one object) keep the session workflow and its report.
 bool SessionsOnly(const std::vector<std::string>& inputs, const ScanFileOptions& f) {
-  if (inputs.size() > 2 || !f.poses.empty() || f.turntable_deg > 0) return false;
+  if (inputs.size() > 2 || !f.poses.empty() || f.multiway.turntable_deg > 0) return false;
   for (const auto& i : inputs)
     if (!std::filesystem::is_directory(i)) return false;
   return true;
@@ -76,7 +76,7 @@ Runner AddRegister(CLI::App& sub) {
       ->capture_default_str();
   sub.add_option("--poses", a->poses, "scans: initial poses (a registration report, or an array of transforms)")
       ->check(CLI::ExistingFile);
-  sub.add_option("--turntable", sc.turntable_deg, "scans: views taken in order around an axis, this many degrees apart");
+  sub.add_option("--turntable", sc.multiway.turntable_deg, "scans: views taken in order around an axis, this many degrees apart");
   sub.add_option("--min-overlap", sc.multiway.min_overlap, "scans: a pair overlaps at least this share to be an edge")
       ->capture_default_str();
   sub.add_option("--mesh", a->mesh, "also write a watertight mesh of the model (Poisson; .ply, .stl or .obj)");

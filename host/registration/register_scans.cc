@@ -34,8 +34,6 @@ ScanUnits DecideUnits(const std::string& asked, const ScanScale& raw) {
 void ScanFileOptions::Check() const {
   SHERD_CHECK_INPUT(units == "auto" || units == "mm" || units == "cm" || units == "m", "units: '", units,
                     "' is not one of mm, cm, m, auto");
-  SHERD_CHECK_INPUT(turntable_deg >= 0 && turntable_deg < 180, "turntable step: ", turntable_deg,
-                    " deg is not in [0, 180)");
   multiway.Check();
 }
 
@@ -241,7 +239,6 @@ ScanRegistrationReport RegisterScanFiles(const std::vector<fs::path>& paths, con
   Inputs in = ReadInputs(paths, o, f, &r);
   MultiwayOptions m = f.multiway;
   if (!f.poses.empty()) m.prior = ReadPosesFile(f.poses, paths);
-  if (f.turntable_deg > 0) m.turntable_deg = f.turntable_deg;
   bar.Update(1, 4, Cat("registering ", paths.size(), " scans pairwise (FPFH + RANSAC, ICP), pose graph"));
   r.multiway = RegisterMultiway(in.clouds, m);
   bar.Update(2, 4, "fusing");

@@ -33,8 +33,7 @@ ScanUnits DecideUnits(const std::string& asked, const ScanScale& raw);
 struct ScanFileOptions {
   std::string units = "auto";
   std::filesystem::path poses;  // optional: initial model_from_scan per input (docs/formats.md)
-  double turntable_deg = 0;     // optional: the inputs are views in order around an axis
-  MultiwayOptions multiway;
+  MultiwayOptions multiway;  // its turntable_deg: the inputs are views in order around an axis
   void Check() const;
 };
 

@@ -198,7 +198,7 @@ TEST(RegisterScans, TurntableViewsWithTheTurntablePrior) {
   RegisterOptions o;
   o.quiet = true;
   ScanFileOptions f;
-  f.turntable_deg = 45;
+  f.multiway.turntable_deg = 45;
   const auto r = RegisterScanFiles(files, dir / "model.ply", o, f);
   EXPECT_EQ(r.multiway.pairs_tried, 16);  // of 28
   ASSERT_EQ(r.placed(), 8);
