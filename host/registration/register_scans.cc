@@ -83,15 +83,13 @@ void EstimateOutwardNormals(PointCloud* c) {
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
   for (const auto& p : c->positions) cov += (p.cast<double>() - mean) * (p.cast<double>() - mean).transpose();
   Eigen::Vector3d d = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(0);
-  double r2_mean = 0;
+  // The covariance of height and squared distance from the middle; heights about the
+  // centroid sum to zero, so the distances need no mean of their own.
+  double bulge = 0;
   for (const auto& p : c->positions) {
     const Eigen::Vector3d q = p.cast<double>() - mean;
-    r2_mean += (q.squaredNorm() - std::pow(q.dot(d), 2)) / double(c->size());
-  }
-  double bulge = 0;  // the covariance of height and squared distance from the middle
-  for (const auto& p : c->positions) {
-    const Eigen::Vector3d q = p.cast<double>() - mean;
-    bulge += q.dot(d) * (q.squaredNorm() - std::pow(q.dot(d), 2) - r2_mean);
+    const double h = q.dot(d);
+    bulge += h * (q.squaredNorm() - h * h);
   }
   if (bulge > 0) d = -d;
   const BoundingBox b = c->Bounds();
