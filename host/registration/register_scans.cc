@@ -180,7 +180,7 @@ json EdgesJson(const MultiwayResult& m) {
 }
 
 json MultiwayJson(const MultiwayResult& m) {
-  return {{"method", "pairwise FPFH + RANSAC and point-to-plane ICP; spanning tree, loop checks, pose graph"},
+  return {{"method", "pairwise FPFH + RANSAC (distinct motions) and point-to-plane ICP; placement by agreeing pairs, pose graph"},
           {"spacing_mm", m.scale.spacing_mm},
           {"extent_mm", m.scale.extent_mm},
           {"voxel_mm", m.global.voxel_mm},
