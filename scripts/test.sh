@@ -46,7 +46,8 @@ sysroot_pid=$!
 export SHERD_WERROR=ON
 
 echo "=== release ==="
-cmake --preset release -DSHERD_BUILD_TESTS=ON >/dev/null
+# The benches (bench/, built by scripts/bench.sh) are not built here: a minute of the limit.
+cmake --preset release -DSHERD_BUILD_TESTS=ON -DSHERD_BUILD_BENCH=OFF >/dev/null
 cmake --build --preset release
 phase "release build"
 await "$kernel_pid" "the test kernel (scripts/test-kernel.sh)" build/test-kernel.log
@@ -83,7 +84,7 @@ phase "arm64 sysroot (waited for)"
 # world's own cases (label `sim`: ray casting, the built-in objects) are platform-neutral
 # arithmetic that takes the emulator minutes; they run natively.
 SHERD_SYSROOT="$PWD/build/arm64-sysroot" cmake --preset aarch64 -DSHERD_BUILD_TESTS=ON -DSHERD_BUILD_SLOW_TESTS=OFF \
-  "-DSHERD_TEST_LABELS_SKIP=virtual-rig;slow;sim" >/dev/null
+  "-DSHERD_TEST_LABELS_SKIP=virtual-rig;slow;sim;faults" >/dev/null
 cmake --build --preset aarch64
 phase "aarch64 build"
 # One run, so that the capture (minutes under the emulator) overlaps the unit cases.

@@ -55,7 +55,14 @@ function(sherd_test name source)
   if(NOT SHERD_BUILD_SLOW_TESTS AND "slow" IN_LIST T_LABELS)
     return()
   endif()
-  if(NOT "faults" IN_LIST T_LABELS)
+  # Fault cases run wherever their libraries are built (under the sanitizers too). Where
+  # `faults` is itself skipped (the arm64 build: their scans take the emulator minutes),
+  # only a program with an EMULATED case is built, for that case.
+  set(skippable ON)
+  if("faults" IN_LIST T_LABELS AND NOT ("faults" IN_LIST SHERD_TEST_LABELS_SKIP AND NOT T_EMULATED))
+    set(skippable OFF)
+  endif()
+  if(skippable)
     foreach(skip IN LISTS SHERD_TEST_LABELS_SKIP)
       if(skip IN_LIST T_LABELS)
         return()
