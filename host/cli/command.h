@@ -31,6 +31,7 @@ Runner AddAlign(CLI::App& sub);
 Runner AddDenoise(CLI::App& sub);
 Runner AddRegister(CLI::App& sub);
 Runner AddFracture(CLI::App& sub);
+Runner AddPuzzle(CLI::App& sub);
 Runner AddSplice(CLI::App& sub);
 Runner AddEvaluate(CLI::App& sub);
 

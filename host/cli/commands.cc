@@ -11,6 +11,7 @@ const std::vector<Command>& Commands() {
       {"denoise", "remove outliers from a point cloud", AddDenoise},
       {"register", "register a scan session's views and fuse them into one model", AddRegister},
       {"fracture", "break a solid into a ground-truth set of fragments under random poses", AddFracture},
+      {"puzzle", "move pieces stored assembled apart into a puzzle with its truth (Breaking Bad's layout)", AddPuzzle},
       {"splice", "reassemble the fragments of a broken object", AddSplice},
       {"evaluate", "compare an assembly with the truth of a fracture set", AddEvaluate},
   };

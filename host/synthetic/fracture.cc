@@ -320,7 +320,8 @@ TriangleMesh LoadSolid(const std::string& source) {
   return std::move(*scene.mesh);
 }
 
-// Moves a piece to a random pose: returns original_from_fragment.
+}  // namespace
+
 Rigid3d RandomPose(TriangleMesh* m, double shift, std::mt19937& rng) {
   std::normal_distribution<double> g(0, 1);
   std::uniform_real_distribution<double> u(0, 1);
@@ -333,7 +334,6 @@ Rigid3d RandomPose(TriangleMesh* m, double shift, std::mt19937& rng) {
   return original_from_fragment;
 }
 
-}  // namespace
 
 PointCloud ScanLikeSample(const TriangleMesh& m, const FractureOptions& o, std::mt19937& rng, double* coverage) {
   SHERD_CHECK_INPUT(!m.triangles.empty(), "scan-like sample: the mesh has no triangles");

@@ -66,6 +66,10 @@ std::vector<Fragment> FractureMesh(const TriangleMesh& solid, const FractureOpti
 PointCloud ScanLikeSample(const TriangleMesh& mesh, const FractureOptions& options, std::mt19937& rng,
                           double* coverage = nullptr);
 
+// Moves a piece (and its normals) to a random pose, turned uniformly at random and shifted
+// up to `shift` (uniform in the ball); returns original_from_fragment.
+Rigid3d RandomPose(TriangleMesh* mesh, double shift, std::mt19937& rng);
+
 // Writes fragment_NN.ply under random poses and truth.json; returns truth.json's content.
 nlohmann::json WriteFractureSet(const std::string& source, const std::filesystem::path& out,
                                 const FractureOptions& options = {});
