@@ -14,6 +14,9 @@ option(SHERD_BUILD_BENCH "Build the benchmarks" OFF)
 # Test programs whose every case is labelled `slow`: the sanitizer and arm64 runs leave
 # those cases out, so their builds need not compile them.
 option(SHERD_BUILD_SLOW_TESTS "Build the test programs whose every case is labelled slow" ON)
+# The real data sets the tests and benches read (never copied into the tree): each folder
+# has a README with what it is, its truth and its licence.
+set(SHERD_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Where the real test data sets are")
 option(SHERD_BUILD_HOST "Build the host tool (off for a device-only cross build)" ON)
 option(SHERD_BUILD_DEVICE "Build the rig's program and its backends (off for a host-only build)" ON)
 # The rig's real backends, each needing its own library (drivers/CMakeLists.txt); the virtual

@@ -37,6 +37,7 @@ target_link_libraries(multiway_bench PRIVATE sherd_registration sherd_synthetic 
 target_compile_definitions(multiway_bench PRIVATE SHERD_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 add_executable(splice_bench splice_bench.cc)
 target_link_libraries(splice_bench PRIVATE sherd_synthetic sherd_warnings)
+target_compile_definitions(splice_bench PRIVATE SHERD_DATA="${SHERD_DATA_DIR}" SHERD_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 add_executable(mesh_bench mesh_bench.cc)
 target_link_libraries(mesh_bench PRIVATE sherd_registration sherd_device TBB::tbb sherd_warnings)
 target_compile_definitions(mesh_bench PRIVATE SHERD_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -4,17 +4,133 @@
 // same pieces as clean meshes. Time from reading the files to the assembly, against the
 // times paper 000 reports (Table 3: 39.3 s for 4 fragments of 141 k points, 98.8 s for 5 of
 // 419 k, 75.9 s for 7 of 302 k).
+// Then real sets, with the defaults: Breaking Bad's wine-glass and bottle pairs in their own
+// units, the cake of Huang et al. (eight real pieces moved apart by `sherd puzzle`), and
+// twelve real-sized pieces that match nothing (one piece each of twelve different breaks).
 // Not a test: the tests check correctness, this prints figures.
+#include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 
+#include "bench_util.h"
+#include "common/base/error.h"
+#include "common/base/json_util.h"
+#include "common/geometry/transform.h"
 #include "host/splicing/splice.h"
 #include "host/synthetic/evaluate.h"
 #include "host/synthetic/fracture.h"
+#include "host/synthetic/puzzle.h"
 
 namespace fs = std::filesystem;
 using namespace sherd;
+using nlohmann::json;
+
+namespace {
+
+Rigid3d Solution(const fs::path& data) {
+  const json solution = ReadJsonFile(data / "solution.json");
+  Eigen::Matrix4d t;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) t(i, j) = solution["T"][std::size_t(i)][std::size_t(j)].get<double>();
+  return Rigid3d(t);
+}
+
+// A Breaking Bad pair's truth as a fracture set's: obj1 where it is, obj2 by T^-1 (T moved
+// it from obj1's frame into its file's).
+fs::path PairTruth(const fs::path& data, const fs::path& dir) {
+  const Rigid3d t = Solution(data);
+  json fragments = json::array();
+  for (const char* name : {"obj1_challenge", "obj2_challenge"})
+    fragments.push_back({{"file", (data / (std::string(name) + ".ply")).string()},
+                         {"name", name},
+                         {"original_from_fragment",
+                          TransformToJson(name[3] == '1' ? Rigid3d::Identity() : t.inverse())},
+                         {"neighbours", {name[3] == '1' ? "obj2_challenge" : "obj1_challenge"}}});
+  fs::create_directories(dir);
+  std::ofstream(dir / "truth.json") << json{{"format", "sherd-fracture/1"}, {"fragments", fragments}}.dump(2);
+  return dir / "truth.json";
+}
+
+
+// The peer on a pair: Open3D's FPFH + RANSAC + ICP at twice Sherd's spacing, its pose
+// against the truth (T is obj2_from_obj1), and Sherd's time over its.
+void PeerRow(const fs::path& data, const fs::path& dir, double spacing, double sherd_seconds) {
+  const fs::path out = dir / "o3d.txt";
+  const std::string said = bench::Capture("/usr/bin/python3 " + std::string(SHERD_BENCH_DIR) + "/peers/open3d_pair.py " +
+                                          (data / "obj1_challenge.ply").string() + " " +
+                                          (data / "obj2_challenge.ply").string() + " " + Cat(2 * spacing) + " " +
+                                          out.string() + " 2>/dev/null");
+  if (said.rfind("pair", 0) != 0) {
+    std::printf("  (Open3D did not run: install python3-open3d for its row)\n");
+    return;
+  }
+  std::ifstream f(out);
+  double seconds = 0;
+  std::array<double, 16> m{};
+  f >> seconds;
+  for (auto& v : m) f >> v;
+  const Rigid3d err = Solution(data).inverse() * RigidFromRowMajor(m, "Open3D's pose");
+  std::printf("  Open3D (FPFH + RANSAC + ICP): rotation error %.3f deg, %.2f s (Sherd %.2fx its time)\n",
+              RotationAngle(err) * 180 / M_PI, seconds, sherd_seconds / seconds);
+}
+
+// Splices `files` with the defaults and prints a row (truth: a fracture set's, or none);
+// returns the time.
+double RealRow(const char* name, const std::vector<fs::path>& files, const fs::path& out, const fs::path& truth) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const SpliceResult r = Splice(files);
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  SpliceOptions quiet;
+  quiet.report = false;
+  WriteSplice(r, out, quiet);
+  int placed = 0;
+  for (int c : r.assembly.component) placed += c >= 0;
+  std::printf("%-22s %3zu %-5s %9.5f %7.2f %7.2f %7.2f %7.2f %4d/%-3zu", name, files.size(), r.units.c_str(),
+              r.fragments.front().spacing_mm, r.seconds_analysis, r.seconds_matching, r.seconds_assembly, total, placed,
+              files.size());
+  if (truth.empty()) {
+    std::printf(" %9s %9s %10s\n", "-", "-", "-");
+    return total;
+  }
+  const auto e = EvaluateAssembly(out / "assembly.json", truth);
+  std::printf(" %9.4f %9.6f %9.0f%%\n", e.rotation_rmse_deg, e.translation_rmse_mm, 100 * e.part_accuracy);
+  return total;
+}
+
+void RealSets(const fs::path& root) {
+  const fs::path data = SHERD_DATA;
+  std::printf("\n%-22s %3s %-5s %9s %7s %7s %7s %7s %8s %9s %9s %10s\n", "real set", "n", "units", "spacing", "read+",
+              "match", "assemble", "total", "placed", "rot RMSE", "trans RMSE", "part acc");
+  for (const char* pair : {"breakingbad_wineglass_5", "drinkbottle_fractured_62"}) {
+    if (!fs::exists(data / pair)) continue;
+    const double t = RealRow(pair, {data / pair / "obj1_challenge.ply", data / pair / "obj2_challenge.ply"},
+                             root / pair / "out", PairTruth(data / pair, root / pair));
+    PeerRow(data / pair, root / pair, ReadJsonFile(root / pair / "out" / "assembly.json")["spacing_mm"].get<double>(), t);
+  }
+  if (fs::exists(data / "huang2006_cake")) {
+    WritePuzzle(ExpandFragmentPaths({(data / "huang2006_cake").string()}), root / "cake", {.seed = 3});
+    RealRow("huang2006_cake", ExpandFragmentPaths({(root / "cake").string()}), root / "cake" / "out",
+            root / "cake" / "truth.json");
+  }
+  // Twelve pieces of twelve different breaks of the amphora: no two share a break.
+  std::vector<fs::path> strays;
+  for (unsigned seed = 1; seed <= 12; ++seed) {
+    FractureOptions fo;
+    fo.seed = seed;
+    const fs::path set = root / ("stray" + std::to_string(seed));
+    WriteFractureSet("builtin:amphora", set, fo);
+    strays.push_back(root / ("stray_" + std::to_string(seed) + ".ply"));
+    fs::copy_file(set / ("fragment_0" + std::to_string(seed % 4) + ".ply"), strays.back());
+  }
+  RealRow("12 that match nothing", strays, root / "strays_out", {});
+  std::printf("rot/trans RMSE in the files' units (the pairs: unit-normalised); part accuracy: chamfer under 1 %% of "
+              "the object's diagonal (Breaking Bad's 0.01)\n");
+}
+
+}  // namespace
 
 int main() {
   const fs::path root = fs::temp_directory_path() / "sherd_splice_bench";
@@ -50,6 +166,7 @@ int main() {
     }
   std::printf("points: per piece, on average; times in seconds on this machine; paper 000 Table 3: 39.3 s (4 pieces, "
               "141 k points), 98.8 s (5, 419 k), 75.9 s (7, 302 k); its mean splicing error 1.72 mm\n");
+  RealSets(root);
   fs::remove_all(root);
   return 0;
 }

@@ -10,9 +10,6 @@ list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " emulator)  # a cross build's program
 if(emulator)
   string(APPEND emulator " ")
 endif()
-# The real data sets the tests read (never copied into the tree): each folder has a README
-# with what it is, its truth and its licence.
-set(SHERD_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Where the real test data sets are")
 function(sherd_test_definitions name)
   target_compile_definitions(${name} PRIVATE SHERD_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
                                              SHERD_DATA="${SHERD_DATA_DIR}")
@@ -241,6 +238,8 @@ if(SHERD_BUILD_HOST)
   sherd_test(fracture_test host/synthetic/fracture_test.cc LIBS sherd_synthetic LABELS "unit;cli")
   sherd_test_needs(fracture_test sherd)
   sherd_test(evaluate_test host/synthetic/evaluate_test.cc LIBS sherd_synthetic LABELS unit)
+  sherd_test(puzzle_test host/synthetic/puzzle_test.cc LIBS sherd_synthetic LABELS "unit;cli")
+  sherd_test_needs(puzzle_test sherd)
   sherd_test(fragment_analysis_test host/splicing/fragment_analysis_test.cc LIBS sherd_synthetic LABELS unit
     SLOW FragmentAnalysis.FindsTheBreaksOfAVesselWall)  # the noisy clouds' case runs the same code
   sherd_test(ppf_test host/splicing/ppf_test.cc LIBS sherd_splicing LABELS unit)

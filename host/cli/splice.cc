@@ -21,7 +21,14 @@ Runner AddSplice(CLI::App& sub) {
   sub.add_option("FRAGMENT", a->fragments, "fragment files (PLY or OBJ meshes or point clouds), or directories of them")
       ->required();
   sub.add_option("--out", a->out, "directory for assembly.json, assembled.ply and report.html")->required();
-  sub.add_option("--spacing", sp.spacing_mm, "sample spacing, mm (0: about --points per fragment)")->capture_default_str();
+  sub.add_option("--units", sp.units,
+                 "the fragments' units: mm | input (any other, or none: the spacing follows the data) | auto (mm when the "
+                 "pieces' median diagonal is 10 or more)")
+      ->check(CLI::IsMember({"auto", "mm", "input"}))
+      ->capture_default_str();
+  sub.add_option("--spacing", sp.spacing_mm,
+                 "sample spacing, in the fragments' units (0: 1 mm for millimetres, else about --points per fragment)")
+      ->capture_default_str();
   sub.add_option("--points", sp.points_per_fragment, "sample points per fragment, on average")->capture_default_str();
   sub.add_option(
           "--small-points", sp.small_points,

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "host/splicing/assembly.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -210,10 +212,21 @@ bool Assembler::Alone() const {
 // The first piece still alone that fits group g's open breaks, placed; false if none does.
 bool Assembler::FillGap(int g) {
   const AnalysedFragment open = OpenBreaks(f_, feat_, pose(), members_[std::size_t(g)], 1.5 * s_);
-  const FragmentFeatures open_features = DescribeFragment(open, match_);
-  for (int x = 0; x < n_; ++x) {
-    if (members_[std::size_t(group_[std::size_t(x)])].size() != 1) continue;
-    const PairMatch m = MatchPair(f_[std::size_t(x)], feat_[std::size_t(x)], open, open_features, match_);
+  const MatchOptions mo = WithPpfBudget(match_, open);
+  const FragmentFeatures open_features = DescribeFragment(open, mo);
+  // Every lone piece matched at once; the first in index order that fits is placed, as a
+  // loop over them would place it.
+  std::vector<int> alone;
+  for (int x = 0; x < n_; ++x)
+    if (members_[std::size_t(group_[std::size_t(x)])].size() == 1) alone.push_back(x);
+  std::vector<PairMatch> matches(alone.size());
+  tbb::parallel_for(std::size_t(0), alone.size(), [&](std::size_t k) {
+    const std::size_t x = std::size_t(alone[k]);
+    matches[k] = MatchPair(f_[x], feat_[x], open, open_features, mo);
+  });
+  for (std::size_t c = 0; c < alone.size(); ++c) {
+    const int x = alone[c];
+    const PairMatch& m = matches[c];
     if (!m.credible) continue;
     bool clash = false;
     for (int k : members_[std::size_t(g)])
@@ -274,7 +287,7 @@ void Assembler::JoinGroups() {
     for (int g : gs) {
       if (open.count(g)) continue;
       auto a = std::make_unique<AnalysedFragment>(OpenBreaks(f_, feat_, pose(), members_[std::size_t(g)], 1.5 * s_));
-      FragmentFeatures features = DescribeFragment(*a, match_);
+      FragmentFeatures features = DescribeFragment(*a, WithPpfBudget(match_, *a));
       open.emplace(g, std::make_pair(std::move(a), std::move(features)));
     }
     for (std::size_t i = 0; i < gs.size() && !joined; ++i)

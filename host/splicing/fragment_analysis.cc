@@ -372,12 +372,32 @@ PointCloud Sample(const AnalysedFragment& f, double spacing_mm) {
 
 std::size_t SampleSize(const AnalysedFragment& f, double spacing_mm) { return Sample(f, spacing_mm).size(); }
 
+namespace {
+
+// How far a fracture point lies from its nearest neighbour's tangent plane (a robust
+// sigma: 1.4826 x the median): what a true contact leaves at this spacing, from the data's
+// noise, roughness and resolution alone. `nbs` are nearest first, the point itself first.
+double PlaneSpread(const PointCloud& sample, const std::vector<std::vector<std::uint32_t>>& nbs,
+                   const std::vector<std::uint8_t>& fracture) {
+  std::vector<float> d;
+  for (std::size_t i = 0; i < sample.size(); ++i) {
+    if (!fracture[i] || nbs[i].size() < 2) continue;
+    const std::uint32_t j = nbs[i][1];
+    d.push_back(std::abs(sample.normals[j].dot(sample.positions[i] - sample.positions[j])));
+  }
+  if (d.empty()) return 0;
+  std::nth_element(d.begin(), d.begin() + long(d.size() / 2), d.end());
+  return 1.4826 * double(d[d.size() / 2]);
+}
+
+}  // namespace
+
 void AnalyseFragment(AnalysedFragment* f, const AnalysisOptions& o) {
   o.Check();
   f->spacing_mm = o.spacing_mm;
   f->sample = Sample(*f, o.spacing_mm);
   SHERD_CHECK_INPUT(f->sample.size() >= 50, f->file.string(), ": only ", f->sample.size(), " points at ", o.spacing_mm,
-                    " mm spacing; the fragment is too small for that spacing");
+                    " spacing (in the file's units); the fragment is too small for it");
   const KnnIndex index(f->sample.positions);
   if (!f->sample.HasNormals()) {
     OrientOutward(&f->sample, index);
@@ -430,6 +450,7 @@ void AnalyseFragment(AnalysedFragment* f, const AnalysisOptions& o) {
   f->segmented = share >= o.min_fracture_share && share <= o.max_fracture_share;
   if (!f->segmented) std::fill(label.begin(), label.end(), std::uint8_t(1));
   f->fracture = label;
+  f->noise_mm = PlaneSpread(f->sample, nbs, f->fracture);
 
   f->feature_line.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i)

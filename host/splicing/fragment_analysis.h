@@ -80,6 +80,9 @@ struct AnalysedFragment {
   double threshold = 0;               // Otsu's cut on roughness
   bool segmented = true;              // false: no split found, `fracture` is all ones
   double spacing_mm = 0;
+  // The fracture points' spread about their neighbours' tangent planes (robust sigma): the
+  // data's own noise, roughness and resolution at this spacing, which a true contact leaves.
+  double noise_mm = 0;
   double area_mm2 = 0;                // sample points x spacing^2
   double fracture_area_mm2 = 0;
 };

@@ -20,12 +20,23 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 void SpliceOptions::Check() const {
+  SHERD_CHECK_INPUT(units == "auto" || units == "mm" || units == "input", "splice: units must be auto, mm or input, not ",
+                    units);
   SHERD_CHECK_INPUT(spacing_mm >= 0, "splice: spacing must be >= 0 (0 = automatic)");
   SHERD_CHECK_INPUT(points_per_fragment >= 500, "splice: at least 500 points per fragment");
   SHERD_CHECK_INPUT(small_points >= 0, "splice: small_points must be >= 0 (0: never sample finer)");
   SHERD_CHECK_INPUT(small_spacing > 0 && small_spacing <= 1, "splice: small_spacing must be in (0, 1]");
+  SHERD_CHECK_INPUT(whole_retry_share >= 0 && whole_retry_share <= 1, "splice: whole_retry_share must be in [0, 1]");
   match.Check();
   assembly.Check();
+}
+
+std::string DecideUnits(const std::vector<AnalysedFragment>& fragments, const std::string& units) {
+  if (units != "auto") return units;
+  std::vector<double> diagonal;
+  for (const auto& f : fragments) diagonal.push_back(f.input.Bounds().Size().norm());
+  std::nth_element(diagonal.begin(), diagonal.begin() + long(diagonal.size() / 2), diagonal.end());
+  return diagonal[diagonal.size() / 2] >= 10 ? "mm" : "input";
 }
 
 std::vector<fs::path> ExpandFragmentPaths(const std::vector<std::string>& args) {
@@ -55,6 +66,62 @@ std::vector<fs::path> ExpandFragmentPaths(const std::vector<std::string>& args) 
   return out;
 }
 
+namespace {
+
+double FractureShare(const AnalysedFragment& f) {
+  return double(std::count(f.fracture.begin(), f.fracture.end(), 1)) / double(std::max<std::size_t>(1, f.sample.size()));
+}
+
+// The fragment with all of it taken for break, as if it had not been segmented.
+AnalysedFragment Whole(const AnalysedFragment& f) {
+  AnalysedFragment w = f;
+  w.fracture.assign(f.sample.size(), 1);
+  w.segmented = false;
+  w.fracture_area_mm2 = f.area_mm2;
+  return w;
+}
+
+// SpliceOptions::whole_retry_share: pairs without a credible match, matched again.
+void RetryWhole(SpliceResult* r, const SpliceOptions& o, const MatchOptions& mo) {
+  if (o.whole_retry_share <= 0) return;
+  const std::size_t n = r->fragments.size();
+  std::vector<char> low(n);
+  for (std::size_t i = 0; i < n; ++i)
+    low[i] = r->fragments[i].segmented && FractureShare(r->fragments[i]) < o.whole_retry_share;
+  std::vector<std::size_t> retry;
+  std::vector<char> needed(n, 0);
+  for (std::size_t k = 0; k < r->matches.size(); ++k) {
+    const auto& m = r->matches[k];
+    if (m.credible || !(low[std::size_t(m.a)] || low[std::size_t(m.b)])) continue;
+    retry.push_back(k);
+    needed[std::size_t(m.a)] |= low[std::size_t(m.a)], needed[std::size_t(m.b)] |= low[std::size_t(m.b)];
+  }
+  if (retry.empty()) return;
+  std::vector<AnalysedFragment> whole(n);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
+    if (needed[i]) whole[i] = Whole(r->fragments[i]);
+  });
+  // A whole fragment has more keys than its break had: PPF's budget again (each side's
+  // model quantises both sides' pairs, so the two coarsenings may differ).
+  MatchOptions wo = mo;
+  wo.ppf_coarsening = std::max(mo.ppf_coarsening, PpfCoarsening(whole, mo));
+  std::vector<FragmentFeatures> features(n);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
+    if (needed[i]) features[i] = DescribeFragment(whole[i], wo);
+  });
+  tbb::parallel_for(std::size_t(0), retry.size(), [&](std::size_t k) {
+    PairMatch& m = r->matches[retry[k]];
+    const std::size_t a = std::size_t(m.a), b = std::size_t(m.b);
+    PairMatch again = MatchPair(needed[a] ? whole[a] : r->fragments[a], needed[a] ? features[a] : r->features[a],
+                                needed[b] ? whole[b] : r->fragments[b], needed[b] ? features[b] : r->features[b], mo);
+    again.a = m.a, again.b = m.b;
+    if (again.credible) m = again;
+  });
+  r->whole_retries = int(retry.size());
+}
+
+}  // namespace
+
 SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) {
   o.Check();
   SHERD_CHECK_INPUT(files.size() >= 2, "splice needs two or more fragments, got ", files.size());
@@ -66,11 +133,13 @@ SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) 
   // of each one's work is serial).
   r.fragments.resize(files.size());
   tbb::parallel_for(std::size_t(0), files.size(), [&](std::size_t k) { r.fragments[k] = ReadFragment(files[k]); });
+  r.units = DecideUnits(r.fragments, o.units);
+  const bool mm = r.units == "mm";
   AnalysisOptions ao = o.analysis;
-  ao.spacing_mm = o.spacing_mm > 0 ? o.spacing_mm : AutoSpacing(r.fragments, o.points_per_fragment);
+  ao.spacing_mm = o.spacing_mm > 0 ? o.spacing_mm : mm ? 1.0 : AutoSpacing(r.fragments, o.points_per_fragment);
   // Small fragments are sampled finer (SpliceOptions): counted on the sample alone, so
   // that they are analysed once.
-  if (o.spacing_mm > 0 && o.small_points > 0) {
+  if (mm && o.small_points > 0) {
     std::vector<std::size_t> points(files.size());
     tbb::parallel_for(std::size_t(0), files.size(),
                       [&](std::size_t k) { points[k] = SampleSize(r.fragments[k], ao.spacing_mm); });
@@ -78,9 +147,11 @@ SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) 
       ao.spacing_mm *= o.small_spacing;
   }
   tbb::parallel_for(std::size_t(0), files.size(), [&](std::size_t k) { AnalyseFragment(&r.fragments[k], ao); });
+  MatchOptions mo = o.match;
+  mo.ppf_coarsening = r.ppf_coarsening = PpfCoarsening(r.fragments, mo);
   r.features.resize(files.size());
   tbb::parallel_for(std::size_t(0), files.size(),
-                    [&](std::size_t k) { r.features[k] = DescribeFragment(r.fragments[k], o.match); });
+                    [&](std::size_t k) { r.features[k] = DescribeFragment(r.fragments[k], mo); });
   r.seconds_analysis = seconds(t0);
 
   t0 = Clock::now();
@@ -91,15 +162,16 @@ SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) 
   tbb::parallel_for(std::size_t(0), pairs.size(), [&](std::size_t k) {
     const auto [a, b] = pairs[k];
     PairMatch m = MatchPair(r.fragments[std::size_t(a)], r.features[std::size_t(a)], r.fragments[std::size_t(b)],
-                            r.features[std::size_t(b)], o.match);
+                            r.features[std::size_t(b)], mo);
     m.a = a, m.b = b;
     r.matches[k] = m;
   });
+  RetryWhole(&r, o, mo);
   r.baseline = KMeansRetrievalScores(r.fragments);
   r.seconds_matching = seconds(t0);
 
   t0 = Clock::now();
-  r.assembly = Assemble(r.fragments, r.features, r.matches, o.assembly, o.match);
+  r.assembly = Assemble(r.fragments, r.features, r.matches, o.assembly, mo);
   r.seconds_assembly = seconds(t0);
   return r;
 }
@@ -128,7 +200,8 @@ json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions
                          {"component", as.component[i]},
                          {"assembly_from_fragment", TransformToJson(as.assembly_from_fragment[i])},
                          {"sample_points", f.sample.size()},
-                         {"fracture_share", double(std::count(f.fracture.begin(), f.fracture.end(), 1)) / double(f.sample.size())},
+                         {"noise_mm", f.noise_mm},
+                         {"fracture_share", FractureShare(f)},
                          {"fracture_faces", f.fracture_faces},
                          {"segmented", f.segmented}});
     if (!placed) excluded.push_back(f.name);
@@ -167,9 +240,11 @@ json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions
   }
   const json doc = {
       {"format", "sherd-assembly/1"},
-      {"units", "mm"},
+      {"units", r.units},
       {"spacing_mm", r.fragments.front().spacing_mm},
       {"components", as.components},
+      {"ppf_coarsening", r.ppf_coarsening},
+      {"whole_retries", r.whole_retries},
       {"contacts_refined", as.contacts},
       {"seconds",
        {{"analysis", r.seconds_analysis}, {"matching", r.seconds_matching}, {"assembly", r.seconds_assembly}}},

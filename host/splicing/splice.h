@@ -16,11 +16,18 @@
 namespace sherd {
 
 struct SpliceOptions {
-  // The sample's spacing. 1 mm resolves the breaks of pottery and terracotta (walls of
-  // 3 mm and more); 0: chosen for about points_per_fragment sample points instead.
-  double spacing_mm = 1.0;
+  // What the coordinates are: "mm"; "input" -- any other units, or none (unit-normalised
+  // datasets, metres) -- where the spacing follows the data's size, about
+  // points_per_fragment sample points per fragment, and every tolerance the spacing; or
+  // "auto": millimetres when the fragments' median bounding-box diagonal is 10 or more (no
+  // one splices crumbs under a centimetre), the data's own units otherwise.
+  std::string units = "auto";
+  // The sample's spacing, in the data's units; 0: automatic -- 1 mm for millimetres, which
+  // resolves the breaks of pottery and terracotta (walls of 3 mm and more), else by
+  // points_per_fragment.
+  double spacing_mm = 0;
   int points_per_fragment = 12000;
-  // Small fragments are sampled finer: when the sample at spacing_mm gives the fragments
+  // Small fragments in millimetres are sampled finer: when the sample at spacing_mm gives the fragments
   // fewer than small_points points on average, they are sampled again at small_spacing
   // times it (not when the spacing is chosen from points_per_fragment). The built-in
   // sherd's pieces (8 mm wall; 1 000 - 3 000 points at 1 mm) in 4, 7 and 10 pieces, meshes
@@ -30,6 +37,11 @@ struct SpliceOptions {
   // too little of a break's roughness there). 0: never.
   int small_points = 4000;
   double small_spacing = 0.8;
+  // A smooth break (glass, plaster; the strip across a thin wall) can pass for intact
+  // surface, and a fragment whose break was missed matches nothing. A pair left without a
+  // credible match is tried again with the whole of each fragment whose fracture share is
+  // under this taken for break. 0: never.
+  double whole_retry_share = 0.05;
   AnalysisOptions analysis;      // its spacing is set from the above
   MatchOptions match;
   AssemblyOptions assembly;
@@ -38,13 +50,19 @@ struct SpliceOptions {
 };
 
 struct SpliceResult {
+  std::string units;               // "mm" or "input": what the options' "auto" was taken for
   std::vector<AnalysedFragment> fragments;
   std::vector<FragmentFeatures> features;
   std::vector<PairMatch> matches;  // every pair, a < b
+  double ppf_coarsening = 1;       // MatchOptions::ppf_coarsening, as set for the set
+  int whole_retries = 0;           // pairs tried again with a whole fragment as break (SpliceOptions)
   std::vector<double> baseline;    // KMeansRetrievalScores, n x n
   Assembly assembly;
   double seconds_analysis = 0, seconds_matching = 0, seconds_assembly = 0;
 };
+
+// "mm" or "input" for the fragments as read (SpliceOptions::units).
+std::string DecideUnits(const std::vector<AnalysedFragment>& fragments, const std::string& units);
 
 // Files, or directories whose PLY and OBJ files (not recursive) are taken in name order.
 std::vector<std::filesystem::path> ExpandFragmentPaths(const std::vector<std::string>& args);

@@ -33,7 +33,10 @@ void MatchOptions::Check() const {
   SHERD_CHECK_INPUT(min_contact_share >= 0 && min_contact_share <= 1, "matching: min contact share in [0, 1]");
   SHERD_CHECK_INPUT(max_penetration_share >= 0, "matching: max penetration share must be >= 0");
   SHERD_CHECK_INPUT(min_continuity_share >= 0, "matching: min continuity share must be >= 0");
+  SHERD_CHECK_INPUT(max_rms_share > 0 && noise_rms_share >= 0 && noisy_rms_share >= 0 && noisy_rms_share <= 1,
+                    "matching: RMS shares must be >= 0 (the filled tolerance's at most 1)");
   SHERD_CHECK_INPUT(continuity_weight >= 0, "matching: continuity weight must be >= 0");
+  SHERD_CHECK_INPUT(ppf_coarsening >= 1, "matching: PPF coarsening must be >= 1");
   edges.Check();
 }
 
@@ -133,10 +136,11 @@ Tally Meet(const PointCloud& from, const std::vector<std::uint8_t>* touching, co
 
 PpfOptions PpfFor(const MatchOptions& o, double spacing) {
   PpfOptions p;
-  p.distance_step_mm = o.key_spacing * spacing;
-  p.max_distance_mm = o.ppf_reach * spacing;
+  const double g = o.ppf_coarsening;
+  p.distance_step_mm = g * o.key_spacing * spacing;
+  p.max_distance_mm = g * o.ppf_reach * spacing;
   p.poses = o.hypotheses;
-  p.cluster_translation_mm = 2 * o.inlier * spacing;
+  p.cluster_translation_mm = g * 2 * o.inlier * spacing;
   return p;
 }
 
@@ -326,13 +330,18 @@ FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions&
     // rough break turns within the sample's spacing: the sample point's normal, fitted over
     // 16 neighbours, would tilt every dense point's tangent plane and bias the final fit
     // (ten pieces of scanner-like clouds: 0.20 mm mean splicing error with it, 0.02 mm without).
+    // A mesh coarser than the sample (a decimated scan) is better stood for by the sample,
+    // which lies on its triangles, than by its few vertices.
     TriangleMesh mesh = f.mesh;
+    if (!mesh.empty() && mesh.vertices.size() < f.sample.size()) mesh = TriangleMesh();
     if (!mesh.empty()) mesh.ComputeVertexNormals();
-    const std::vector<Eigen::Vector3f>& pos = mesh.empty() ? f.input.positions : mesh.vertices;
+    const bool coarse = !f.mesh.empty() && mesh.empty();
+    const std::vector<Eigen::Vector3f>& pos = coarse ? f.sample.positions : mesh.empty() ? f.input.positions : mesh.vertices;
     for (std::size_t i = 0; i < pos.size(); ++i) {
       const std::uint32_t j = out.sample_index->Nearest(pos[i]);
       if (!f.fracture[j]) continue;
-      Eigen::Vector3f n = !mesh.empty()          ? mesh.normals[i]
+      Eigen::Vector3f n = coarse                 ? f.sample.normals[i]
+                          : !mesh.empty()        ? mesh.normals[i]
                           : f.input.HasNormals() ? f.input.normals[i]
                                                  : f.sample.normals[j];
       if (n.dot(f.sample.normals[j]) < 0) n = -n;
@@ -344,9 +353,11 @@ FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions&
   if (o.use_edges) out.edges = FindBreakEdges(f, *out.sample_index, o.edges);
   out.keys = SampleOnePerCell(out.fracture(), o.key_spacing * s);
   out.flipped_keys = Flipped(out.keys);
+  out.ppf_keys = o.ppf_coarsening > 1 ? SampleOnePerCell(out.fracture(), o.ppf_coarsening * o.key_spacing * s) : out.keys;
+  out.ppf_flipped_keys = Flipped(out.ppf_keys);
   if (out.keys.size() < 10) return out;  // nothing to match with
   if (o.kind == MatchKind::kPpf) {
-    out.ppf = std::make_unique<PpfModel>(out.keys, PpfFor(o, s));
+    out.ppf = std::make_unique<PpfModel>(out.ppf_keys, PpfFor(o, s));
   } else if (o.kind == MatchKind::kFpfh) {
     const KnnIndex ki(out.keys.positions);
     out.descriptor = FpfhRows(out.keys, ki, o.feature_radius * s);
@@ -355,6 +366,29 @@ FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions&
     out.descriptor = CurvatureRows(f, out.keys, *out.sample_index, o.feature_radius * s, false);
     out.flipped = CurvatureRows(f, out.keys, *out.sample_index, o.feature_radius * s, true);
   }
+  return out;
+}
+
+namespace {
+
+double PpfCoarseningFor(const AnalysedFragment& f, const MatchOptions& o) {
+  if (o.max_ppf_keys <= 0) return 1;
+  // Keys: about one per key cell of the fracture's surface.
+  const double keys = double(std::count(f.fracture.begin(), f.fracture.end(), 1)) / (o.key_spacing * o.key_spacing);
+  return std::max(1.0, std::sqrt(keys / double(o.max_ppf_keys)));
+}
+
+}  // namespace
+
+double PpfCoarsening(const std::vector<AnalysedFragment>& fragments, const MatchOptions& o) {
+  double g = 1;
+  for (const auto& f : fragments) g = std::max(g, PpfCoarseningFor(f, o));
+  return g;
+}
+
+MatchOptions WithPpfBudget(const MatchOptions& o, const AnalysedFragment& f) {
+  MatchOptions out = o;
+  out.ppf_coarsening = std::max(o.ppf_coarsening, PpfCoarseningFor(f, o));
   return out;
 }
 
@@ -390,7 +424,10 @@ bool Credible(const Contact& c, const AnalysedFragment& a, const FragmentFeature
   // A true break closes to within the surfaces' own noise, so its contact residual is well
   // under that of a pose that merely grazes, whose residuals fill the tolerance evenly
   // (RMS = tolerance / sqrt 3).
-  const bool closes = c.rms_mm <= o.max_rms_share * o.contact * s / std::sqrt(3.0);
+  const double graze = o.contact * s / std::sqrt(3.0);
+  const double spread = std::sqrt(0.5 * (a.noise_mm * a.noise_mm + b.noise_mm * b.noise_mm));
+  const bool closes =
+      c.rms_mm <= std::max(o.max_rms_share * graze, std::min(o.noisy_rms_share * graze, o.noise_rms_share * spread));
   return closes && c.contact_mm2 >= o.min_contact_share * std::min(a.fracture_area_mm2, b.fracture_area_mm2) &&
          c.reversed_mm2 <= c.continuous_mm2 + 10 * s * s &&
          (!walls || c.continuous_mm2 + c.unseen_mm2 >= o.min_continuity_share * c.contact_mm2) &&
@@ -418,8 +455,8 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
   if (o.kind == MatchKind::kPpf) {
     // Both ways round (A as the model in B, and B in A): the votes depend on which side's
     // points are the references, and a break one way misses is often found the other.
-    for (const auto& v : fa.ppf->Match(fb.flipped_keys)) best.push_back({long(v.votes), v.scene_from_model});
-    for (const auto& v : fb.ppf->Match(fa.flipped_keys)) best.push_back({long(v.votes), v.scene_from_model.inverse()});
+    for (const auto& v : fa.ppf->Match(fb.ppf_flipped_keys)) best.push_back({long(v.votes), v.scene_from_model});
+    for (const auto& v : fb.ppf->Match(fa.ppf_flipped_keys)) best.push_back({long(v.votes), v.scene_from_model.inverse()});
     std::sort(best.begin(), best.end(), [](const Hypothesis& x, const Hypothesis& y) { return x.inliers > y.inliers; });
     if (best.size() > std::size_t(o.hypotheses) + 2) best.resize(std::size_t(o.hypotheses) + 2);
   } else {

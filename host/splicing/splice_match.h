@@ -40,6 +40,13 @@ struct MatchOptions {
   double key_spacing = 2.0;     // descriptor points: one per cell of this size
   double feature_radius = 10;   // descriptor neighbourhood
   double ppf_reach = 25;        // PPF: pairs up to this far apart
+  // PPF's cost grows with the fourth power of its keys' density (references x pairs in
+  // reach x entries per feature): pieces whose breaks hold more than max_ppf_keys keys (a
+  // solid's, most of its surface) vote with keys, distance step and reach coarsened by
+  // ppf_coarsening, set for the whole set by PpfCoarsening so that the largest has about
+  // max_ppf_keys. Smaller breaks (every thin wall's) are voted on as they are.
+  int max_ppf_keys = 1500;
+  double ppf_coarsening = 1;
   double inlier = 3.0;          // RANSAC: a correspondence agrees with a pose within this
   double contact = 0.3;         // contact: a fracture point within this of the other's tangent plane
   int max_iterations = 20000;
@@ -50,7 +57,14 @@ struct MatchOptions {
   // and neither fragment into the other by more than this share of the contact.
   double min_contact_share = 0.05;
   double max_penetration_share = 0.15;
-  double max_rms_share = 0.6;   // ... and a contact RMS under this share of an evenly filled tolerance's
+  double max_rms_share = 0.6;   // ... and a contact RMS under this share of an evenly filled tolerance's,
+  // or, for data whose own spread about its tangent planes (AnalysedFragment::noise_mm) is
+  // larger, under noise_rms_share of the pair's spread -- but never above noisy_rms_share
+  // of the filled tolerance's, where a contact can no longer be told from a graze. A true
+  // contact leaves 0.7-0.8 of the spread (the two sides are two samples of one surface;
+  // the spread is measured at a whole spacing), a graze 0.9 and more.
+  double noise_rms_share = 0.85;
+  double noisy_rms_share = 0.75;
   // ... and the walls carrying on across the break (or running into a hole in the other's
   // scan, where its wall was not seen) over at least this share of the contact:
   // two breaks of one vessel can fit each other, but then its walls do not carry on.
@@ -66,6 +80,7 @@ struct MatchOptions {
 struct FragmentFeatures {
   PointCloud keys;                                   // fracture points, one per key cell
   PointCloud flipped_keys;                           // the same with normals turned over
+  PointCloud ppf_keys, ppf_flipped_keys;             // what PPF votes with (keys, or coarser)
   std::vector<std::vector<float>> descriptor, flipped;  // per key
   // Every fracture sample point. Held by pointer, as the indices are: an index refers to
   // its points, which must not move when the features do.
@@ -86,6 +101,13 @@ struct FragmentFeatures {
 };
 
 FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions& options);
+
+// MatchOptions::ppf_coarsening for a set of analysed fragments: 1 unless the largest
+// fracture holds more than max_ppf_keys keys.
+double PpfCoarsening(const std::vector<AnalysedFragment>& fragments, const MatchOptions& options);
+// The options for matching with `f` (a group's open breaks, say): coarsened further if its
+// fracture holds more keys than the set's largest did.
+MatchOptions WithPpfBudget(const MatchOptions& options, const AnalysedFragment& f);
 
 // How two fragments meet at a relative pose, both ways; with stride k, every k-th point
 // (a quicker estimate, for the assembly's checks).

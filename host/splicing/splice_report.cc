@@ -152,9 +152,16 @@ void WriteSpliceReport(const SpliceResult& r, const fs::path& out) {
   for (int c : as.component) placed += c >= 0;
   h << "<h1>Splice: " << placed << " of " << r.fragments.size() << " fragments placed in " << as.components
     << " component" << (as.components == 1 ? "" : "s") << "</h1>\n";
-  h << "<p>Sample spacing " << r.fragments.front().spacing_mm << " mm; analysis " << r.seconds_analysis << " s, matching "
-    << r.seconds_matching << " s (" << r.matches.size() << " pairs), assembly " << r.seconds_assembly << " s; "
-    << as.contacts << " contacts in the final refinement.</p>\n";
+  const long credible = std::count_if(r.matches.begin(), r.matches.end(), [](const PairMatch& m) { return m.credible; });
+  if (credible == 0)
+    h << "<p><b>Nothing credible:</b> none of the " << r.matches.size()
+      << " pairs meets as a break does (docs/splicing.md, step 5); no fragment is placed.</p>\n";
+  const char* unit = r.units == "mm" ? " mm" : " (the files' units)";
+  h << "<p>Sample spacing " << r.fragments.front().spacing_mm << unit << "; " << credible << " credible matches of "
+    << r.matches.size() << " pairs. Time: analysis " << r.seconds_analysis << " s, matching " << r.seconds_matching
+    << " s (point pair features coarsened " << r.ppf_coarsening << "x; " << r.whole_retries
+    << " pairs retried with a whole fragment), assembly " << r.seconds_assembly << " s; " << as.contacts
+    << " contacts in the final refinement.</p>\n";
 
   for (int c = 0; c < as.components; ++c) {
     std::vector<const PointCloud*> clouds;

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Splicing on the harder sets: the amphora in ten pieces, as meshes and as scanner-like
 // point clouds, seven pieces as partial clouds, with two pieces missing, the sherd in
-// seven and ten pieces, pieces scanned on the virtual rig, and a real
-// fracture (Breaking Bad's DrinkBottle/fractured_62). Each takes tens of seconds, so they carry the `slow` label
+// seven and ten pieces, pieces scanned on the virtual rig, and two real
+// fractures of Breaking Bad (a wine glass, a bottle) in their own units. Each takes tens of seconds, so they carry the `slow` label
 // (release builds only).
 #include <gtest/gtest.h>
 
@@ -169,48 +169,53 @@ TEST(SpliceSets, FillsTheGapTwoMissingPiecesLeave) {
   fs::remove_all(dir);
 }
 
-// The fixture's points, unit-normalised, in millimetres (1 unit = 100 mm).
-void WriteInMillimetres(const fs::path& from, const fs::path& to) {
-  PointCloud c = ReadPly(from).cloud;
-  for (auto& p : c.positions) p *= 100.0f;
-  WritePly(to, c);
-}
+// A real pair of Breaking Bad (unit-normalised, no units) spliced with the defaults, in
+// its own units: the rotation error and the mean distance between where obj1's points are
+// put and where they belong (over the points, not about the file's origin).
+struct PairError {
+  double rotation_deg = 180, mean_units = 1e9;
+  bool credible = false;
+  std::string units;
+};
 
-TEST(SpliceSets, MatchesTheRealDrinkBottlePair) {
+PairError SpliceRealPair(const std::string& name) {
   // The real data sets are read where they are kept, never copied into the tree.
-  const fs::path data = fs::path(SHERD_DATA) / "drinkbottle_fractured_62";
-  ASSERT_TRUE(fs::exists(data / "solution.json")) << data << ": the real test data is missing (SHERD_DATA_DIR)";
-  const fs::path dir = sherd::testing::ScratchDir("sherd_splice_drinkbottle");
-  fs::remove_all(dir);
-  fs::create_directories(dir / "set");
-  WriteInMillimetres(data / "obj1_challenge.ply", dir / "set" / "obj1.ply");
-  WriteInMillimetres(data / "obj2_challenge.ply", dir / "set" / "obj2.ply");
-  SpliceOptions o;
-  o.spacing_mm = 0.4;  // the shell is about a millimetre thick: sample well under that
-  const SpliceResult r = Splice({dir / "set" / "obj1.ply", dir / "set" / "obj2.ply"}, o);
-  ASSERT_EQ(r.matches.size(), 1u);
+  const fs::path data = fs::path(SHERD_DATA) / name;
+  EXPECT_TRUE(fs::exists(data / "solution.json")) << data << ": the real test data is missing (SHERD_DATA_DIR)";
+  const SpliceResult r = Splice({data / "obj1_challenge.ply", data / "obj2_challenge.ply"});
+  PairError e;
+  e.units = r.units;
+  if (r.matches.size() != 1) return e;
   const PairMatch& m = r.matches[0];
-  EXPECT_TRUE(m.credible);
-  EXPECT_EQ(r.assembly.components, 1);
-  // T moved obj2 from obj1's frame into its file's: it is obj2_from_obj1, in units.
+  e.credible = m.credible && r.assembly.components == 1;
+  // T moved obj2 from obj1's frame into its file's: it is obj2_from_obj1 (the README: the
+  // truth is T^-1 = obj1_from_obj2, not the file's GT field).
   const json solution = ReadJsonFile(data / "solution.json");
   Eigen::Matrix4d t;
   for (int i = 0; i < 4; ++i)
     for (int j = 0; j < 4; ++j) t(i, j) = solution["T"][std::size_t(i)][std::size_t(j)].get<double>();
-  Rigid3d truth(t);
-  truth.translation() *= 100;
-  const Rigid3d err = truth.inverse() * m.b_from_a;
-  // Over the points, not about the file's origin: the mean distance between where obj1's
-  // points are put and where they belong.
+  const Rigid3d err = Rigid3d(t).inverse() * m.b_from_a;
   const PointCloud& obj1 = r.fragments[0].input;
   double moved = 0;
   for (const auto& p : obj1.positions) moved += (err * p.cast<double>() - p.cast<double>()).norm();
-  moved /= double(obj1.size());
-  std::printf("DrinkBottle/fractured_62: rotation error %.4f deg, mean point error %.4f mm (AAFR: 2.12 deg, 3.9 mm)\n",
-              RotationAngle(err) * 180 / M_PI, moved);
-  EXPECT_LT(RotationAngle(err) * 180 / M_PI, 1.0);  // the bar; AAFR reaches 2.12 deg
-  EXPECT_LT(moved, 0.5);
-  fs::remove_all(dir);
+  e.mean_units = moved / double(obj1.size());
+  e.rotation_deg = RotationAngle(err) * 180 / M_PI;
+  std::printf("%s: rotation error %.4f deg, mean point error %.6f units, spacing %.5f units\n", name.c_str(),
+              e.rotation_deg, e.mean_units, r.fragments[0].spacing_mm);
+  return e;
+}
+
+TEST(SpliceSets, MatchesTheRealPairsInTheirOwnUnits) {
+  // The wine glass: a thin wall; the bottle: a shell about 0.01 units thick, whose smooth
+  // break passes for intact surface on one side (found by the whole-fragment retry).
+  // AAFR reports 2.12 deg and 0.039 units on the bottle.
+  for (const char* name : {"breakingbad_wineglass_5", "drinkbottle_fractured_62"}) {
+    const PairError e = SpliceRealPair(name);
+    EXPECT_EQ(e.units, "input") << name;
+    EXPECT_TRUE(e.credible) << name;
+    EXPECT_LT(e.rotation_deg, 1.0) << name;  // the bars: 1 deg, 0.01 units
+    EXPECT_LT(e.mean_units, 0.01) << name;
+  }
 }
 
 }  // namespace
