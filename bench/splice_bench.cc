@@ -6,7 +6,7 @@
 // 419 k, 75.9 s for 7 of 302 k).
 // Then real sets, with the defaults: Breaking Bad's wine-glass and bottle pairs in their own
 // units, the cake of Huang et al. (eight real pieces moved apart by `sherd puzzle`), and
-// twelve real-sized pieces that match nothing (one piece each of twelve different breaks).
+// twelve and twenty real-sized pieces that match nothing (one piece each of as many breaks).
 // Not a test: the tests check correctness, this prints figures.
 #include <array>
 #include <chrono>
@@ -56,7 +56,7 @@ fs::path PairTruth(const fs::path& data, const fs::path& dir) {
 
 
 // The peer on a pair: Open3D's FPFH + RANSAC + ICP at twice Sherd's spacing, its pose
-// against the truth (T is obj2_from_obj1), and Sherd's time over its.
+// against the truth (T is obj2_from_obj1), and its time over Sherd's.
 void PeerRow(const fs::path& data, const fs::path& dir, double spacing, double sherd_seconds) {
   const fs::path out = dir / "o3d.txt";
   const std::string said = bench::Capture("/usr/bin/python3 " + std::string(SHERD_BENCH_DIR) + "/peers/open3d_pair.py " +
@@ -73,8 +73,8 @@ void PeerRow(const fs::path& data, const fs::path& dir, double spacing, double s
   f >> seconds;
   for (auto& v : m) f >> v;
   const Rigid3d err = Solution(data).inverse() * RigidFromRowMajor(m, "Open3D's pose");
-  std::printf("  Open3D (FPFH + RANSAC + ICP): rotation error %.3f deg, %.2f s (Sherd %.2fx its time)\n",
-              RotationAngle(err) * 180 / M_PI, seconds, sherd_seconds / seconds);
+  std::printf("  Open3D (FPFH + RANSAC + ICP): rotation error %.3f deg, %.2f s (%.2fx Sherd's time)\n",
+              RotationAngle(err) * 180 / M_PI, seconds, seconds / sherd_seconds);
 }
 
 // Splices `files` with the defaults and prints a row (truth: a fracture set's, or none);
@@ -115,9 +115,9 @@ void RealSets(const fs::path& root) {
     RealRow("huang2006_cake", ExpandFragmentPaths({(root / "cake").string()}), root / "cake" / "out",
             root / "cake" / "truth.json");
   }
-  // Twelve pieces of twelve different breaks of the amphora: no two share a break.
+  // Pieces of twelve, then twenty different breaks of the amphora: no two share a break.
   std::vector<fs::path> strays;
-  for (unsigned seed = 1; seed <= 12; ++seed) {
+  for (unsigned seed = 1; seed <= 20; ++seed) {
     FractureOptions fo;
     fo.seed = seed;
     const fs::path set = root / ("stray" + std::to_string(seed));
@@ -125,7 +125,8 @@ void RealSets(const fs::path& root) {
     strays.push_back(root / ("stray_" + std::to_string(seed) + ".ply"));
     fs::copy_file(set / ("fragment_0" + std::to_string(seed % 4) + ".ply"), strays.back());
   }
-  RealRow("12 that match nothing", strays, root / "strays_out", {});
+  RealRow("12 that match nothing", {strays.begin(), strays.begin() + 12}, root / "strays12", {});
+  RealRow("20 that match nothing", strays, root / "strays20", {});
   std::printf("rot/trans RMSE in the files' units (the pairs: unit-normalised); part accuracy: chamfer under 1 %% of "
               "the object's diagonal (Breaking Bad's 0.01)\n");
 }

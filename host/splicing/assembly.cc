@@ -162,6 +162,7 @@ std::optional<PoseGraphEdge> Assembler::ContactEdge(int a, int b, int i, int j) 
   icp.kernel_scale_mm = 0.3 * s_;
   icp.max_iterations = 15;
   icp.max_normal_angle_deg = 60;
+  icp.convergence_mm = 1e-4 * s_;  // in spacings: the data may be in any units
   const IcpResult r = AlignPointToPlane(fa.fracture(), fb.dense(), *fb.dense_index, init, icp);
   if (!r.ok() || r.correspondences < 50) return std::nullopt;
   PoseGraphEdge edge;

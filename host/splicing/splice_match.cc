@@ -476,6 +476,7 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
   icp.kernel_scale_mm = s;
   icp.max_iterations = 25;
   icp.max_normal_angle_deg = 60;
+  icp.convergence_mm = 1e-4 * s;  // in spacings: the data may be in any units
   const double tol = o.contact * s, cell = o.key_spacing * o.key_spacing * s * s;
   std::vector<Candidate> cand;
   for (const auto& h : best) {
