@@ -332,10 +332,9 @@ FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions&
     // (ten pieces of scanner-like clouds: 0.20 mm mean splicing error with it, 0.02 mm without).
     // A mesh coarser than the sample (a decimated scan) is better stood for by the sample,
     // which lies on its triangles, than by its few vertices.
-    TriangleMesh mesh = f.mesh;
-    if (!mesh.empty() && mesh.vertices.size() < f.sample.size()) mesh = TriangleMesh();
+    const bool coarse = !f.mesh.empty() && f.mesh.vertices.size() < f.sample.size();
+    TriangleMesh mesh = coarse ? TriangleMesh() : f.mesh;
     if (!mesh.empty()) mesh.ComputeVertexNormals();
-    const bool coarse = !f.mesh.empty() && mesh.empty();
     const std::vector<Eigen::Vector3f>& pos = coarse ? f.sample.positions : mesh.empty() ? f.input.positions : mesh.vertices;
     for (std::size_t i = 0; i < pos.size(); ++i) {
       const std::uint32_t j = out.sample_index->Nearest(pos[i]);
@@ -353,11 +352,14 @@ FragmentFeatures DescribeFragment(const AnalysedFragment& f, const MatchOptions&
   if (o.use_edges) out.edges = FindBreakEdges(f, *out.sample_index, o.edges);
   out.keys = SampleOnePerCell(out.fracture(), o.key_spacing * s);
   out.flipped_keys = Flipped(out.keys);
-  out.ppf_keys = o.ppf_coarsening > 1 ? SampleOnePerCell(out.fracture(), o.ppf_coarsening * o.key_spacing * s) : out.keys;
-  out.ppf_flipped_keys = Flipped(out.ppf_keys);
   if (out.keys.size() < 10) return out;  // nothing to match with
   if (o.kind == MatchKind::kPpf) {
-    out.ppf = std::make_unique<PpfModel>(out.ppf_keys, PpfFor(o, s));
+    // Uncoarsened, PPF votes with the keys themselves.
+    const bool coarse = o.ppf_coarsening > 1;
+    const PointCloud ppf_keys = coarse ? SampleOnePerCell(out.fracture(), o.ppf_coarsening * o.key_spacing * s) : PointCloud();
+    out.ppf_coarse = coarse;
+    if (coarse) out.coarse_flipped_keys = Flipped(ppf_keys);
+    out.ppf = std::make_unique<PpfModel>(coarse ? ppf_keys : out.keys, PpfFor(o, s));
   } else if (o.kind == MatchKind::kFpfh) {
     const KnnIndex ki(out.keys.positions);
     out.descriptor = FpfhRows(out.keys, ki, o.feature_radius * s);
@@ -455,8 +457,8 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
   if (o.kind == MatchKind::kPpf) {
     // Both ways round (A as the model in B, and B in A): the votes depend on which side's
     // points are the references, and a break one way misses is often found the other.
-    for (const auto& v : fa.ppf->Match(fb.ppf_flipped_keys)) best.push_back({long(v.votes), v.scene_from_model});
-    for (const auto& v : fb.ppf->Match(fa.ppf_flipped_keys)) best.push_back({long(v.votes), v.scene_from_model.inverse()});
+    for (const auto& v : fa.ppf->Match(fb.ppf_scene())) best.push_back({long(v.votes), v.scene_from_model});
+    for (const auto& v : fb.ppf->Match(fa.ppf_scene())) best.push_back({long(v.votes), v.scene_from_model.inverse()});
     std::sort(best.begin(), best.end(), [](const Hypothesis& x, const Hypothesis& y) { return x.inliers > y.inliers; });
     if (best.size() > std::size_t(o.hypotheses) + 2) best.resize(std::size_t(o.hypotheses) + 2);
   } else {

@@ -80,7 +80,11 @@ struct MatchOptions {
 struct FragmentFeatures {
   PointCloud keys;                                   // fracture points, one per key cell
   PointCloud flipped_keys;                           // the same with normals turned over
-  PointCloud ppf_keys, ppf_flipped_keys;             // what PPF votes with (keys, or coarser)
+  // PPF's coarser keys, flipped, where the set's voting is coarsened (else empty): what
+  // the other side's model is matched against, ppf_scene().
+  PointCloud coarse_flipped_keys;
+  bool ppf_coarse = false;
+  const PointCloud& ppf_scene() const { return ppf_coarse ? coarse_flipped_keys : flipped_keys; }
   std::vector<std::vector<float>> descriptor, flipped;  // per key
   // Every fracture sample point. Held by pointer, as the indices are: an index refers to
   // its points, which must not move when the features do.
