@@ -334,7 +334,6 @@ Rigid3d RandomPose(TriangleMesh* m, double shift, std::mt19937& rng) {
   return original_from_fragment;
 }
 
-
 PointCloud ScanLikeSample(const TriangleMesh& m, const FractureOptions& o, std::mt19937& rng, double* coverage) {
   SHERD_CHECK_INPUT(!m.triangles.empty(), "scan-like sample: the mesh has no triangles");
   std::vector<double> area;

@@ -13,6 +13,7 @@
 #include "common/geometry/knn.h"
 #include "common/io/obj.h"
 #include "common/io/ply.h"
+#include "host/meshing/poisson_mesh.h"
 #include "host/synthetic/fracture.h"
 
 namespace sherd {
@@ -35,20 +36,6 @@ struct Piece {
   std::unique_ptr<KnnIndex> index;
   double spacing = 0;  // median distance from a vertex to its nearest
 };
-
-double MedianNearest(const std::vector<Eigen::Vector3f>& v, const KnnIndex& index) {
-  std::vector<float> d;
-  std::vector<std::uint32_t> nb;
-  std::vector<float> d2;
-  const std::size_t step = std::max<std::size_t>(1, v.size() / 2000);
-  for (std::size_t i = 0; i < v.size(); i += step) {
-    index.Knn(v[i], 2, &nb, &d2);
-    if (d2.size() == 2) d.push_back(std::sqrt(d2[1]));
-  }
-  if (d.empty()) return 0;
-  std::nth_element(d.begin(), d.begin() + long(d.size() / 2), d.end());
-  return double(d[d.size() / 2]);
-}
 
 Piece ReadPiece(const fs::path& file) {
   Piece p;
@@ -104,7 +91,9 @@ json WritePuzzle(const std::vector<fs::path>& files, const fs::path& out, const 
   tbb::parallel_for(std::size_t(0), files.size(), [&](std::size_t k) {
     pieces[k] = ReadPiece(files[k]);
     pieces[k].index = std::make_unique<KnnIndex>(pieces[k].mesh.vertices);
-    pieces[k].spacing = MedianNearest(pieces[k].mesh.vertices, *pieces[k].index);
+    PointCloud vertices;
+    vertices.positions = pieces[k].mesh.vertices;
+    pieces[k].spacing = MedianSpacing(vertices, *pieces[k].index);
   });
   BoundingBox whole;
   for (const auto& p : pieces) whole.Extend(p.box.min), whole.Extend(p.box.max);
