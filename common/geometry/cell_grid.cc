@@ -29,24 +29,44 @@ CellGrid::CellGrid(const std::vector<Eigen::Vector3f>& p, double side) : side_(s
     SHERD_CHECK_INPUT(extent.maxCoeff() < double(1 << 21) - 1, "cell grid: cells of ", side, " mm are too small for a cloud ",
                       (box.max - box.min).maxCoeff(), " mm across");
   }
-  std::vector<std::uint64_t> key(n);
+  // Sorting (key, index) pairs rather than indices by their keys keeps the sort's reads
+  // contiguous; the index breaks ties, so the order is the same on every run.
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
       const Eigen::Vector3d q = (p[i].cast<double>() - origin_) / side_;
-      key[i] = Pack(long(q.x()), long(q.y()), long(q.z()));
+      keyed[i] = {Pack(long(q.x()), long(q.y()), long(q.z())), std::uint32_t(i)};
     }
   });
+  tbb::parallel_sort(keyed.begin(), keyed.end());
   order_.resize(n);
-  std::iota(order_.begin(), order_.end(), 0u);
-  tbb::parallel_sort(order_.begin(), order_.end(),
-                     [&](std::uint32_t a, std::uint32_t b) { return key[a] < key[b] || (key[a] == key[b] && a < b); });
-  for (std::size_t i = 0; i < n; ++i)
-    if (i == 0 || key[order_[i]] != key[order_[i - 1]]) {
-      keys_.push_back(key[order_[i]]);
+  for (std::size_t i = 0; i < n; ++i) {
+    order_[i] = keyed[i].second;
+    if (i == 0 || keyed[i].first != keyed[i - 1].first) {
+      keys_.push_back(keyed[i].first);
       start_.push_back(std::uint32_t(i));
     }
+  }
   start_.push_back(std::uint32_t(n));
+  BuildTable();
 }
+
+// Open addressing at a load of at most one half: a lookup is about one probe, where a
+// binary search over the sorted keys took ~log2(cells) cache misses.
+void CellGrid::BuildTable() {
+  int bits = 4;
+  while ((std::size_t(1) << bits) < 2 * keys_.size()) ++bits;
+  shift_ = 64 - bits;
+  table_.assign(std::size_t(1) << bits, 0);
+  const std::size_t mask = table_.size() - 1;
+  for (std::size_t c = 0; c < keys_.size(); ++c) {
+    std::size_t h = Slot(keys_[c]);
+    while (table_[h]) h = (h + 1) & mask;
+    table_[h] = std::uint32_t(c + 1);
+  }
+}
+
+std::size_t CellGrid::Slot(std::uint64_t key) const { return std::size_t((key * 0x9E3779B97F4A7C15ull) >> shift_); }
 
 std::array<long, 3> CellGrid::Coords(std::size_t c) const {
   const std::uint64_t k = keys_[c];
@@ -56,8 +76,12 @@ std::array<long, 3> CellGrid::Coords(std::size_t c) const {
 long CellGrid::Find(long x, long y, long z) const {
   if (x < 0 || y < 0 || z < 0 || x >= (1 << 21) || y >= (1 << 21) || z >= (1 << 21)) return -1;
   const std::uint64_t k = Pack(x, y, z);
-  const auto it = std::lower_bound(keys_.begin(), keys_.end(), k);
-  return it != keys_.end() && *it == k ? long(it - keys_.begin()) : -1;
+  const std::size_t mask = table_.size() - 1;
+  for (std::size_t h = Slot(k);; h = (h + 1) & mask) {
+    const std::uint32_t c = table_[h];
+    if (c == 0) return -1;
+    if (keys_[c - 1] == k) return long(c - 1);
+  }
 }
 
 Eigen::Vector3d CellGrid::Corner(std::size_t c) const {

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
-// Points binned in cubic cells: a sorted index, so each cell's points are contiguous and
-// a cell is found by binary search. Cheaper to build than a k-d tree (one parallel sort)
+// Points binned in cubic cells: a sorted index, so each cell's points are contiguous, and
+// a hash table of the occupied cells. Cheaper to build than a k-d tree (one parallel sort)
 // and cache-friendly to sweep cell by cell, for the neighbourhood queries whose reach is
 // known in advance.
 
@@ -32,11 +32,15 @@ class CellGrid {
 
  private:
   static std::uint64_t Pack(long x, long y, long z);
+  void BuildTable();
+  std::size_t Slot(std::uint64_t key) const;
   double side_;
   Eigen::Vector3d origin_;
   std::vector<std::uint32_t> order_;
   std::vector<std::uint64_t> keys_;
   std::vector<std::uint32_t> start_;
+  std::vector<std::uint32_t> table_;  // cell + 1 by hashed key; 0 is empty
+  int shift_ = 60;
 };
 
 // The point of each occupied cell nearest the cell's centre, with its attributes: an even

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <set>
 
 #include "common/base/error.h"
 
@@ -30,6 +31,21 @@ TEST(CellGrid, EveryPointIsInItsCellOnce) {
     }
   }
   for (int s : seen) EXPECT_EQ(s, 1);
+  // Every coordinate in and around the cloud: found exactly where a cell is occupied.
+  std::set<std::array<long, 3>> occupied;
+  for (std::size_t c = 0; c < g.cells(); ++c) occupied.insert(g.Coords(c));
+  int empty = 0;
+  for (long x = -1; x <= 16; ++x)
+    for (long y = -1; y <= 16; ++y)
+      for (long z = -1; z <= 4; ++z) {
+        const long c = g.Find(x, y, z);
+        ASSERT_EQ(c >= 0, occupied.count({x, y, z}) == 1) << x << " " << y << " " << z;
+        if (c >= 0) {
+          EXPECT_EQ(g.Coords(std::size_t(c)), (std::array<long, 3>{x, y, z}));
+        }
+        empty += c < 0;
+      }
+  EXPECT_GT(empty, 100);
   EXPECT_EQ(g.Find(-1, 0, 0), -1);
   EXPECT_EQ(g.Find(100000, 0, 0), -1);
 }
