@@ -162,16 +162,35 @@ std::vector<std::uint8_t> ComponentKeep(const PointCloud& c, const ComponentOpti
   return keep;
 }
 
+// In blocks: each block's survivors are counted, then copied to their place, both in
+// parallel (a view's cloud is selected twice per view on the device).
 PointCloud Select(const PointCloud& c, const std::vector<std::uint8_t>& keep) {
   SHERD_CHECK_INPUT(keep.size() == c.size(), "mask has ", keep.size(), " entries for ", c.size(), " points");
+  constexpr std::size_t kBlock = 16384;
+  const std::size_t blocks = (c.size() + kBlock - 1) / kBlock;
+  std::vector<std::size_t> first(blocks + 1, 0);
+  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t b) {
+    const auto begin = keep.begin() + std::ptrdiff_t(b * kBlock);
+    const auto end = keep.begin() + std::ptrdiff_t(std::min(c.size(), (b + 1) * kBlock));
+    first[b + 1] = std::size_t(std::count_if(begin, end, [](std::uint8_t k) { return k != 0; }));
+  });
+  for (std::size_t b = 0; b < blocks; ++b) first[b + 1] += first[b];
   PointCloud out;
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    if (!keep[i]) continue;
-    out.positions.push_back(c.positions[i]);
-    if (c.HasNormals()) out.normals.push_back(c.normals[i]);
-    if (c.HasColors()) out.colors.push_back(c.colors[i]);
-    if (c.HasQuality()) out.quality.push_back(c.quality[i]);
-  }
+  out.positions.resize(first[blocks]);
+  if (c.HasNormals()) out.normals.resize(first[blocks]);
+  if (c.HasColors()) out.colors.resize(first[blocks]);
+  if (c.HasQuality()) out.quality.resize(first[blocks]);
+  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t b) {
+    std::size_t o = first[b];
+    for (std::size_t i = b * kBlock; i < std::min(c.size(), (b + 1) * kBlock); ++i) {
+      if (!keep[i]) continue;
+      out.positions[o] = c.positions[i];
+      if (c.HasNormals()) out.normals[o] = c.normals[i];
+      if (c.HasColors()) out.colors[o] = c.colors[i];
+      if (c.HasQuality()) out.quality[o] = c.quality[i];
+      ++o;
+    }
+  });
   return out;
 }
 

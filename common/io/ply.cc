@@ -588,13 +588,7 @@ void PutAscii(std::string& out, double v) {
   out.append(buf, r.ptr);
 }
 
-}  // namespace
-
-std::string SerializePly(const PointCloud& c, const std::vector<Eigen::Vector3i>& triangles,
-                         const PlyWriteOptions& o) {
-  c.Check();
-  const bool ascii = o.format == PlyFormat::kAscii;
-  SHERD_CHECK_INPUT(o.format != PlyFormat::kBinaryBigEndian, "writing big-endian PLY is not supported");
+std::string PlyHeaderText(const PointCloud& c, std::size_t faces, const PlyWriteOptions& o) {
   const char* real = o.double_precision ? "double" : "float";
   std::string out = Cat("ply\nformat ", ToString(o.format), " 1.0\ncomment written by sherd\n");
   for (const auto& comment : o.comments) out += Cat("comment ", comment, "\n");
@@ -604,39 +598,76 @@ std::string SerializePly(const PointCloud& c, const std::vector<Eigen::Vector3i>
     for (const char* p : {"nx", "ny", "nz"}) out += Cat("property ", real, " ", p, "\n");
   if (c.HasColors()) out += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
   if (c.HasQuality()) out += "property float quality\n";
-  if (!triangles.empty())
-    out += Cat("element face ", triangles.size(), "\nproperty list uchar int vertex_indices\n");
-  out += "end_header\n";
-  out.reserve(out.size() + c.size() * (ascii ? 64 : 40) + triangles.size() * (ascii ? 24 : 13));
-  auto real_value = [&](float v) {
-    if (ascii) PutAscii(out, v);
-    else if (o.double_precision) Put<double>(out, v);
-    else Put<float>(out, v);
-  };
+  if (faces) out += Cat("element face ", faces, "\nproperty list uchar int vertex_indices\n");
+  return out + "end_header\n";
+}
+
+template <typename T>
+char* Store(char* q, T v) {
+  std::memcpy(q, &v, sizeof(T));
+  return q + sizeof(T);
+}
+
+template <typename Real>
+char* StoreVector(char* q, const Eigen::Vector3f& v) {
+  for (int k = 0; k < 3; ++k) q = Store<Real>(q, Real(v[k]));
+  return q;
+}
+
+// Binary vertices are fixed-size records, so they are filled in place, in parallel.
+template <typename Real>
+void PutBinaryVertices(const PointCloud& c, std::string* out) {
+  const std::size_t record = (c.HasNormals() ? 6 : 3) * sizeof(Real) + (c.HasColors() ? 3 : 0) + (c.HasQuality() ? 4 : 0);
+  const std::size_t base = out->size();
+  out->resize(base + record * c.size());
+  char* data = out->data() + base;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, c.size(), 16384), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) {
+      char* q = StoreVector<Real>(data + i * record, c.positions[i]);
+      if (c.HasNormals()) q = StoreVector<Real>(q, c.normals[i]);
+      if (c.HasColors())
+        for (int k = 0; k < 3; ++k) q = Store<std::uint8_t>(q, c.colors[i][k]);
+      if (c.HasQuality()) Store<float>(q, c.quality[i]);
+    }
+  });
+}
+
+void PutAsciiVertices(const PointCloud& c, std::string* out) {
   for (std::size_t i = 0; i < c.size(); ++i) {
     for (int k = 0; k < 3; ++k) {
-      if (ascii && k) out += ' ';
-      real_value(c.positions[i][k]);
+      if (k) *out += ' ';
+      PutAscii(*out, c.positions[i][k]);
     }
     if (c.HasNormals())
       for (int k = 0; k < 3; ++k) {
-        if (ascii) out += ' ';
-        real_value(c.normals[i][k]);
+        *out += ' ';
+        PutAscii(*out, c.normals[i][k]);
       }
     if (c.HasColors())
-      for (int k = 0; k < 3; ++k) {
-        if (ascii) out += Cat(' ', int(c.colors[i][k]));
-        else Put<std::uint8_t>(out, c.colors[i][k]);
-      }
+      for (int k = 0; k < 3; ++k) *out += Cat(' ', int(c.colors[i][k]));
     if (c.HasQuality()) {
-      if (ascii) {
-        out += ' ';
-        PutAscii(out, c.quality[i]);
-      } else {
-        Put<float>(out, c.quality[i]);
-      }
+      *out += ' ';
+      PutAscii(*out, c.quality[i]);
     }
-    if (ascii) out += '\n';
+    *out += '\n';
+  }
+}
+
+}  // namespace
+
+std::string SerializePly(const PointCloud& c, const std::vector<Eigen::Vector3i>& triangles,
+                         const PlyWriteOptions& o) {
+  c.Check();
+  const bool ascii = o.format == PlyFormat::kAscii;
+  SHERD_CHECK_INPUT(o.format != PlyFormat::kBinaryBigEndian, "writing big-endian PLY is not supported");
+  std::string out = PlyHeaderText(c, triangles.size(), o);
+  if (ascii) {
+    out.reserve(out.size() + c.size() * 64 + triangles.size() * 24);
+    PutAsciiVertices(c, &out);
+  } else if (o.double_precision) {
+    PutBinaryVertices<double>(c, &out);
+  } else {
+    PutBinaryVertices<float>(c, &out);
   }
   for (const auto& t : triangles) {
     if (ascii) {

@@ -142,6 +142,33 @@ TEST(Denoise, SelectKeepsAttributesAndChecksTheMask) {
   EXPECT_THROW(StatisticalKeep(c, bad), InputError);
 }
 
+// Over many blocks (the selection is parallel by blocks), every attribute in order.
+TEST(Denoise, SelectOfALargeCloudKeepsTheOrder) {
+  std::mt19937 rng(5);
+  PointCloud c;
+  std::vector<std::uint8_t> keep;
+  for (int i = 0; i < 100000; ++i) {
+    c.positions.emplace_back(float(i), 0, 0);
+    c.normals.emplace_back(0, 0, 1);
+    c.colors.push_back({std::uint8_t(i), std::uint8_t(i >> 8), 0});
+    c.quality.push_back(float(i));
+    keep.push_back(std::uint8_t(rng() % 3 == 0));
+  }
+  keep[0] = keep[99999] = 1;
+  const PointCloud k = Select(c, keep);
+  std::size_t o = 0;
+  for (int i = 0; i < 100000; ++i) {
+    if (!keep[i]) continue;
+    ASSERT_LT(o, k.size());
+    EXPECT_EQ(k.positions[o].x(), float(i));
+    EXPECT_EQ(k.quality[o], float(i));
+    EXPECT_EQ(k.colors[o][0], std::uint8_t(i));
+    ++o;
+  }
+  EXPECT_EQ(o, k.size());
+  EXPECT_EQ(k.normals.size(), k.size());
+}
+
 #ifdef SHERD_SHERD_EXE  // the host tool's command (not in a device-only build)
 TEST(Denoise, CommandLine) {
   const auto dir = sherd::testing::ScratchDir("sherd_denoise_test");

@@ -52,7 +52,8 @@ class PlyRoundTrip : public ::testing::TestWithParam<RoundTripCase> {};
 
 TEST_P(PlyRoundTrip, ReadsBackWhatItWrote) {
   const auto p = GetParam();
-  PointCloud c = SampleCloud(p.normals, p.colors, p.quality);
+  // Binary bodies are written in parallel blocks of 16384 vertices: several of them.
+  PointCloud c = SampleCloud(p.normals, p.colors, p.quality, p.format == PlyFormat::kAscii ? 50 : 40000);
   std::vector<Eigen::Vector3i> tris;
   if (p.faces)
     for (int i = 0; i + 2 < int(c.size()); i += 3) tris.emplace_back(i, i + 1, i + 2);
