@@ -1,14 +1,18 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Does on-device processing keep up with capture? A scan of the amphora on the virtual
-// rig: per view, the processing time measured here (decode, triangulate, crop, denoise,
-// write) against the time the real rig needs to capture a view, modelled from the rig
-// configuration: the platter's move (trapezoidal speed profile), the settle time and the
-// sequence's frames at the camera's frame rate. Processing of view k overlaps capture of
-// view k+1, so it keeps up when processing <= capture. Rendering the virtual frames is
-// not part of either (a real camera does not ray-trace).
-#include <tbb/global_control.h>
+// Does on-device processing keep up with capture, and does it scale with the cores? A
+// scan of the amphora on the virtual rig: per view, the processing time measured here
+// (decode, triangulate, crop, denoise, serialise) against the time the real rig needs to
+// capture a view, modelled from the rig configuration: the platter's move (trapezoidal
+// speed profile), the settle time and the sequence's frames at the camera's frame rate.
+// Processing of view k overlaps capture of view k+1, and the file's write and sync
+// overlap the processing of the next, so the scan keeps up when processing <= capture.
+// Processing is measured alone (the virtual rig renders nothing meanwhile: a real camera
+// does not ray-trace) with the whole budget and with one core; the whole virtual scan,
+// rendering included, shows that the budget is shared rather than oversubscribed.
 #include <tbb/info.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -29,43 +33,78 @@ double MoveSeconds(const TurntableSettings& t, double deg) {
   return deg >= v * v / a ? deg / v + v / a : 2 * std::sqrt(deg / a);
 }
 
-void RunOne(const char* label, int threads) {
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+double Median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+struct Run {
+  double process_s = 0, worst_s = 0, write_s = 0, wall_s = 0, capture_s = 0;  // medians over the views but wall
+  long points = 0;
+};
+
+// An 8-view scan with a thread budget of `threads`; `overlap` false processes each view
+// alone (the virtual rig's rendering, which a real camera does not do, takes no core from
+// it), true is the scan as it runs.
+Run ScanOnce(int threads, bool overlap) {
   const fs::path dir = fs::temp_directory_path() / Cat("sherd_scan_bench_", ::getpid());
   fs::remove_all(dir);
   ScanOptions o;
   o.rig.views = 8;
+  o.rig.threads = threads;
   o.out = dir;
+  o.overlap = overlap;
+  const auto t0 = std::chrono::steady_clock::now();
   const json s = Scan(o).ToJson();
+  Run run;
+  run.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / o.rig.views;
   const int frames = int(s["patterns"]["patterns"].size());
   const RigConfig& r = o.rig;
-  const double capture = MoveSeconds(r.turntable, 360.0 / r.views) + r.turntable.settle_ms / 1e3 + frames / r.camera.fps;
+  run.capture_s = MoveSeconds(r.turntable, 360.0 / r.views) + r.turntable.settle_ms / 1e3 + frames / r.camera.fps;
   std::ifstream in(dir / "progress.jsonl");
   std::string line;
-  double sum = 0, worst = 0;
-  int n = 0;
-  long points = 0;
+  std::vector<double> process, write;
   while (std::getline(in, line)) {
     const json j = json::parse(line);
-    const double p = j["process_s"].get<double>();
-    sum += p;
-    worst = std::max(worst, p);
-    points += j["points"].get<long>();
-    ++n;
+    process.push_back(j["process_s"].get<double>());
+    write.push_back(j["write_s"].get<double>());
+    run.points += j["points"].get<long>();
   }
   fs::remove_all(dir);
-  if (n == 0) throw Error("no progress was logged");
-  std::printf("%-22s processing %.3f s/view (worst %.3f), %ld points/view; capture (modelled) %.3f s/view "
-              "= move %.3f + settle %.3f + %d frames at %.0f fps; processing / capture = %.2f\n",
-              label, sum / n, worst, points / n, capture, MoveSeconds(r.turntable, 360.0 / r.views),
-              r.turntable.settle_ms / 1e3, frames, r.camera.fps, worst / capture);
+  if (process.empty()) throw Error("no progress was logged");
+  run.points /= long(process.size());
+  run.worst_s = *std::max_element(process.begin(), process.end());
+  run.process_s = Median(process);
+  run.write_s = Median(write);
+  return run;
+}
+
+void Print(const char* label, int threads, const Run& r) {
+  std::printf("%-8s %2d  %9.3f  %9.3f  %9.3f  %10.3f  %8ld  %6.2f\n", label, threads, r.process_s, r.worst_s, r.write_s,
+              r.wall_s, r.points, r.worst_s / r.capture_s);
 }
 
 }  // namespace
 
 int main() {
-  std::printf("scan_bench: 8-view scans of builtin:amphora, default rig (1280x1024 camera)\n");
-  RunOne("all cores", tbb::info::default_concurrency());
-  RunOne("1 core", 1);
+  const int all = tbb::info::default_concurrency();
+  std::printf("scan_bench: 8-view scans of builtin:amphora, default rig (1280x1024 camera), thread budget "
+              "[processing] threads\n");
+  std::printf("processing = decode, triangulate, crop, denoise, serialise (s/view, median and worst); write = the\n"
+              "writer stage's file + sync + journal, overlapped with the next view; scan = whole virtual scan,\n"
+              "rendering included, wall s/view\n");
+  std::printf("mode    thr  processing     worst      write    scan wall    points  worst/capture\n");
+  const Run alone_all = ScanOnce(all, false), alone_one = ScanOnce(1, false);
+  Print("alone", all, alone_all);
+  Print("alone", 1, alone_one);
+  const Run scan_all = ScanOnce(all, true), scan_one = ScanOnce(1, true);
+  Print("scan", all, scan_all);
+  Print("scan", 1, scan_one);
+  std::printf("capture (modelled) %.3f s/view = move %.3f + settle %.3f + frames at the camera's rate\n",
+              alone_all.capture_s, MoveSeconds(DefaultRigConfig().turntable, 45.0),
+              DefaultRigConfig().turntable.settle_ms / 1e3);
+  std::printf("processing on %d cores / on 1: %.2f (goal <= 0.6); whole scan on %d / on 1: %.2f (< 1: no "
+              "oversubscription)\n",
+              all, alone_all.process_s / alone_one.process_s, all, scan_all.wall_s / scan_one.wall_s);
   return 0;
 }

@@ -8,6 +8,8 @@
 #include <sstream>
 #include <toml.hpp>
 
+#include <tbb/info.h>
+
 #include "common/base/error.h"
 #include "common/base/file_util.h"
 #include "drivers/sim/sim_rig.h"
@@ -70,6 +72,7 @@ retries = 2            # per view, for timeouts, dropped or corrupt frames and s
 
 [processing]
 crop_above_platter_mm = 1.0   # negative keeps the platter
+threads = 0                   # cores the scan's processing may use; 0: all
 
 # Outlier removal after each view, in order: statistical | radius | components | kmeans
 # (docs/rig-config.md). Groups of fewer than min_size points not within radius_mm of the
@@ -266,8 +269,11 @@ void RigConfig::Check() const {
   patterns.Check();
   SHERD_CHECK_INPUT(views >= 1 && views <= 3600, "views must be 1..3600");
   SHERD_CHECK_INPUT(retries >= 0 && retries <= 100, "retries must be 0..100");
+  SHERD_CHECK_INPUT(threads >= 0 && threads <= 1024, "threads must be 0..1024");
   for (const auto& s : denoise) s.Check();
 }
+
+int RigConfig::Threads() const { return threads > 0 ? threads : tbb::info::default_concurrency(); }
 
 namespace {
 
@@ -378,6 +384,8 @@ RigConfig RigConfigFromJson(const json& j) {
 
   Section proc(j, "processing");
   proc.Get("crop_above_platter_mm", &c.crop_above_platter_mm);
+  proc.Get("threads", &c.threads);
+  proc.Check("threads", [&] { SHERD_CHECK_INPUT(c.threads >= 0 && c.threads <= 1024, "must be 0..1024"); });
   proc.Done();
 
   top.Skip("denoise");

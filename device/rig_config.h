@@ -54,10 +54,14 @@ struct RigConfig {
   int retries = 2;                     // per view, for transient faults
   double crop_above_platter_mm = 1.0;  // negative: keep the platter
   std::vector<DenoiseStep> denoise;    // applied in order after each view
+  // The thread budget of the scan's processing (decoding, triangulation, denoising and
+  // their parallel loops, together); 0: every core the process may run on.
+  int threads = 0;
   nlohmann::json sim = nlohmann::json::object();  // the virtual world (docs/virtual-rig.md)
   nlohmann::json source;  // the configuration as read (JSON form), recorded in the session
 
   bool IsVirtual() const { return camera_backend == "sim"; }
+  int Threads() const;  // `threads`, 0 resolved
   // The projector's pattern timing: one camera frame per pattern, exposed for exposure_us.
   SequenceTiming Timing() const { return {camera.exposure_us, 1e6 / camera.fps, true}; }
   // What the driver factories get: for the virtual rig the world's config, its

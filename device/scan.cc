@@ -18,6 +18,10 @@
 #include <set>
 #include <thread>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include "common/base/error.h"
 #include "common/base/file_util.h"
 #include "common/filters/denoise_pipeline.h"
@@ -55,11 +59,13 @@ struct CapturedView {
   double capture_s = 0;
 };
 
-// A bounded queue: capture waits when processing falls behind by `capacity` views.
-class ViewQueue {
+// A bounded queue between two stages: the producer waits when the consumer falls behind
+// by `capacity` items.
+template <typename T>
+class StageQueue {
  public:
-  explicit ViewQueue(std::size_t capacity) : capacity_(capacity) {}
-  void Push(CapturedView v) {
+  explicit StageQueue(std::size_t capacity) : capacity_(capacity) {}
+  void Push(T v) {
     std::unique_lock lock(m_);
     not_full_.wait(lock, [&] { return q_.size() < capacity_; });
     q_.push_back(std::move(v));
@@ -70,22 +76,42 @@ class ViewQueue {
     closed_ = true;
     not_empty_.notify_all();
   }
-  std::optional<CapturedView> Pop() {
+  // The consumer takes the front item; it counts as busy until it asks for the next.
+  std::optional<T> Pop() {
     std::unique_lock lock(m_);
+    busy_ = false;
+    idle_.notify_all();
     not_empty_.wait(lock, [&] { return !q_.empty() || closed_; });
     if (q_.empty()) return std::nullopt;
-    CapturedView v = std::move(q_.front());
+    T v = std::move(q_.front());
     q_.pop_front();
+    busy_ = true;
     not_full_.notify_one();
     return v;
+  }
+  // Until the consumer has finished everything pushed so far.
+  void WaitIdle() {
+    std::unique_lock lock(m_);
+    idle_.wait(lock, [&] { return q_.empty() && !busy_; });
   }
 
  private:
   std::mutex m_;
-  std::condition_variable not_full_, not_empty_;
-  std::deque<CapturedView> q_;
+  std::condition_variable not_full_, not_empty_, idle_;
+  std::deque<T> q_;
   std::size_t capacity_;
-  bool closed_ = false;
+  bool closed_ = false, busy_ = false;
+};
+
+// A processed view on its way to the disk: the cloud already serialised, so the writer
+// stage only waits on the storage (an SD card's sync can take longer than the processing).
+struct ProcessedView {
+  int index = 0;
+  std::string file;
+  std::string ply;
+  nlohmann::json entry;
+  double capture_s = 0, process_s = 0;
+  long points = 0;
 };
 
 // The journal: one JSON line per finished view, flushed and synced. A torn last line
@@ -190,8 +216,12 @@ class SessionWriter {
   const bool truth_;
 };
 
-// One scan's run: the capture loop on the calling thread, processing on its own, the
-// session writer between them.
+// One scan's run, three stages joined by bounded queues: capture on the calling thread,
+// processing (decode, triangulate, crop, denoise) on its own thread, and a writer that
+// puts each view on the disk and in the journal. The parallel loops of processing run in
+// one arena of the rig's thread budget; capture and writing wait on devices and take no
+// core of it, except on the virtual rig, whose rendering stands in for a camera and so
+// runs in the same arena rather than beside it.
 class ScanRun {
  public:
   ScanRun(const ScanOptions& o, Rig& rig, const SessionFile& session, std::map<int, json> done)
@@ -204,7 +234,8 @@ class ScanRun {
         n_(session.plan ? session.plan->views : 0),
         start_deg_(session.plan ? session.plan->start_deg : 0),
         initially_done_(Keys(done)),
-        writer_(o.out, session, std::move(done), rig.camera->Id(), rig.world != nullptr) {
+        writer_(o.out, session, std::move(done), rig.camera->Id(), rig.world != nullptr),
+        arena_(config_.Threads()) {
     SHERD_CHECK_INPUT(session.plan, (o.out / "session.json").string(), ": no plan (a capture, not a scan)");
   }
 
@@ -212,14 +243,17 @@ class ScanRun {
     t0_ = std::chrono::steady_clock::now();
     std::optional<DeviceFault> fault;
     std::thread processing([&] { ProcessingLoop(); });
+    std::thread writing([&] { WritingLoop(); });
     try {
       CaptureAll();
     } catch (const DeviceFault& e) {
       fault.emplace(e);
     }
-    queue_.Close();
+    captured_.Close();
     processing.join();
-    if (processing_error_) StopForProcessingError();
+    processed_.Close();
+    writing.join();
+    if (error_) StopForProcessingError();
     if (fault) StopForFault(*fault);
     writer_.Write("complete", "");
     return writer_.session();
@@ -237,54 +271,91 @@ class ScanRun {
                ", all kept. Resume with: sherd-scan scan --resume ", o_.out.string());
   }
 
-  // A failure while processing (a full disk, say) must not escape the thread: it is kept,
-  // the queue is drained so capture never blocks on it, and capture stops at the next view.
+  // A failure while processing or writing (a full disk, say) must not escape its thread:
+  // the first is kept, and capture stops at the next view. The loops drain their queues
+  // after a failure so that no stage blocks on another.
+  void Fail() {
+    std::lock_guard lock(error_mutex_);
+    if (!error_) error_ = std::current_exception();
+    failed_ = true;
+  }
+
   void ProcessingLoop() {
-    while (auto v = queue_.Pop()) {
-      if (processing_failed_) continue;
+    while (auto v = captured_.Pop()) {
+      if (failed_) continue;
       try {
-        Process(*v);
+        processed_.Push(arena_.execute([&] { return Process(*v); }));
       } catch (...) {
-        processing_error_ = std::current_exception();
-        processing_failed_ = true;
+        Fail();
       }
     }
   }
 
-  void Process(const CapturedView& v) {
-    const auto t_start = std::chrono::steady_clock::now();
-    ViewResult r;
-    ProcessView(set_, v.frames, rig_.bits, tri_, o_.processing, &r);
-    PointCloud cloud = std::move(r.map.cloud);
-    if (config_.crop_above_platter_mm >= 0) {
-      std::vector<std::uint8_t> keep(cloud.size());
-      for (std::size_t i = 0; i < cloud.size(); ++i)
-        keep[i] = (turntable_from_camera_ * cloud.positions[i].cast<double>()).z() > config_.crop_above_platter_mm;
-      cloud = Select(cloud, keep);
+  void WritingLoop() {
+    while (auto v = processed_.Pop()) {
+      if (failed_) continue;
+      try {
+        Write(*v);
+      } catch (...) {
+        Fail();
+      }
     }
+  }
+
+  ProcessedView Process(const CapturedView& v) {
+    const auto t_start = std::chrono::steady_clock::now();
+    ProcessView(set_, v.frames, rig_.bits, tri_, o_.processing, &result_);  // buffers kept from the last view
+    const PointCloud& decoded = result_.map.cloud;  // stays, its buffers reused by the next view
+    PointCloud cloud = config_.crop_above_platter_mm >= 0 ? Select(decoded, AbovePlatter(decoded)) : decoded;
     if (!config_.denoise.empty()) cloud = Select(cloud, DenoiseKeep(cloud, config_.denoise));
-    const std::string file = "views/" + ViewName(v.index) + ".ply";
-    WriteViewCloud(o_.out / file, cloud);
-    const double process_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-    writer_.Finished({{"view", v.index},
-                      {"file", file},
-                      {"points", cloud.size()},
-                      {"angle_deg", v.angle_deg},
-                      {"camera_from_object", TransformToJson(v.camera_from_object)}});
-    ++processed_now_;
+    ProcessedView p;
+    p.index = v.index;
+    p.file = "views/" + ViewName(v.index) + ".ply";
+    p.ply = ViewCloudBytes(cloud);
+    p.points = long(cloud.size());
+    p.capture_s = v.capture_s;
+    p.entry = {{"view", v.index},
+               {"file", p.file},
+               {"points", p.points},
+               {"angle_deg", v.angle_deg},
+               {"camera_from_object", TransformToJson(v.camera_from_object)}};
+    p.process_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    return p;
+  }
+
+  std::vector<std::uint8_t> AbovePlatter(const PointCloud& cloud) const {
+    std::vector<std::uint8_t> keep(cloud.size());
+    const Eigen::Matrix3f r = turntable_from_camera_.linear().cast<float>();
+    const float tz = float(turntable_from_camera_.translation().z());
+    const float above = float(config_.crop_above_platter_mm);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cloud.size(), 16384),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t i = range.begin(); i < range.end(); ++i)
+                          keep[i] = r.row(2).dot(cloud.positions[i]) + tz > above;
+                      });
+    return keep;
+  }
+
+  void Write(const ProcessedView& p) {
+    const auto t_start = std::chrono::steady_clock::now();
+    WriteFileAtomically(o_.out / p.file, p.ply);
+    writer_.Finished(p.entry);
+    const double write_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    ++written_now_;
     const int done = writer_.DoneCount();
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
-    const double eta = elapsed / processed_now_ * (n_ - done);
+    const double eta = elapsed / written_now_ * (n_ - done);
     // The machine-readable progress log; times are wall-clock, so it is not part of the session proper.
-    AppendLine(o_.out / "progress.jsonl", json{{"view", v.index},
+    AppendLine(o_.out / "progress.jsonl", json{{"view", p.index},
                                                {"views_done", done},
                                                {"views", n_},
-                                               {"points", cloud.size()},
-                                               {"capture_s", v.capture_s},
-                                               {"process_s", process_s},
+                                               {"points", p.points},
+                                               {"capture_s", p.capture_s},
+                                               {"process_s", p.process_s},
+                                               {"write_s", write_s},
                                                {"elapsed_s", elapsed},
                                                {"eta_s", eta}});
-    if (o_.progress) o_.progress({done, n_, long(cloud.size()), eta});
+    if (o_.progress) o_.progress({done, n_, p.points, eta});
   }
 
   void CaptureAll() {
@@ -302,8 +373,13 @@ class ScanRun {
     for (int k = 0; k < n_; ++k) {
       if (initially_done_.count(k)) continue;
       if (o_.stop && o_.stop->load()) throw DeviceFault("scan", FaultKind::kIo, Cat("interrupted before view ", k));
-      if (processing_failed_) break;
-      queue_.Push(Capture(k, start_deg_ + k * step));
+      if (failed_) break;
+      captured_.Push(rig_.world ? arena_.execute([&] { return Capture(k, start_deg_ + k * step); })
+                                : Capture(k, start_deg_ + k * step));
+      if (!o_.overlap) {
+        captured_.WaitIdle();
+        processed_.WaitIdle();
+      }
     }
   }
 
@@ -340,7 +416,7 @@ class ScanRun {
   [[noreturn]] void StopForProcessingError() {
     std::string what = "unknown error";
     try {
-      std::rethrow_exception(processing_error_);
+      std::rethrow_exception(error_);
     } catch (const std::exception& e) {
       what = e.what();
     }
@@ -365,11 +441,15 @@ class ScanRun {
   const double start_deg_;
   const std::set<int> initially_done_;  // the capture loop's own copy: the writer's belongs to processing
   SessionWriter writer_;
-  ViewQueue queue_{1};
-  std::atomic<bool> processing_failed_{false};
-  std::exception_ptr processing_error_;
+  tbb::task_arena arena_;
+  ViewResult result_;  // the processing stage's buffers, kept across views
+  StageQueue<CapturedView> captured_{1};
+  StageQueue<ProcessedView> processed_{1};
+  std::atomic<bool> failed_{false};
+  std::mutex error_mutex_;
+  std::exception_ptr error_;
   std::chrono::steady_clock::time_point t0_;
-  int processed_now_ = 0;
+  int written_now_ = 0;
 };
 
 }  // namespace

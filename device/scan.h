@@ -2,7 +2,8 @@
 #pragma once
 // `sherd-scan scan`: a turntable scan of N views into a session that survives faults.
 // A capture thread turns the platter and captures each view's sequence while a processing
-// thread decodes and writes the previous one (a bounded queue between them). Every file is
+// thread decodes the previous one and a writer puts the one before on the disk (bounded
+// queues between them; processing within the rig's `[processing] threads` budget). Every file is
 // written under a temporary name and renamed; journal.jsonl records each finished view, so
 // `--resume SESSION` continues after a crash, a power cut or Ctrl-C and ends with the
 // session an uninterrupted scan would have written.
@@ -32,6 +33,10 @@ struct ScanOptions {
   ViewOptions processing;              // decoding and triangulation
   std::function<void(const ScanProgress&)> progress;
   const std::atomic<bool>* stop = nullptr;  // set (e.g. on SIGINT) to stop after the current view
+  // Capture view k+1 while view k is processed. false: each view is processed before the
+  // next is captured (processing measured alone; the virtual rig's rendering, which a real
+  // camera does not do, then takes no cores from it).
+  bool overlap = true;
   void Check() const;
 };
 

@@ -58,10 +58,16 @@ RawView ReadRawView(const fs::path& dir) {
   return raw;
 }
 
-void WriteViewCloud(const fs::path& path, const PointCloud& cloud) {
+namespace {
+PlyWriteOptions ViewPlyOptions() {
   PlyWriteOptions o;
   o.comments = {"sherd view: camera frame, millimetres", "quality: amplitude of the phase signal, 8-bit grey levels"};
-  WritePly(path, cloud, o);
+  return o;
 }
+}  // namespace
+
+std::string ViewCloudBytes(const PointCloud& cloud) { return SerializePly(cloud, {}, ViewPlyOptions()); }
+
+void WriteViewCloud(const fs::path& path, const PointCloud& cloud) { WritePly(path, cloud, ViewPlyOptions()); }
 
 }  // namespace sherd

@@ -45,5 +45,7 @@ nlohmann::json RawManifest(const PatternSet& set, int bits, const std::vector<st
 
 // Writes a view's cloud (camera frame, normals, quality = phase SNR) atomically.
 void WriteViewCloud(const std::filesystem::path& path, const PointCloud& cloud);
+// The same file's bytes, for a caller that writes them itself.
+std::string ViewCloudBytes(const PointCloud& cloud);
 
 }  // namespace sherd

@@ -70,6 +70,7 @@ start_deg = 7.5
 retries = 4
 [processing]
 crop_above_platter_mm = -1.0
+threads = 3
 [[denoise]]
 method = "kmeans"
 k_r = 1.5
@@ -94,6 +95,8 @@ corrupt_frame_at = 3
   EXPECT_EQ(c.start_deg, 7.5);
   EXPECT_EQ(c.retries, 4);
   EXPECT_LT(c.crop_above_platter_mm, 0);
+  EXPECT_EQ(c.Threads(), 3);
+  EXPECT_GE(DefaultRigConfig().Threads(), 1);  // 0: every core
   ASSERT_EQ(c.denoise.size(), 2u);
   EXPECT_EQ(c.denoise[0].method, DenoiseStep::Method::kKMeans);
   EXPECT_EQ(c.denoise[0].kmeans.k_r, 1.5);
@@ -117,6 +120,9 @@ TEST(RigConfig, ErrorsNameTheLineAndTheKey) {
             std::string::npos);
   EXPECT_NE(ErrorOf("[scan]\nstep_deg = 7.0\n").find("does not divide the turn"), std::string::npos);
   EXPECT_NE(ErrorOf("[scan]\nviews = 0\n").find("rig.toml:2: scan.views: must be 1..3600"), std::string::npos);
+  EXPECT_NE(ErrorOf("[processing]\nthreads = -2\n").find("rig.toml:2: processing.threads: must be 0..1024"),
+            std::string::npos)
+      << ErrorOf("[processing]\nthreads = -2\n");
   EXPECT_NE(ErrorOf("[camera]\nbackend = \"firewire\"\n").find("rig.toml:2: camera.backend: 'firewire' is not built"),
             std::string::npos)
       << ErrorOf("[camera]\nbackend = \"firewire\"\n");

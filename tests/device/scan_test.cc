@@ -113,6 +113,19 @@ TEST_F(ScanTest, DisconnectStopsCleanlyAndResumeMatchesAnUninterruptedScan) {
   ExpectSameViews(dir_ / "reference", o.out);
 }
 
+// The thread budget and the stages' overlap decide only when work runs: one core, each
+// view processed before the next is captured, writes the same bytes as all cores overlapped.
+TEST_F(ScanTest, TheThreadBudgetChangesNoByte) {
+  Scan(Options("all"));
+  ScanOptions o = Options("one");
+  o.rig.threads = 1;
+  o.overlap = false;
+  Scan(o);
+  ExpectSameViews(dir_ / "all", o.out);
+  std::ifstream in(o.out / "progress.jsonl");
+  for (std::string l; std::getline(in, l);) EXPECT_GE(json::parse(l)["write_s"].get<double>(), 0) << l;
+}
+
 TEST_F(ScanTest, TransientFaultsAreRetried) {
   const json s = Scan(Options("t", {{"camera_timeout_at_frame", kFrames + 3}, {"corrupt_frame_at", 2 * kFrames + 10},
                                     {"turntable_stall_at_move", 2}})).ToJson();
