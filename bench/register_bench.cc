@@ -159,9 +159,84 @@ void Global(const fs::path& dir) {
               "Open3D FPFH + RANSAC", o3d_ok, o3d_total / 20, o3d_total / total);
 }
 
+// Open3D's point-to-plane ICP on the files in `dir` (src.ply, tgt.ply, init.txt); 0 s if it
+// did not run.
+double Open3dIcp(const fs::path& dir, int repeats, Rigid3d* result) {
+  double seconds = 0;
+  const std::string out = Capture("/usr/bin/python3 " + std::string(SHERD_BENCH_DIR) + "/peers/open3d_icp.py " +
+                                  (dir / "src.ply").string() + " " + (dir / "tgt.ply").string() + " " +
+                                  (dir / "init.txt").string() + " 3 40 " + std::to_string(repeats) + " " +
+                                  (dir / "o3d.txt").string() + " 2>/dev/null");
+  if (std::sscanf(out.c_str(), "icp %lf", &seconds) != 1) return 0;
+  std::ifstream f(dir / "o3d.txt");
+  std::array<double, 16> m{};
+  for (auto& v : m) f >> v;
+  *result = RigidFromRowMajor(m, "open3d");
+  return seconds;
+}
+
+void WriteInit(const fs::path& file, const Rigid3d& init) {
+  std::ofstream f(file);
+  f.precision(17);
+  for (double v : RowMajor(init)) f << v << " ";
+}
+
+// Views first..first+count-1 of a session in the object's frame (the true poses), as one cloud.
+PointCloud ViewsInObjectFrame(const Session& s, const std::vector<PointCloud>& views, int first, int count) {
+  PointCloud all;
+  for (int k = first; k < first + count; ++k) {
+    PointCloud v = views[std::size_t(k)];
+    TransformCloud(&v, s.views[std::size_t(k)].true_camera_from_object->inverse());
+    all.positions.insert(all.positions.end(), v.positions.begin(), v.positions.end());
+    all.normals.insert(all.normals.end(), v.normals.begin(), v.normals.end());
+  }
+  return all;
+}
+
+// The large pair: six views of the scan (0-75 degrees) against six of a second scan whose
+// views lie halfway between (7.5-82.5 degrees), each fused in the object's frame by the
+// true poses and sampled to 1 M points; the same 2 degrees and 2 mm off.
+void MillionPair(const fs::path& dir, const Session& a, const std::vector<PointCloud>& views_a, const Rigid3d& off,
+                 const IcpOptions& icp) {
+  ScanOptions ob;
+  ob.out = dir / "halfway";
+  ob.rig.start_deg = 7.5;
+  Scan(ob);
+  const Session b = ReadSession(ob.out);
+  std::mt19937 rng(12);
+  const PointCloud tgt = RandomSubset(ViewsInObjectFrame(a, views_a, 0, 6), 1000000, rng);
+  const PointCloud src = RandomSubset(ViewsInObjectFrame(b, ReadSessionViews(b), 0, 6), 1000000, rng);
+  const fs::path big = dir / "million";
+  fs::create_directories(big);
+  WritePly(big / "tgt.ply", tgt);
+  WritePly(big / "src.ply", src);
+  WriteInit(big / "init.txt", off);
+  std::printf("\nthe large pair: six views against six views 7.5 deg on, in the object frame, %zu -> %zu points, "
+              "same start\n", src.size(), tgt.size());
+  const KnnIndex eval_index(tgt.positions);
+  const Rigid3d truth = Rigid3d::Identity();
+  Rigid3d o3d = Rigid3d::Identity();
+  const double o3d_time = Open3dIcp(big, 2, &o3d);
+  if (o3d_time > 0) Row("Open3D registration_icp (p2plane)", o3d_time, 0, Evaluate(o3d, truth, src, eval_index), 0);
+  IcpResult plain, sampled;
+  const double t_plain = bench::BestSeconds(2, [&] {
+    const KnnIndex index(tgt.positions);
+    plain = AlignPointToPlane(src, tgt, index, off, icp);
+  });
+  const double t_sampled = bench::BestSeconds(2, [&] {
+    const KnnIndex index(tgt.positions);
+    sampled = AlignPointToPlane(SampleOnePerCell(src, 1.0), tgt, index, off, icp);
+  });
+  Row("Sherd ICP, every point", t_plain, o3d_time, Evaluate(plain.target_from_source, truth, src, eval_index),
+      plain.iterations);
+  Row("Sherd ICP, 1 mm sample (register)", t_sampled, o3d_time,
+      Evaluate(sampled.target_from_source, truth, src, eval_index), sampled.iterations);
+}
+
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  const bool pairs_only = argc > 1 && std::string(argv[1]) == "--pairs";
   const fs::path dir = fs::temp_directory_path() / Cat("sherd_register_bench_", ::getpid());
   fs::remove_all(dir);
   ScanOptions o;
@@ -182,11 +257,7 @@ int main() {
   const Eigen::Vector3d c(0, 0, 75);
   off.translation() = c - off.linear() * c + Eigen::Vector3d(1.2, -1.0, 1.2);
   const Rigid3d init = object_from_0.inverse() * off * object_from_1;
-  {
-    std::ofstream f(dir / "init.txt");
-    f.precision(17);
-    for (double v : RowMajor(init)) f << v << " ";
-  }
+  WriteInit(dir / "init.txt", init);
   const KnnIndex eval_index(tgt.positions);
   IcpOptions icp;
   icp.max_correspondence_mm = 3;
@@ -203,18 +274,9 @@ int main() {
               icp.max_correspondence_mm, icp.max_iterations);
 
   // Open3D first: its time is the reference for the ratios.
-  double o3d_time = 0;
-  Score o3d_score;
-  const std::string out = Capture("/usr/bin/python3 " + std::string(SHERD_BENCH_DIR) + "/peers/open3d_icp.py " +
-                                  (dir / "src.ply").string() + " " + (dir / "tgt.ply").string() + " " +
-                                  (dir / "init.txt").string() + " 3 40 " + std::to_string(repeats) + " " +
-                                  (dir / "o3d.txt").string() + " 2>/dev/null");
-  if (std::sscanf(out.c_str(), "icp %lf", &o3d_time) == 1) {
-    std::ifstream f(dir / "o3d.txt");
-    std::array<double, 16> m{};
-    for (auto& v : m) f >> v;
-    o3d_score = Evaluate(RigidFromRowMajor(m, "open3d"), truth, src, eval_index);
-  }
+  Rigid3d o3d = Rigid3d::Identity();
+  const double o3d_time = Open3dIcp(dir, repeats, &o3d);
+  const Score o3d_score = Evaluate(o3d, truth, src, eval_index);
 
   IcpResult plain, edges, sampled;
   EdgeIcpReport er;
@@ -274,8 +336,9 @@ int main() {
 #else
   std::printf("(PCL not found at build time: install libpcl-dev and rebuild for its row)\n");
 #endif
+  MillionPair(dir, s, views, off, icp);
   std::printf("\nratio = Open3D's time / this time (above 1: faster than Open3D)\n\n");
-  Global(dir);
+  if (!pairs_only) Global(dir);
   fs::remove_all(dir);
   return 0;
 }

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <numeric>
 #include <nanoflann.hpp>
 
 #include "common/base/error.h"
@@ -86,14 +87,28 @@ constexpr std::size_t kSplitAt = 65536;
 
 struct KnnIndex::Impl {
   struct Part {
-    std::vector<Eigen::Vector3f> own;  // a copy of this side's points (when split)
-    std::vector<std::uint32_t> ids;    // their indices in the whole set (when split)
+    std::vector<Eigen::Vector3f> own;  // a copy of this part's points, in the tree's order
+    std::vector<std::uint32_t> ids;    // their indices in the whole set
     Adaptor adaptor;
     std::unique_ptr<Tree> tree;
+    // The copy is put in the order the tree keeps its points (vAcc), which then becomes
+    // the identity: a leaf's points are read from consecutive memory, not from wherever
+    // the input had them.
     void Build(int leaf) {
+      adaptor.pts = &own;
       tree =
           std::make_unique<Tree>(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(static_cast<std::size_t>(leaf)));
       tree->buildIndex();
+      auto& order = tree->vAcc;
+      std::vector<Eigen::Vector3f> points(own.size());
+      std::vector<std::uint32_t> moved(own.size());
+      for (std::size_t i = 0; i < order.size(); ++i) {
+        points[i] = own[order[i]];
+        moved[i] = ids[order[i]];
+        order[i] = std::uint32_t(i);
+      }
+      own.swap(points);
+      ids.swap(moved);
     }
   };
   const std::vector<Eigen::Vector3f>* points;
@@ -104,7 +119,9 @@ struct KnnIndex::Impl {
   Impl(const std::vector<Eigen::Vector3f>& p, int leaf) : points(&p) {
     if (p.size() < kSplitAt) {
       parts.resize(1);
-      parts[0].adaptor.pts = &p;
+      parts[0].own = p;
+      parts[0].ids.resize(p.size());
+      std::iota(parts[0].ids.begin(), parts[0].ids.end(), 0u);
       parts[0].Build(leaf);
       return;
     }
@@ -128,17 +145,17 @@ struct KnnIndex::Impl {
     for (Part& part : parts) {
       part.own.reserve(part.ids.size());
       for (std::uint32_t i : part.ids) part.own.push_back(p[i]);
-      part.adaptor.pts = &part.own;
     }
     tbb::parallel_invoke([&] { parts[0].Build(leaf); }, [&] { parts[1].Build(leaf); });
   }
 
   // Searches the query's own side, then the other side's tree if the split plane is nearer
   // than the worst distance found so far (every point there lies beyond the plane). The
-  // result set translates a split tree's indices through `ids`, left null when unsplit.
+  // result set translates a tree's indices through its part's `ids`.
   template <typename Result>
   void Search(const Eigen::Vector3f& q, Result* r) const {
     if (parts.size() == 1) {
+      r->ids = &parts[0].ids;
       parts[0].tree->findNeighbors(*r, q.data(), nanoflann::SearchParams());
       return;
     }
