@@ -36,8 +36,10 @@ Accuracy Measure(const PointMap& pm, const cv::Mat& truth, const cv::Mat& labels
     for (int x = 0; x < truth.cols; ++x) {
       if (labels.at<std::uint8_t>(y, x) != 1 || !lit.at<std::uint8_t>(y, x)) continue;
       ++n_lit;
-      if (pm.index.at<int>(y, x) < 0) continue;
-      const cv::Vec3f p = pm.points.at<cv::Vec3f>(y, x), t = truth.at<cv::Vec3f>(y, x);
+      const int i = pm.index.at<int>(y, x);
+      if (i < 0) continue;
+      const Eigen::Vector3f pe = pm.cloud.positions[std::size_t(i)];
+      const cv::Vec3f p(pe.x(), pe.y(), pe.z()), t = truth.at<cv::Vec3f>(y, x);
       s2 += cv::norm(p - t) * cv::norm(p - t);
       ++a.points;
     }

@@ -28,24 +28,36 @@ Triangulator::Triangulator(const Calibration& cal, int camera) : cal_(cal), came
     }
   });
   projector_from_camera_ = cal.cameras[camera].camera_from_projector.inverse();
+  // Each ray turned into the projector's axes (x and z), so a column's plane meets it in
+  // two multiplications and a division.
+  const Eigen::Matrix3d to_projector = projector_from_camera_.linear();
+  projector_rays_ = cv::Mat(c.height, c.width, CV_32FC2);
+  tbb::parallel_for(0, c.height, [&](int y) {
+    for (int x = 0; x < c.width; ++x) {
+      const cv::Vec3f r = rays_.at<cv::Vec3f>(y, x);
+      const Eigen::Vector3d e = to_projector * Eigen::Vector3d(r[0], r[1], r[2]);
+      projector_rays_.at<cv::Vec2f>(y, x) = cv::Vec2f(float(e.x()), float(e.z()));
+    }
+  });
+  centre_in_projector_ = to_projector * cal.cameras[camera].camera_from_projector.translation();
 }
 
 bool Triangulator::DepthForColumn(int x, int y, double u, double* t_out) const {
-  const cv::Vec3f r = rays_.at<cv::Vec3f>(y, x);
-  if (std::isnan(r[0])) return false;
-  const Eigen::Vector3d d(r[0], r[1], r[2]);
+  const cv::Vec2f e = projector_rays_.at<cv::Vec2f>(y, x);
+  if (std::isnan(e[0])) return false;
   const PinholeCamera& p = cal_.projector;
-  const Rigid3d& camera_from_projector = cal_.cameras[camera_].camera_from_projector;
-  // Closed form for the undistorted projector: the plane x_p = a z_p through its centre.
+  // Closed form for the undistorted projector: the point t d of the ray, in the projector's
+  // frame t e - w (e = R^T d, w = R^T o for camera_from_projector = [R | o]), lies on the
+  // column's plane x_p = a z_p.
   const double a = (u - p.cx) / p.fx;
-  const Eigen::Vector3d n = camera_from_projector.linear() * Eigen::Vector3d(1, 0, -a);
-  const Eigen::Vector3d o = camera_from_projector.translation();
-  const double den = n.dot(d);
+  const double den = e[0] - a * e[1];
   if (std::abs(den) < 1e-12) return false;
-  double t = n.dot(o) / den;
+  double t = (centre_in_projector_.x() - a * centre_in_projector_.z()) / den;
   if (!(t > 0)) return false;
   if (p.HasDistortion()) {
     // Newton on t for u(t) = decoded u, with a central-difference derivative.
+    const cv::Vec3f r = rays_.at<cv::Vec3f>(y, x);
+    const Eigen::Vector3d d(r[0], r[1], r[2]);
     auto column = [&](double depth, double* col) {
       Eigen::Vector2d px;
       if (!p.Project(projector_from_camera_ * (depth * d), &px)) return false;
@@ -136,8 +148,8 @@ void Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions&
   });
   for (int y = 0; y < c.height; ++y) row_start[y + 1] += row_start[y];
   // The cloud in row-major order, built in parallel from the row counts, with each point's
-  // normal from its kept neighbours in the same pass (the organised map needs no second read).
-  pm.points.create(c.height, c.width, CV_32FC3);
+  // normal from its kept neighbours in the same pass; `index` is the organised map (no
+  // image of the points besides: it was a sixth of a view's memory traffic).
   pm.index.create(c.height, c.width, CV_32S);
   const std::size_t count = std::size_t(row_start[c.height]);
   pm.cloud.positions.resize(count);
@@ -152,7 +164,6 @@ void Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions&
     const float* t = depth.ptr<float>(y);
     const cv::Vec3f* r = rays_.ptr<cv::Vec3f>(y);
     const float* mod = dec.modulation.ptr<float>(y);
-    cv::Vec3f* pts = pm.points.ptr<cv::Vec3f>(y);
     int* idx = pm.index.ptr<int>(y);
     auto point = [&](int x, int yy) {
       const cv::Vec3f q = rays_.ptr<cv::Vec3f>(yy)[x] * depth.ptr<float>(yy)[x];
@@ -160,13 +171,11 @@ void Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions&
     };
     for (int x = 0; x < c.width; ++x) {
       if (!k[x]) {
-        pts[x] = cv::Vec3f(nan, nan, nan);
         idx[x] = -1;
         continue;
       }
       const cv::Vec3f q = r[x] * t[x];
       const Eigen::Vector3f p(q[0], q[1], q[2]);
-      pts[x] = q;
       idx[x] = i;
       pm.cloud.positions[i] = p;
       pm.cloud.quality[i] = mod[x];

@@ -28,9 +28,8 @@ struct TriangulateOptions {
 };
 
 struct PointMap {
-  cv::Mat points;  // CV_32FC3, camera frame, NaN where no point
-  PointCloud cloud;  // the valid points, row-major order, with normals and quality
-  cv::Mat index;     // CV_32S, index into cloud or -1
+  PointCloud cloud;  // the valid points (camera frame), row-major order, with normals and quality
+  cv::Mat index;     // CV_32S, each pixel's point in cloud, or -1
   cv::Mat depth, keep;  // scratch, kept so the next view reuses the memory
 };
 
@@ -47,7 +46,9 @@ class Triangulator {
  private:
   Calibration cal_;
   int camera_;
-  cv::Mat rays_;  // CV_32FC3 unit rays
+  cv::Mat rays_;            // CV_32FC3 unit rays
+  cv::Mat projector_rays_;  // CV_32FC2: x and z of each ray in the projector's axes
+  Eigen::Vector3d centre_in_projector_;  // R^T o: the camera-to-projector offset in the projector's axes
   Rigid3d projector_from_camera_;
 };
 

@@ -62,8 +62,10 @@ Figures Measure(const Capture& c, const PointMap& pm) {
       const bool object = c.trace.labels.at<std::uint8_t>(y, x) == std::uint8_t(SurfaceLabel::kObject);
       const bool lit = c.trace.lit_mask.at<std::uint8_t>(y, x) != 0;
       if (object && lit) ++f.lit;
-      if (pm.index.at<int>(y, x) < 0) continue;
-      const cv::Vec3f p = pm.points.at<cv::Vec3f>(y, x);
+      const int i = pm.index.at<int>(y, x);
+      if (i < 0) continue;
+      const Eigen::Vector3f pe = pm.cloud.positions[std::size_t(i)];
+      const cv::Vec3f p(pe.x(), pe.y(), pe.z());
       const Eigen::Vector3d q = object_from_camera * Eigen::Vector3d(p[0], p[1], p[2]);
       if (std::abs(q.z()) > 1.0 && DistanceToAmphora(q) > 1.0) ++f.flying;
       if (!object || !lit) continue;
