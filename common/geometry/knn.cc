@@ -100,15 +100,15 @@ struct KnnIndex::Impl {
           std::make_unique<Tree>(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(static_cast<std::size_t>(leaf)));
       tree->buildIndex();
       auto& order = tree->vAcc;
-      std::vector<Eigen::Vector3f> points(own.size());
-      std::vector<std::uint32_t> moved(own.size());
+      std::vector<Eigen::Vector3f> in_order(own.size());
+      std::vector<std::uint32_t> ids_in_order(own.size());
       for (std::size_t i = 0; i < order.size(); ++i) {
-        points[i] = own[order[i]];
-        moved[i] = ids[order[i]];
+        in_order[i] = own[order[i]];
+        ids_in_order[i] = ids[order[i]];
         order[i] = std::uint32_t(i);
       }
-      own.swap(points);
-      ids.swap(moved);
+      own.swap(in_order);
+      ids.swap(ids_in_order);
     }
   };
   const std::vector<Eigen::Vector3f>* points;
