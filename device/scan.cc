@@ -439,7 +439,7 @@ class ScanRun {
   const Rigid3d turntable_from_camera_;
   const int n_;
   const double start_deg_;
-  const std::set<int> initially_done_;  // the capture loop's own copy: the writer's belongs to processing
+  const std::set<int> initially_done_;  // the capture loop's own copy: the session writer's belongs to the writing stage
   SessionWriter writer_;
   tbb::task_arena arena_;
   ViewResult result_;  // the processing stage's buffers, kept across views
