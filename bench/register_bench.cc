@@ -67,11 +67,12 @@ Score Evaluate(const Rigid3d& t, const Rigid3d& truth, const PointCloud& src, co
   return s;
 }
 
-void Row(const char* name, double seconds, double reference, const Score& s, int iterations) {
-  std::printf("%-38s %7.3f s  %7s  %3s it  %8.4f deg  %7.4f mm  RMSE %.4f mm  fitness %.3f\n", name, seconds,
-              reference > 0 ? Cat(reference / seconds).substr(0, 5).append("x").c_str() : "-",
-              iterations > 0 ? std::to_string(iterations).c_str() : "?", s.rotation_deg, s.translation_mm, s.rmse_mm,
-              s.fitness);
+// `iterations`: on every point, then "+Nc" for N on the coarse subset first; "?" if unknown.
+void Row(const char* name, double seconds, double reference, const Score& s, int iterations, int coarse = 0) {
+  const std::string its = iterations <= 0 ? "?" : coarse > 0 ? Cat(iterations, "+", coarse, "c") : Cat(iterations);
+  std::printf("%-38s %7.3f s  %7s  %6s it  %8.4f deg  %7.4f mm  RMSE %.4f mm  fitness %.3f\n", name, seconds,
+              reference > 0 ? Cat(reference / seconds).substr(0, 5).append("x").c_str() : "-", its.c_str(),
+              s.rotation_deg, s.translation_mm, s.rmse_mm, s.fitness);
 }
 
 // The global step: session B (the amphora upside down) onto session A (upright), each
@@ -228,9 +229,9 @@ void MillionPair(const fs::path& dir, const Session& a, const std::vector<PointC
     sampled = AlignPointToPlane(SampleOnePerCell(src, 1.0), tgt, index, off, icp);
   });
   Row("Sherd ICP, every point", t_plain, o3d_time, Evaluate(plain.target_from_source, truth, src, eval_index),
-      plain.iterations);
+      plain.iterations, plain.coarse_iterations);
   Row("Sherd ICP, 1 mm sample (register)", t_sampled, o3d_time,
-      Evaluate(sampled.target_from_source, truth, src, eval_index), sampled.iterations);
+      Evaluate(sampled.target_from_source, truth, src, eval_index), sampled.iterations, sampled.coarse_iterations);
 }
 
 }  // namespace
@@ -296,11 +297,11 @@ int main(int argc, char** argv) {
   if (o3d_time > 0) Row("Open3D registration_icp (p2plane)", o3d_time, 0, o3d_score, 0);
   else std::printf("(Open3D did not run: install python3-open3d for its row)\n");
   Row("Sherd ICP, every point", t_plain, o3d_time, Evaluate(plain.target_from_source, truth, src, eval_index),
-      plain.iterations);
+      plain.iterations, plain.coarse_iterations);
   Row(Cat("Sherd ICP, paper 000 edges first (", er.edge_points, ")").c_str(), t_edges, o3d_time,
-      Evaluate(edges.target_from_source, truth, src, eval_index), edges.iterations);
+      Evaluate(edges.target_from_source, truth, src, eval_index), edges.iterations, edges.coarse_iterations);
   Row("Sherd ICP, 1 mm sample (register)", t_sampled, o3d_time,
-      Evaluate(sampled.target_from_source, truth, src, eval_index), sampled.iterations);
+      Evaluate(sampled.target_from_source, truth, src, eval_index), sampled.iterations, sampled.coarse_iterations);
 #ifdef SHERD_HAVE_PCL
   {
     using P = pcl::PointNormal;
@@ -337,7 +338,8 @@ int main(int argc, char** argv) {
   std::printf("(PCL not found at build time: install libpcl-dev and rebuild for its row)\n");
 #endif
   MillionPair(dir, s, views, off, icp);
-  std::printf("\nratio = Open3D's time / this time (above 1: faster than Open3D)\n\n");
+  std::printf("\nratio = Open3D's time / this time (above 1: faster than Open3D); it: iterations on every point, "
+              "+Nc: N first on a quarter of the points (coarse to fine)\n\n");
   if (!pairs_only) Global(dir);
   fs::remove_all(dir);
   return 0;

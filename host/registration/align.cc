@@ -24,6 +24,7 @@ json AlignReport::ToJson() const {
             {"target_from_source", TransformToJson(icp.target_from_source)},
             {"method", global ? "global registration (FPFH + RANSAC, ICP), then point-to-plane ICP" : "point-to-plane ICP"},
             {"iterations", icp.iterations},
+            {"coarse_iterations", icp.coarse_iterations},
             {"converged", icp.converged},
             {"correspondences", icp.correspondences},
             {"fitness", icp.fitness},

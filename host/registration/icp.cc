@@ -27,6 +27,7 @@ void IcpOptions::Check() const {
   SHERD_CHECK_INPUT((prior_rotation_sigma_deg > 0) == (prior_translation_sigma_mm > 0),
                     "ICP: give both prior sigmas or neither");
   SHERD_CHECK_INPUT(max_normal_angle_deg > 0 && max_normal_angle_deg <= 180, "ICP: max normal angle must be in (0, 180]");
+  SHERD_CHECK_INPUT(coarse_stride >= 1, "ICP: coarse stride must be >= 1");
 }
 
 namespace {
@@ -182,6 +183,79 @@ void AddPrior(const Rigid3d& t, const Rigid3d& init, const Eigen::Vector3d& c, c
 
 }  // namespace
 
+namespace {
+
+// Every `stride`-th point of a cloud (positions and normals).
+PointCloud EveryNth(const PointCloud& c, int stride) {
+  PointCloud out;
+  for (std::size_t i = 0; i < c.size(); i += std::size_t(stride)) {
+    out.positions.push_back(c.positions[i]);
+    if (c.HasNormals()) out.normals.push_back(c.normals[i]);
+  }
+  return out;
+}
+
+// What one run of iterations needs besides the clouds.
+struct IcpProblem {
+  const PointCloud& target;
+  const KnnIndex& index;
+  const Rigid3d& init;
+  const IcpOptions& o;
+  const BoundaryTest* skip;
+  Eigen::Vector3d centre;  // the prior's, when there is one
+};
+
+// Gauss-Newton iterations from r->target_from_source until an update moves less than
+// `converge_mm` or `iterations` have run; r->iterations counts on. Returns the last pass's
+// pairs (valid as the final ones only when r->converged), or stops with too_few_pairs.
+System Iterate(const IcpProblem& p, const PointCloud& source, int iterations, double converge_mm,
+               std::vector<std::uint32_t>* pairs, IcpResult* r) {
+  System last;
+  r->converged = false;
+  double previous_step = INFINITY;
+  for (int it = 0; it < iterations; ++it) {
+    ++r->iterations;
+    last = Linearise(source, p.target, p.index, r->target_from_source, p.o, p.skip, pairs);
+    if (last.pairs < 6) {
+      r->too_few_pairs = true;
+      r->failure = Cat("ICP: only ", last.pairs, " point pairs within ", p.o.max_correspondence_mm,
+                       " mm; the initial pose is too far off");
+      return last;
+    }
+    // A tiny damping keeps degenerate geometry (a plane slides along itself) solvable.
+    Eigen::Matrix<double, 6, 6> a = last.jtj + 1e-9 * last.jtj.trace() * Eigen::Matrix<double, 6, 6>::Identity();
+    Eigen::Matrix<double, 6, 1> b = last.jtr;
+    if (p.o.prior_rotation_sigma_deg > 0) AddPrior(r->target_from_source, p.init, p.centre, p.o, &a, &b);
+    const Eigen::Matrix<double, 6, 1> xi = a.ldlt().solve(-b);
+    r->target_from_source = ExpRigid(xi) * r->target_from_source;
+    // Converged, or stalled near it: pairs that switch back and forth between two poses
+    // a fraction of a micrometre apart repeat the same step forever.
+    const double step = xi.head<3>().norm() * 100 + xi.tail<3>().norm();
+    if (step < converge_mm || (step < 10 * converge_mm && step > 0.9 * previous_step)) {
+      r->converged = true;
+      break;
+    }
+    previous_step = step;
+  }
+  return last;
+}
+
+// The coarse stage on every `stride`-th point of the Z-ordered source; the pairs it found
+// seed the fine stage's bounds. A coarse stage that loses touch leaves the start as it was.
+void CoarseStage(const IcpProblem& p, const PointCloud& ordered, int stride, std::vector<std::uint32_t>* pairs,
+                 IcpResult* r) {
+  const PointCloud coarse = EveryNth(ordered, stride);
+  std::vector<std::uint32_t> coarse_pairs(coarse.size(), kNoPair);
+  IcpResult c = *r;
+  Iterate(p, coarse, p.o.max_iterations, 10 * p.o.convergence_mm, &coarse_pairs, &c);
+  r->coarse_iterations = c.iterations;
+  if (c.too_few_pairs) return;
+  r->target_from_source = c.target_from_source;
+  for (std::size_t k = 0; k < coarse_pairs.size(); ++k) (*pairs)[k * std::size_t(stride)] = coarse_pairs[k];
+}
+
+}  // namespace
+
 IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, const KnnIndex& index,
                             const Rigid3d& init, const IcpOptions& o, const BoundaryTest* skip) {
   o.Check();
@@ -191,34 +265,16 @@ IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, 
   SHERD_CHECK_INPUT(!source.empty() && !target.empty(), "ICP: empty point cloud");
   SHERD_CHECK_INPUT(!skip || skip->size() == target.size(), "ICP: a rim test of ", skip ? skip->size() : 0, " points for ",
                     target.size(), " target points");
+  const IcpProblem p{target, index, init, o, skip,
+                     o.prior_rotation_sigma_deg > 0 ? Centroid(target.positions) : Eigen::Vector3d::Zero()};
   IcpResult r;
   r.target_from_source = init;
-  const bool prior = o.prior_rotation_sigma_deg > 0;
-  const Eigen::Vector3d centre = prior ? Centroid(target.positions) : Eigen::Vector3d::Zero();
-  System last;
   std::vector<std::uint32_t> pairs(source.size(), kNoPair);
   const PointCloud ordered = InZOrder(source);
-  for (r.iterations = 1; r.iterations <= o.max_iterations; ++r.iterations) {
-    const System s = Linearise(ordered, target, index, r.target_from_source, o, skip, &pairs);
-    last = s;
-    if (s.pairs < 6) {
-      r.too_few_pairs = true;
-      r.failure = Cat("ICP: only ", s.pairs, " point pairs within ", o.max_correspondence_mm,
-                      " mm; the initial pose is too far off");
-      return r;
-    }
-    // A tiny damping keeps degenerate geometry (a plane slides along itself) solvable.
-    Eigen::Matrix<double, 6, 6> a = s.jtj + 1e-9 * s.jtj.trace() * Eigen::Matrix<double, 6, 6>::Identity();
-    Eigen::Matrix<double, 6, 1> b = s.jtr;
-    if (prior) AddPrior(r.target_from_source, init, centre, o, &a, &b);
-    const Eigen::Matrix<double, 6, 1> xi = a.ldlt().solve(-b);
-    r.target_from_source = ExpRigid(xi) * r.target_from_source;
-    if (xi.head<3>().norm() * 100 + xi.tail<3>().norm() < o.convergence_mm) {
-      r.converged = true;
-      break;
-    }
-  }
-  r.iterations = std::min(r.iterations, o.max_iterations);
+  if (o.coarse_stride > 1 && long(source.size()) >= o.coarse_min_points)
+    CoarseStage(p, ordered, o.coarse_stride, &pairs, &r);
+  const System last = Iterate(p, ordered, o.max_iterations, o.convergence_mm, &pairs, &r);
+  if (r.too_few_pairs) return r;
   // Converged, the last step moved the source by less than convergence_mm: the pairs it
   // was computed from are the final ones to well within that, and a pass is saved.
   const System final_state =
@@ -246,6 +302,7 @@ IcpResult AlignEdgePointsFirst(const PointCloud& source, const KnnIndex& source_
   refine.max_iterations = refine_iterations;
   IcpResult r = AlignPointToPlane(source, target, target_index, edge_cloud.size() >= 6 ? first.target_from_source : init, refine);
   r.iterations += first.iterations;
+  r.coarse_iterations += first.coarse_iterations;
   if (report) report->edge_points = long(edges.size()), report->threshold_mm = er.threshold_mm, report->edges = first;
   return r;
 }

@@ -36,12 +36,21 @@ struct IcpOptions {
   // residual had the kernel scale as its sigma, keeps that turn within reason.
   double prior_rotation_sigma_deg = 0;
   double prior_translation_sigma_mm = 0;
+  // Coarse to fine: a source of at least `coarse_min_points` is first aligned on every
+  // `coarse_stride`-th point along its Z-order curve (an even spread over its surface)
+  // until an update moves less than ten times convergence_mm (at most max_iterations, each
+  // a `coarse_stride`-th of the cost), and then on every point (at most max_iterations).
+  // Far from the pose a sparse subset steers as well as the whole; the end is the
+  // every-point optimum, to within convergence_mm. 1 = off.
+  int coarse_stride = 4;
+  long coarse_min_points = 32768;
   void Check() const;
 };
 
 struct IcpResult {
   Rigid3d target_from_source = Rigid3d::Identity();
-  int iterations = 0;
+  int iterations = 0;         // on every point
+  int coarse_iterations = 0;  // on the coarse subset first (IcpOptions::coarse_stride)
   bool converged = false;
   long correspondences = 0;  // within max_correspondence_mm, at the final pose
   double fitness = 0;        // correspondences / source points

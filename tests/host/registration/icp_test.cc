@@ -57,6 +57,34 @@ TEST(Icp, RecoversAKnownMotion) {
   EXPECT_LT(r.rmse_mm, 0.3);  // the two samplings are ~0.2 mm apart
 }
 
+// Coarse to fine is a shortcut, not another answer: a large source first aligned on a
+// quarter of its points ends where ICP on every point alone ends; a small one has no
+// coarse stage.
+TEST(Icp, CoarseToFineEndsWhereEveryPointDoes) {
+  const Pair p = MakePair();
+  ASSERT_GE(long(p.source.size()), IcpOptions{}.coarse_min_points);
+  const KnnIndex index(p.target.positions);
+  const PointCloud src = Moved(p.source, Motion(3, {1, 2, 0.5}, {1.5, -1.0, 0.8}));
+  IcpOptions o;
+  o.max_correspondence_mm = 6;
+  o.kernel_scale_mm = 2;
+  const IcpResult coarse = AlignPointToPlane(src, p.target, index, Rigid3d::Identity(), o);
+  o.coarse_stride = 1;
+  const IcpResult fine = AlignPointToPlane(src, p.target, index, Rigid3d::Identity(), o);
+  EXPECT_TRUE(coarse.converged && fine.converged);
+  EXPECT_GT(coarse.coarse_iterations, 0);
+  EXPECT_EQ(fine.coarse_iterations, 0);
+  EXPECT_LT(coarse.iterations, fine.iterations);  // the every-point passes it saves
+  const Rigid3d d = coarse.target_from_source.inverse() * fine.target_from_source;
+  EXPECT_LT(RotationAngle(d) * 180 / M_PI, 1e-4);
+  EXPECT_LT(d.translation().norm(), 1e-3);
+  PointCloud small;
+  for (std::size_t i = 0; i < src.size(); i += 16) small.positions.push_back(src.positions[i]);
+  ASSERT_LT(long(small.size()), o.coarse_min_points);
+  o.coarse_stride = 4;
+  EXPECT_EQ(AlignPointToPlane(small, p.target, index, Rigid3d::Identity(), o).coarse_iterations, 0);
+}
+
 TEST(Icp, TukeyIgnoresOutliersThatPullL2Off) {
   const Pair p = MakePair();
   const KnnIndex index(p.target.positions);
