@@ -7,7 +7,8 @@
 // Then real sets, with the defaults: Breaking Bad's wine-glass and bottle pairs in their own
 // units, the cake of Huang et al. (eight real pieces moved apart by `sherd puzzle`), and
 // twelve and twenty real-sized pieces that match nothing (one piece each of as many breaks).
-// Not a test: the tests check correctness, this prints figures.
+// `splice_bench --growth` prints instead how the time grows with the pieces (4 to 40) and
+// the points per piece. Not a test: the tests check correctness, this prints figures.
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -131,11 +132,66 @@ void RealSets(const fs::path& root) {
               "the object's diagonal (Breaking Bad's 0.01)\n");
 }
 
+// The exponent b of time ~ a * x^b, by least squares on the logarithms.
+double GrowthExponent(const std::vector<double>& x, const std::vector<double>& t) {
+  double mx = 0, my = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) mx += std::log(x[i]) / double(x.size()), my += std::log(t[i]) / double(x.size());
+  double sxy = 0, sxx = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sxy += (std::log(x[i]) - mx) * (std::log(t[i]) - my);
+    sxx += (std::log(x[i]) - mx) * (std::log(x[i]) - mx);
+  }
+  return sxy / sxx;
+}
+
+// `--growth`: the time to splice the amphora in 4 to 40 pieces, as meshes and as scanner-like
+// clouds of three densities, and the exponents of its growth with the pieces and the points.
+void Growth(const fs::path& root) {
+  const std::vector<int> counts = {4, 7, 10, 20, 40};
+  const std::vector<long> densities = {0, 30000, 100000, 300000};  // 0: the meshes
+  std::printf("%-14s", "points/piece");
+  for (int n : counts) std::printf(" %7d p", n);
+  std::printf("  exponent (pieces)\n");
+  std::vector<std::vector<double>> times(densities.size());
+  std::vector<double> mean_points(densities.size(), 0);
+  for (std::size_t d = 0; d < densities.size(); ++d) {
+    for (int pieces : counts) {
+      FractureOptions fo;
+      fo.pieces = pieces;
+      fo.seed = 2;
+      if (densities[d] > 0) fo.points = densities[d], fo.views = 40;
+      const fs::path set = root / Cat("growth_", pieces, "_", densities[d]);
+      WriteFractureSet("builtin:amphora", set, fo);
+      const auto files = ExpandFragmentPaths({set.string()});
+      for (const auto& f : files) mean_points[d] += double(ReadFragment(f).input.size()) / double(files.size() * counts.size());
+      const auto t0 = std::chrono::steady_clock::now();
+      (void)Splice(files);
+      times[d].push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      fs::remove_all(set);
+    }
+    std::printf("%-14s", densities[d] ? Cat(densities[d] / 1000, " k cloud").c_str() : Cat(long(mean_points[d]), " mesh").c_str());
+    for (double t : times[d]) std::printf(" %7.2f s", t);
+    std::printf("  %.2f\n", GrowthExponent({counts.begin(), counts.end()}, times[d]));
+  }
+  std::printf("exponent (points per piece, clouds):");
+  for (std::size_t k = 0; k < counts.size(); ++k) {
+    std::vector<double> x, t;
+    for (std::size_t d = 1; d < densities.size(); ++d) x.push_back(mean_points[d]), t.push_back(times[d][k]);
+    std::printf("  %d pieces %.2f", counts[k], GrowthExponent(x, t));
+  }
+  std::printf("\n(times in seconds from reading the files to the assembly; time ~ pieces^b fitted on the logarithms)\n");
+}
+
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
   const fs::path root = fs::temp_directory_path() / "sherd_splice_bench";
   fs::remove_all(root);
+  if (argc > 1 && std::string(argv[1]) == "--growth") {
+    Growth(root);
+    fs::remove_all(root);
+    return 0;
+  }
   std::printf("%-6s %-7s %10s %8s %8s %8s %8s %7s %9s %10s %9s\n", "pieces", "input", "points", "read+", "match",
               "assemble", "total", "placed", "part acc", "splice mm", "vs paper");
   for (const bool clouds : {true, false})
