@@ -28,29 +28,29 @@ Triangulator::Triangulator(const Calibration& cal, int camera) : cal_(cal), came
     }
   });
   projector_from_camera_ = cal.cameras[camera].camera_from_projector.inverse();
-  // Each ray turned into the projector's axes (x and z), so a column's plane meets it in
-  // two multiplications and a division.
+  // Each ray turned into the projector's axes, so a column's plane meets it in two
+  // multiplications and a division, and the row check needs no other image.
   const Eigen::Matrix3d to_projector = projector_from_camera_.linear();
-  projector_rays_ = cv::Mat(c.height, c.width, CV_32FC2);
+  projector_rays_ = cv::Mat(c.height, c.width, CV_32FC3);
   tbb::parallel_for(0, c.height, [&](int y) {
     for (int x = 0; x < c.width; ++x) {
       const cv::Vec3f r = rays_.at<cv::Vec3f>(y, x);
       const Eigen::Vector3d e = to_projector * Eigen::Vector3d(r[0], r[1], r[2]);
-      projector_rays_.at<cv::Vec2f>(y, x) = cv::Vec2f(float(e.x()), float(e.z()));
+      projector_rays_.at<cv::Vec3f>(y, x) = cv::Vec3f(float(e.x()), float(e.y()), float(e.z()));
     }
   });
   centre_in_projector_ = to_projector * cal.cameras[camera].camera_from_projector.translation();
 }
 
 bool Triangulator::DepthForColumn(int x, int y, double u, double* t_out) const {
-  const cv::Vec2f e = projector_rays_.at<cv::Vec2f>(y, x);
+  const cv::Vec3f e = projector_rays_.at<cv::Vec3f>(y, x);
   if (std::isnan(e[0])) return false;
   const PinholeCamera& p = cal_.projector;
   // Closed form for the undistorted projector: the point t d of the ray, in the projector's
   // frame t e - w (e = R^T d, w = R^T o for camera_from_projector = [R | o]), lies on the
   // column's plane x_p = a z_p.
   const double a = (u - p.cx) / p.fx;
-  const double den = e[0] - a * e[1];
+  const double den = e[0] - a * e[2];
   if (std::abs(den) < 1e-12) return false;
   double t = (centre_in_projector_.x() - a * centre_in_projector_.z()) / den;
   if (!(t > 0)) return false;
@@ -106,10 +106,11 @@ void Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions&
       double t;
       if (!DepthForColumn(x, y, u[x], &t)) continue;
       if (rows) {
+        // The point in the projector's frame is t e - w (DepthForColumn).
         if (std::isnan(v[x])) continue;
-        const cv::Vec3f r = rays_.at<cv::Vec3f>(y, x);
+        const cv::Vec3f e = projector_rays_.ptr<cv::Vec3f>(y)[x];
         Eigen::Vector2d px;
-        if (!cal_.projector.Project(projector_from_camera_ * (t * Eigen::Vector3d(r[0], r[1], r[2])), &px) ||
+        if (!cal_.projector.Project(t * Eigen::Vector3d(e[0], e[1], e[2]) - centre_in_projector_, &px) ||
             std::abs(px.y() - v[x]) > o.epipolar_tolerance_px)
           continue;
       }
