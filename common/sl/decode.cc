@@ -94,11 +94,13 @@ inline float FastAtan2(float y, float x) {
 }
 
 struct Scratch {
-  std::vector<float> a, c, s, maxv, sum, sum2, d1, d2, d3, amp, wrapped;
+  std::vector<float> a, c, s, maxv, sum, sum2, d1, d2, d3, amp, wrapped, plain_u;
   std::vector<std::uint32_t> code;
+  std::vector<std::uint8_t> plain_state;
   std::vector<float> ck[kHarmonics], sk[kHarmonics];
   explicit Scratch(int w)
-      : a(w), c(w), s(w), maxv(w), sum(w), sum2(w), d1(w), d2(w), d3(w), amp(w), wrapped(w), code(w) {
+      : a(w), c(w), s(w), maxv(w), sum(w), sum2(w), d1(w), d2(w), d3(w), amp(w), wrapped(w), plain_u(w), code(w),
+        plain_state(w) {
     for (int k = 0; k < kHarmonics; ++k) {
       ck[k].resize(w);
       sk[k].resize(w);
@@ -240,6 +242,27 @@ SHERD_VECTOR_CLONES void AmplitudeAndPhase(int W, float amp_scale, float period,
   }
 }
 
+// The Gray code read as is, unwrapped by the phase, for every pixel of a row: what a pixel
+// with no uncertain bit decodes to, computed without branches so it vectorises (the flips
+// of uncertain bits are ResolveRow's, pixel by pixel). State 0: the reading; 1: the phase
+// disagrees with it by more than a cell and a half; 2: outside the projector.
+SHERD_VECTOR_CLONES void PlainReading(int W, int cell, double P, int extent, Scratch& r) {
+  const std::uint32_t* __restrict code = r.code.data();
+  const float* __restrict wrapped = r.wrapped.data();
+  float* __restrict plain_u = r.plain_u.data();
+  std::uint8_t* __restrict state = r.plain_state.data();
+  const double half_cell = (cell - 1) * 0.5, reach = 1.5 * cell + 0.5;
+  for (int x = 0; x < W; ++x) {
+    std::uint32_t q = code[x];
+    q ^= q >> 1, q ^= q >> 2, q ^= q >> 4, q ^= q >> 8, q ^= q >> 16;  // Gray to binary
+    const double u_gray = double(q) * cell + half_cell, w = wrapped[x];
+    const double u = w + P * std::round((u_gray - w) / P);
+    const bool agrees = std::abs(u - u_gray) <= reach, inside = u >= -0.5 && u <= extent - 0.5;
+    plain_u[x] = float(u);
+    state[x] = agrees ? (inside ? 0 : 2) : 1;
+  }
+}
+
 // One row of one axis: thresholds, the Gray reading the phase agrees with, unwrapping.
 // (Cloned too: the AVX2 clone rounds in registers where the baseline calls libm.)
 SHERD_VECTOR_CLONES void ResolveRow(const PatternSet& set, Scratch& r, const float* contrast, double noise,
@@ -253,6 +276,7 @@ SHERD_VECTOR_CLONES void ResolveRow(const PatternSet& set, Scratch& r, const flo
   const double sig_u_scale = P / (2 * std::numbers::pi) * std::sqrt(2.0 / N) * noise;
   const double min_mod = o.min_modulation * scale, min_contrast = o.min_contrast * scale;
   AmplitudeAndPhase(W, 2.0f / float(N), float(P), r);
+  PlainReading(W, cell, P, extent, r);
   for (int x = 0; x < W; ++x) {
     out[x] = nan;
     if (contrast[x] < min_contrast) {
@@ -278,6 +302,12 @@ SHERD_VECTOR_CLONES void ResolveRow(const PatternSet& set, Scratch& r, const flo
     const float dm[2] = {std::floor(r.d1[x] / 16), std::floor(r.d2[x] / 16)};
     const int db[2] = {int(r.d1[x]) & 15, int(r.d2[x]) & 15};
     const int n_uncertain = (dm[0] < certain) + (dm[1] < certain);
+    if (n_uncertain == 0) {  // one reading, and no rival: PlainReading's
+      const std::uint8_t state = r.plain_state[x];
+      if (state) flags[x] |= state == 1 ? kDecodeAmbiguous : kDecodeOutside;
+      else out[x] = r.plain_u[x];
+      continue;
+    }
     double best_u = 0, best_cost = 1e300, rival_cost = 1e300;
     for (int flips = 0; flips < (1 << n_uncertain); ++flips) {
       std::uint32_t q = r.code[x];

@@ -246,6 +246,42 @@ TEST(StructuredLight, RowsCheckEpipolarGeometry) {
   EXPECT_LT(Triangulator(wrong).Triangulate(d).cloud.size(), pm.cloud.size() / 4);
 }
 
+// A camera that sees the projector's own image, pixel for pixel: every pixel decodes to
+// its own column and row. Told the projector is narrower than it is (same code bits), the
+// columns beyond that width are flagged outside and get no coordinate.
+TEST(StructuredLight, TheProjectorsOwnImageDecodesToItsPixels) {
+  const PatternSet shown = MakePatternSet({});
+  std::vector<cv::Mat> frames;
+  for (const cv::Mat& p : RenderPatterns(shown)) {
+    cv::Mat f;
+    p.convertTo(f, CV_8U, 0.8, 20);  // below saturation, above the black floor
+    frames.push_back(f);
+  }
+  PatternOptions narrow;
+  narrow.width = 1100;
+  const PatternSet told = MakePatternSet(narrow);
+  ASSERT_EQ(told.frames.size(), shown.frames.size());
+  const DecodedView d = Decode(told, frames, 8);
+  long decoded = 0, inside = 0, outside = 0, outside_flagged = 0;
+  double worst = 0;
+  for (int y = 0; y < d.height; ++y)
+    for (int x = 0; x < d.width; ++x) {
+      const std::uint8_t flags = d.flags.at<std::uint8_t>(y, x);
+      if (x < 1090) {
+        ++inside;
+        if (flags) continue;
+        ++decoded;
+        worst = std::max({worst, std::abs(double(d.u.at<float>(y, x)) - x), std::abs(double(d.v.at<float>(y, x)) - y)});
+      } else if (x >= 1110) {
+        ++outside;
+        outside_flagged += (flags & kDecodeOutside) && std::isnan(d.u.at<float>(y, x));
+      }
+    }
+  EXPECT_GT(decoded, 0.99 * double(inside));
+  EXPECT_LT(worst, 0.1);
+  EXPECT_EQ(outside_flagged, outside);
+}
+
 TEST(StructuredLight, DecodeRejectsBadFrames) {
   const PatternSet s = MakePatternSet({});
   std::vector<cv::Mat> frames(s.frames.size(), cv::Mat(64, 64, CV_8U, cv::Scalar(0)));
