@@ -10,6 +10,11 @@
 
 namespace sherd {
 
+void TransformCloud(PointCloud* c, const Rigid3d& t) {
+  for (auto& p : c->positions) p = (t * p.cast<double>()).cast<float>();
+  for (auto& n : c->normals) n = (t.linear() * n.cast<double>()).cast<float>();
+}
+
 Rigid3d RotZ(double angle) {
   Rigid3d t = Rigid3d::Identity();
   t.linear() = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();

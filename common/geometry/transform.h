@@ -9,12 +9,17 @@
 #include <string>
 #include <vector>
 
+#include "common/geometry/geometry.h"
+
 namespace sherd {
 
 using Rigid3d = Eigen::Isometry3d;
 
 // Rotation about +z by `angle` radians (a turntable at platter angle `angle`).
 Rigid3d RotZ(double angle);
+
+// Moves a cloud's positions and turns its normals.
+void TransformCloud(PointCloud* cloud, const Rigid3d& t);
 
 // Rotation and translation from a row-major 4x4 (docs/frames.md's 16-number JSON form).
 // Throws InputError naming `what` if the last row is not 0 0 0 1 or the rotation is not

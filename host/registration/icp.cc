@@ -181,10 +181,6 @@ void AddPrior(const Rigid3d& t, const Rigid3d& init, const Eigen::Vector3d& c, c
   *b += m_inv.transpose() * l * delta;
 }
 
-}  // namespace
-
-namespace {
-
 // Every `stride`-th point of a cloud (positions and normals).
 PointCloud EveryNth(const PointCloud& c, int stride) {
   PointCloud out;
@@ -206,7 +202,8 @@ struct IcpProblem {
 };
 
 // Gauss-Newton iterations from r->target_from_source until an update moves less than
-// `converge_mm` or `iterations` have run; r->iterations counts on. Returns the last pass's
+// `converge_mm` (or stalls under ten times it) or `iterations` have run; r->iterations
+// counts on. Returns the last pass's
 // pairs (valid as the final ones only when r->converged), or stops with too_few_pairs.
 System Iterate(const IcpProblem& p, const PointCloud& source, int iterations, double converge_mm,
                std::vector<std::uint32_t>* pairs, IcpResult* r) {
@@ -275,8 +272,9 @@ IcpResult AlignPointToPlane(const PointCloud& source, const PointCloud& target, 
     CoarseStage(p, ordered, o.coarse_stride, &pairs, &r);
   const System last = Iterate(p, ordered, o.max_iterations, o.convergence_mm, &pairs, &r);
   if (r.too_few_pairs) return r;
-  // Converged, the last step moved the source by less than convergence_mm: the pairs it
-  // was computed from are the final ones to well within that, and a pass is saved.
+  // Converged, the last step moved the source by less than convergence_mm (ten times it
+  // if stalled): the pairs it was computed from are the final ones to well within that,
+  // and a pass is saved.
   const System final_state =
       r.converged ? last : Linearise(ordered, target, index, r.target_from_source, o, skip, &pairs);
   r.correspondences = final_state.pairs;

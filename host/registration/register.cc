@@ -43,11 +43,6 @@ std::vector<PointCloud> ReadSessionViews(const Session& s) {
   return views;
 }
 
-void TransformCloud(PointCloud* c, const Rigid3d& t) {
-  for (auto& p : c->positions) p = (t * p.cast<double>()).cast<float>();
-  for (auto& n : c->normals) n = (t.linear() * n.cast<double>()).cast<float>();
-}
-
 RegisteredSession RegisterOneSession(const fs::path& dir, const RegisterOptions& o) {
   RegisteredSession r;
   r.session = ReadSession(dir);

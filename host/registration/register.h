@@ -36,9 +36,6 @@ struct PoseErrors {
 };
 PoseErrors ComparePoses(const std::vector<Rigid3d>& object_from_camera, const std::vector<Rigid3d>& true_object_from_camera);
 
-// Moves positions and normals.
-void TransformCloud(PointCloud* cloud, const Rigid3d& t);
-
 // The views of a session in their camera frames (normals estimated where the file has none).
 std::vector<PointCloud> ReadSessionViews(const Session& session);
 

@@ -6,7 +6,7 @@
 #include <random>
 
 #include "common/base/error.h"
-#include "host/registration/register.h"  // TransformCloud
+#include "common/geometry/transform.h"
 
 namespace sherd {
 namespace {
