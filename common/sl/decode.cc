@@ -242,6 +242,21 @@ SHERD_VECTOR_CLONES void AmplitudeAndPhase(int W, float amp_scale, float period,
   }
 }
 
+// A Gray code (in cells) as a projector coordinate: the cell's centre, and the position
+// nearest it that has the pixel's wrapped phase. Branch-free, so a row's worth vectorises.
+struct Reading {
+  double u_gray, u;
+};
+inline Reading Unwrap(std::uint32_t gray, double wrapped, int cell, double P) {
+  std::uint32_t q = gray;
+  q ^= q >> 1, q ^= q >> 2, q ^= q >> 4, q ^= q >> 8, q ^= q >> 16;  // Gray to binary
+  const double u_gray = double(q) * cell + (cell - 1) * 0.5;
+  return {u_gray, wrapped + P * std::round((u_gray - wrapped) / P)};
+}
+// The phase within the Gray code's cell, or one cell beyond it where a stripe edge blurred a bit.
+inline bool Agrees(const Reading& r, int cell) { return std::abs(r.u - r.u_gray) <= 1.5 * cell + 0.5; }
+inline bool Inside(double u, int extent) { return u >= -0.5 && u <= extent - 0.5; }
+
 // The Gray code read as is, unwrapped by the phase, for every pixel of a row: what a pixel
 // with no uncertain bit decodes to, computed without branches so it vectorises (the flips
 // of uncertain bits are ResolveRow's, pixel by pixel). State 0: the reading; 1: the phase
@@ -251,15 +266,10 @@ SHERD_VECTOR_CLONES void PlainReading(int W, int cell, double P, int extent, Scr
   const float* __restrict wrapped = r.wrapped.data();
   float* __restrict plain_u = r.plain_u.data();
   std::uint8_t* __restrict state = r.plain_state.data();
-  const double half_cell = (cell - 1) * 0.5, reach = 1.5 * cell + 0.5;
   for (int x = 0; x < W; ++x) {
-    std::uint32_t q = code[x];
-    q ^= q >> 1, q ^= q >> 2, q ^= q >> 4, q ^= q >> 8, q ^= q >> 16;  // Gray to binary
-    const double u_gray = double(q) * cell + half_cell, w = wrapped[x];
-    const double u = w + P * std::round((u_gray - w) / P);
-    const bool agrees = std::abs(u - u_gray) <= reach, inside = u >= -0.5 && u <= extent - 0.5;
-    plain_u[x] = float(u);
-    state[x] = agrees ? (inside ? 0 : 2) : 1;
+    const Reading reading = Unwrap(code[x], wrapped[x], cell, P);
+    plain_u[x] = float(reading.u);
+    state[x] = Agrees(reading, cell) ? (Inside(reading.u, extent) ? 0 : 2) : 1;
   }
 }
 
@@ -317,11 +327,9 @@ SHERD_VECTOR_CLONES void ResolveRow(const PatternSet& set, Scratch& r, const flo
           q ^= 1u << db[k];
           cost += (dm[k] / sigma_d) * (dm[k] / sigma_d);
         }
-      for (std::uint32_t shift = 1; shift < 32; shift <<= 1) q ^= q >> shift;  // Gray to binary
-      const double u_gray = double(q) * cell + (cell - 1) * 0.5;
-      const double u = u_wrapped + P * std::round((u_gray - u_wrapped) / P);
-      // Within the cell, or one cell beyond it where a stripe edge blurred a bit.
-      if (std::abs(u - u_gray) > 1.5 * cell + 0.5) continue;
+      const Reading reading = Unwrap(q, u_wrapped, cell, P);
+      if (!Agrees(reading, cell)) continue;
+      const double u = reading.u;
       if (cost < best_cost) {
         if (std::abs(u - best_u) > 1) rival_cost = best_cost;
         best_cost = cost;
@@ -335,7 +343,7 @@ SHERD_VECTOR_CLONES void ResolveRow(const PatternSet& set, Scratch& r, const flo
       flags[x] |= kDecodeAmbiguous;
       continue;
     }
-    if (!(best_u >= -0.5 && best_u <= extent - 0.5)) {
+    if (!Inside(best_u, extent)) {
       flags[x] |= kDecodeOutside;
       continue;
     }
