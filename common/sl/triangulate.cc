@@ -27,10 +27,9 @@ Triangulator::Triangulator(const Calibration& cal, int camera) : cal_(cal), came
         rays_.at<cv::Vec3f>(y, x) = cv::Vec3f(float(d.x()), float(d.y()), float(d.z()));
     }
   });
-  projector_from_camera_ = cal.cameras[camera].camera_from_projector.inverse();
   // Each ray turned into the projector's axes, so a column's plane meets it in two
   // multiplications and a division, and the row check needs no other image.
-  const Eigen::Matrix3d to_projector = projector_from_camera_.linear();
+  const Eigen::Matrix3d to_projector = cal.cameras[camera].camera_from_projector.inverse().linear();
   projector_rays_ = cv::Mat(c.height, c.width, CV_32FC3);
   tbb::parallel_for(0, c.height, [&](int y) {
     for (int x = 0; x < c.width; ++x) {
@@ -56,11 +55,10 @@ bool Triangulator::DepthForColumn(int x, int y, double u, double* t_out) const {
   if (!(t > 0)) return false;
   if (p.HasDistortion()) {
     // Newton on t for u(t) = decoded u, with a central-difference derivative.
-    const cv::Vec3f r = rays_.at<cv::Vec3f>(y, x);
-    const Eigen::Vector3d d(r[0], r[1], r[2]);
+    const Eigen::Vector3d ed(e[0], e[1], e[2]);
     auto column = [&](double depth, double* col) {
       Eigen::Vector2d px;
-      if (!p.Project(projector_from_camera_ * (depth * d), &px)) return false;
+      if (!p.Project(depth * ed - centre_in_projector_, &px)) return false;
       *col = px.x();
       return true;
     };

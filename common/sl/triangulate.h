@@ -49,7 +49,6 @@ class Triangulator {
   cv::Mat rays_;            // CV_32FC3 unit rays
   cv::Mat projector_rays_;  // CV_32FC3: each ray in the projector's axes (R^T d)
   Eigen::Vector3d centre_in_projector_;  // R^T o: the camera-to-projector offset in the projector's axes
-  Rigid3d projector_from_camera_;
 };
 
 }  // namespace sherd
