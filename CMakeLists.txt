@@ -57,7 +57,7 @@ endif()
 
 find_package(PkgConfig REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d aruco)
 find_package(embree 3 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(nanoflann REQUIRED)

@@ -8,9 +8,10 @@ set(allowed_common_base "")
 set(allowed_common_geometry common/base)
 set(allowed_common_io common/base common/geometry)
 set(allowed_common_sl common/base common/geometry common/io)
+set(allowed_common_calib common/base common/geometry common/io common/sl)
 set(allowed_common_filters common/base common/geometry)
-set(allowed_common_sim common/base common/geometry common/io common/sl)
-set(common_all common/base common/geometry common/io common/sl common/filters common/sim)
+set(allowed_common_sim common/base common/geometry common/io common/sl common/calib)
+set(common_all common/base common/geometry common/io common/sl common/calib common/filters common/sim)
 set(allowed_host_meshing ${common_all})
 set(allowed_host_registration ${common_all} host/meshing)
 set(allowed_host_splicing ${common_all} host/meshing host/registration)
@@ -18,7 +19,7 @@ set(allowed_host_synthetic ${common_all} host/meshing host/registration host/spl
 set(allowed_host_cli ${common_all} host/meshing host/registration host/splicing host/synthetic)
 set(allowed_drivers ${common_all})
 set(allowed_device ${common_all} drivers)
-set(layers common/base common/geometry common/io common/sl common/filters common/sim
+set(layers common/base common/geometry common/io common/sl common/calib common/filters common/sim
     host/meshing host/registration host/splicing host/synthetic host/cli drivers device)
 
 function(layer_of path out)

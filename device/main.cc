@@ -26,6 +26,12 @@ namespace {
 std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int) { g_stop = true; }
 
+void SetAsBuilt(sherd::RigConfig* rig, std::uint64_t seed) {
+  if (!rig->IsVirtual()) throw sherd::InputError(sherd::Cat("--as-built is for the virtual rig (--rig sim), not ", rig->name));
+  rig->sim["as_built_seed"] = seed;
+  rig->Check();
+}
+
 int Run(int argc, char** argv) {
   CLI::App app{"sherd-scan: drive the turntable structured-light rig and write scan sessions"};
   app.require_subcommand(1);
@@ -57,6 +63,9 @@ int Run(int argc, char** argv) {
   capture->add_option("--phase-steps", phase_steps, "phase-shift steps (>= 4; default: the rig's)");
   capture->add_option("--phase-period", phase_period, "phase-shift period, projector pixels (default: the rig's)");
   capture->add_flag("--rows", rows, "also code projector rows (epipolar check)");
+  std::optional<std::uint64_t> capture_as_built, scan_as_built;
+  const std::string as_built_help = "virtual rig: build it with the hidden as-built state of seed N ([sim] as_built_seed)";
+  capture->add_option("--as-built", capture_as_built, as_built_help);
 
   auto* scan = app.add_subcommand("scan", "a turntable scan of N views into a session; --resume continues one");
   sherd::ScanOptions so;
@@ -69,6 +78,7 @@ int Run(int argc, char** argv) {
   scan->add_option("--views", views, "views over one turn (default: the rig's plan)");
   scan->add_option("--start-deg", start_deg, "platter angle of the first view (default: the rig's plan)");
   scan->add_option("--retries", retries, "retries per view for transient faults (default: the rig's)");
+  scan->add_option("--as-built", scan_as_built, as_built_help);
   scan->add_option("--resume", resume, "continue this stopped or interrupted session")->check(CLI::ExistingDirectory);
   bool keep_going = false;
   scan->add_flag("--continue", keep_going,
@@ -111,6 +121,7 @@ int Run(int argc, char** argv) {
   }
   if (*capture) {
     co.rig = sherd::LoadRigConfig(capture_rig);
+    if (capture_as_built) SetAsBuilt(&co.rig, *capture_as_built);
     if (phase_steps) co.rig.patterns.phase_steps = *phase_steps;
     if (phase_period) co.rig.patterns.phase_period_px = *phase_period;
     if (rows) co.rig.patterns.rows = true;
@@ -153,10 +164,11 @@ int Run(int argc, char** argv) {
     }
     if (resume.empty()) {
       so.rig = sherd::LoadRigConfig(scan_rig);
+      if (scan_as_built) SetAsBuilt(&so.rig, *scan_as_built);
       if (views) so.rig.views = *views;
       if (start_deg) so.rig.start_deg = *start_deg;
       if (retries) so.rig.retries = *retries;
-    } else if (!keep_going && (views || start_deg || retries || scan_rig != "sim" || !so.object.empty())) {
+    } else if (!keep_going && (views || start_deg || retries || scan_as_built || scan_rig != "sim" || !so.object.empty())) {
       throw sherd::InputError("--resume continues with the rig and plan the session recorded; drop the other options");
     }
     sherd::ProgressBar bar("scan", quiet);

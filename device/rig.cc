@@ -25,7 +25,7 @@ std::unique_ptr<Rig> Open(RigConfig config, json params, const fs::path& calibra
   if (!calibration.empty())
     rig->calibration = ReadCalibration(calibration);
   else if (rig->world)
-    rig->calibration = rig->world->rig().TrueCalibration();
+    rig->calibration = rig->world->NominalCalibration();
   else
     throw InputError("a real rig needs a calibration file (calibration = \"...\" in the rig configuration)");
   return rig;
@@ -71,7 +71,9 @@ json WriteRigFiles(const Rig& rig, const fs::path& out, json* ground_truth) {
     *ground_truth = {{"object", w.scene().spec},
                      {"camera_from_turntable", TransformToJson(w.rig().camera_from_turntable)},
                      {"camera_from_projector", TransformToJson(w.rig().camera_from_projector)},
+                     {"calibration", json::parse(SerializeCalibration(w.TrueCalibration()))},
                      {"views", json::array()}};
+    if (w.config().as_built_seed) (*ground_truth)["as_built_seed"] = *w.config().as_built_seed;
     if (w.scene().mesh) {
       fs::create_directories(out / "truth");
       WritePly(out / "truth" / "object.ply", *w.scene().mesh);

@@ -63,7 +63,13 @@ bool IntersectAnalytic(const AnalyticSurface& s, const Ray& ray, double tmax, do
   *t_out = t;
   *normal = s.object_from_local.linear().col(2);
   *albedo = s.material.albedo;
-  if (s.material.checker_mm > 0) {
+  if (s.material.print) {
+    const PrintedImage& im = *s.material.print;
+    const int col = std::clamp(int((p.x() + s.a) / (2 * s.a) * im.width), 0, im.width - 1);
+    const int row = std::clamp(int((p.y() + s.b) / (2 * s.b) * im.height), 0, im.height - 1);
+    const double w = im.values[std::size_t(row) * std::size_t(im.width) + std::size_t(col)] / 255.0;
+    *albedo = s.material.checker_albedo + w * (s.material.albedo - s.material.checker_albedo);
+  } else if (s.material.checker_mm > 0) {
     const long i = static_cast<long>(std::floor(p.x() / s.material.checker_mm));
     const long j = static_cast<long>(std::floor(p.y() / s.material.checker_mm));
     if ((i + j) & 1) *albedo = s.material.checker_albedo;

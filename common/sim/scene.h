@@ -7,6 +7,7 @@
 // boards, the platter) are intersected exactly in double.
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -18,6 +19,14 @@ namespace sherd {
 // What a surface is, for ground-truth masks.
 enum class SurfaceLabel : std::uint8_t { kNone = 0, kObject = 1, kPlatter = 2, kBoard = 3 };
 
+// An image printed over a rectangle (a calibration board): 0 black, 255 white; row 0 along
+// the rectangle's -y edge, column 0 along its -x edge. Looked up texel by texel, as sharp as
+// a print; a camera's supersampling integrates it over each pixel.
+struct PrintedImage {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> values;  // row-major
+};
+
 struct Material {
   double albedo = 0.6;            // diffuse reflectance in [0, 1]
   bool use_vertex_colors = false; // meshes: albedo = luminance of interpolated vertex colours
@@ -25,6 +34,8 @@ struct Material {
   // between albedo and checker_albedo, with a corner at the rectangle's centre.
   double checker_mm = 0;
   double checker_albedo = 0.05;
+  // Rectangles: a print, white at albedo and black at checker_albedo (then checker_mm is unused).
+  std::shared_ptr<const PrintedImage> print;
   SurfaceLabel label = SurfaceLabel::kObject;
 };
 

@@ -77,7 +77,11 @@ bool PinholeCamera::Undistort(const Eigen::Vector2d& distorted, Eigen::Vector2d*
     return true;
   }
   const Coeffs c(distortion);
-  Eigen::Vector2d p = distorted;
+  // Start from one fixed-point step of the radial part: Newton then needs two or three steps
+  // fewer (a quarter of a virtual frame's tracing was spent here).
+  const double r2 = distorted.squaredNorm();
+  const double radial = 1 + r2 * (c.k1 + r2 * (c.k2 + r2 * c.k3));
+  Eigen::Vector2d p = radial > 0.2 ? Eigen::Vector2d(distorted / radial) : distorted;
   for (int it = 0; it < 30; ++it) {
     Eigen::Matrix2d J;
     const Eigen::Vector2d r = DistortWithJacobian(c, p, &J) - distorted;

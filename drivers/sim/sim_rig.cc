@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "drivers/sim/sim_rig.h"
 
+#include "common/sim/as_built.h"
+
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <set>
@@ -34,12 +37,35 @@ void Take(const json& j, const char* key, const std::string& where, T* out) {
 }
 
 
+// The design is what the keys describe; an as-built seed then draws the truth from it.
+void TakeAsBuilt(const json& j, WorldConfig* c) {
+  c->nominal = c->rig;
+  std::uint64_t seed = 0;
+  Take(j, "as_built_seed", "", &seed);
+  if (j.contains("as_built_seed")) {
+    c->as_built_seed = seed;
+    const AsBuiltRig drawn = DrawAsBuilt(c->nominal, seed);
+    c->rig = drawn.rig;
+    c->steps_factor = drawn.steps_factor;
+    c->direction = drawn.direction;
+  }
+  if (!j.contains("as_built")) return;
+  const json& a = j["as_built"];
+  OnlyKeys(a, "as_built", {"steps_factor", "direction"});
+  Take(a, "steps_factor", "as_built", &c->steps_factor);
+  Take(a, "direction", "as_built", &c->direction);
+}
+
 }  // namespace
 
 void WorldConfig::Check() const {
   layout.Check();
   rig.Check();
+  nominal.Check();
   SHERD_CHECK_INPUT(steps_per_turn > 0, "sim turntable: steps_per_turn must be positive");
+  SHERD_CHECK_INPUT(steps_factor == 1 || steps_factor == 2 || steps_factor == 0.5,
+                    "sim as_built.steps_factor must be 1, 2 or 0.5");
+  SHERD_CHECK_INPUT(direction == 1 || direction == -1, "sim as_built.direction must be 1 or -1");
   SHERD_CHECK_INPUT(speed_deg_s > 0 && accel_deg_s2 > 0, "sim turntable: speed and acceleration must be positive");
   SHERD_CHECK_INPUT(settle_ms >= 0, "sim turntable: settle time must be >= 0");
 }
@@ -47,7 +73,8 @@ void WorldConfig::Check() const {
 WorldConfig WorldConfig::FromJson(const json& j) {
   WorldConfig c;
   if (j.is_null()) return c;
-  OnlyKeys(j, "", {"object", "platter", "seed", "ambient", "layout", "camera", "projector", "turntable", "faults"});
+  OnlyKeys(j, "", {"object", "platter", "seed", "ambient", "layout", "camera", "projector", "turntable", "faults",
+                   "as_built_seed", "as_built"});
   Take(j, "object", "", &c.object);
   Take(j, "platter", "", &c.scene.platter);
   if (j.contains("layout")) {
@@ -86,8 +113,9 @@ WorldConfig WorldConfig::FromJson(const json& j) {
   }
   if (j.contains("turntable")) {
     const json& t = j["turntable"];
-    OnlyKeys(t, "turntable", {"steps_per_turn", "speed_deg_s", "accel_deg_s2", "settle_ms"});
+    OnlyKeys(t, "turntable", {"steps_per_turn", "speed_deg_s", "accel_deg_s2", "settle_ms", "dir_invert"});
     Take(t, "steps_per_turn", "turntable", &c.steps_per_turn);
+    Take(t, "dir_invert", "turntable", &c.dir_invert);
     Take(t, "speed_deg_s", "turntable", &c.speed_deg_s);
     Take(t, "accel_deg_s2", "turntable", &c.accel_deg_s2);
     Take(t, "settle_ms", "turntable", &c.settle_ms);
@@ -102,7 +130,22 @@ WorldConfig WorldConfig::FromJson(const json& j) {
     Take(f, "turntable_stall_at_move", "faults", &c.faults.turntable_stall_at_move);
     Take(f, "home_not_found", "faults", &c.faults.home_not_found);
   }
+  TakeAsBuilt(j, &c);
   c.Check();
+  return c;
+}
+
+Calibration World::NominalCalibration() const {
+  Calibration c = config_.nominal.TrueCalibration();
+  c.steps_per_turn = config_.steps_per_turn;
+  c.direction = +1;
+  return c;
+}
+
+Calibration World::TrueCalibration() const {
+  Calibration c = config_.rig.TrueCalibration();
+  c.steps_per_turn = std::lround(double(config_.steps_per_turn) * config_.steps_factor);
+  c.direction = config_.direction * (config_.dir_invert ? -1 : 1);
   return c;
 }
 
@@ -183,9 +226,78 @@ const ObjectScene& World::scene() const {
   return SceneLocked();
 }
 
+void World::SetBoardLocked(const BoardSpec& board, const Rigid3d& pose, bool held) {
+  board.Check();
+  if (!board_ || board_->spec.ToJson() != board.ToJson()) {
+    const cv::Mat img = board.Print(48);
+    auto print = std::make_shared<PrintedImage>();
+    print->width = img.cols;
+    print->height = img.rows;
+    print->values.assign(img.datastart, img.dataend);
+    board_ = Board{board, std::move(print)};
+  }
+  board_->pose = pose;
+  board_->held = held;
+  trace_.reset();
+}
+
+void World::HoldBoard(const BoardSpec& board, const Rigid3d& camera_from_board) {
+  std::lock_guard lock(mutex_);
+  SetBoardLocked(board, camera_from_board, true);
+}
+
+void World::LayBoard(const BoardSpec& board, const Rigid3d& object_from_board) {
+  std::lock_guard lock(mutex_);
+  SetBoardLocked(board, object_from_board, false);
+}
+
+void World::RemoveBoard() {
+  std::lock_guard lock(mutex_);
+  board_.reset();
+  trace_.reset();
+}
+
+void World::SetRoomLight(double ambient) {
+  std::lock_guard lock(mutex_);
+  room_light_ = ambient;
+}
+
+// The empty platter and the board: a print on a white card (albedo 0.85, ink 0.04).
+Scene World::BoardSceneLocked() const {
+  Scene scene;
+  const ObjectSceneOptions& o = config_.scene;
+  if (o.platter) {
+    Material platter;
+    platter.albedo = o.platter_albedo;
+    platter.label = SurfaceLabel::kPlatter;
+    scene.AddDisc(Rigid3d::Identity(), o.platter_radius_mm, platter);
+  }
+  const BoardSpec& b = board_->spec;
+  const Rigid3d object_from_board =
+      board_->held ? (config_.rig.camera_from_turntable * RotZ(angle_)).inverse() * board_->pose : board_->pose;
+  Rigid3d board_from_rect = Rigid3d::Identity();
+  board_from_rect.translation() = Eigen::Vector3d(b.width_mm() / 2, b.height_mm() / 2, 0);
+  Material card;
+  card.albedo = 0.85;
+  card.checker_albedo = 0.04;
+  card.print = board_->print;
+  card.label = SurfaceLabel::kBoard;
+  scene.AddRectangle(object_from_board * board_from_rect, b.width_mm() / 2, b.height_mm() / 2, card);
+  scene.Commit();
+  return scene;
+}
+
 const ViewTrace& World::TraceLocked() {
   if (!trace_ || trace_angle_ != angle_) {
-    trace_.emplace(TraceView(SceneLocked().scene, config_.rig, config_.rig.camera_from_turntable * RotZ(angle_)));
+    const Rigid3d camera_from_object = config_.rig.camera_from_turntable * RotZ(angle_);
+    if (board_) {
+      // A print's edges are the signal: each pixel integrates them over its area.
+      VirtualRigModel rig = config_.rig;
+      rig.sensor.supersampling = std::max(rig.sensor.supersampling, 3);
+      trace_.emplace(TraceView(BoardSceneLocked(), rig, camera_from_object));
+    } else {
+      trace_.emplace(TraceView(SceneLocked().scene, config_.rig, camera_from_object));
+    }
     trace_angle_ = angle_;
     repeats_.assign(emitted_.size() + 1, 0);
   }
@@ -220,9 +332,10 @@ CameraFrame World::RenderNext(double fps, double exposure_us, double exposure_sc
   CameraFrame frame;
   const VirtualRigModel* model = &config_.rig;
   VirtualRigModel scaled;
-  if (exposure_scale != 1) {
+  if (exposure_scale != 1 || room_light_ >= 0) {
     scaled = config_.rig;
     scaled.sensor.exposure *= exposure_scale;
+    if (room_light_ >= 0) scaled.ambient = room_light_;
     model = &scaled;
   }
   frame.image = RenderFrame(trace, pattern >= 0 ? emitted_[pattern] : black_, *model, view_key, frame_key);
@@ -332,10 +445,13 @@ class SimTurntable : public Turntable {
                         Cat("platter did not reach ", target / std::numbers::pi * 180, " deg (move ", move, ")"));
     }
     steps_ += delta;
-    // The angle from the step count modulo a turn, so a position reached by either way
-    // round is the same number to the last bit.
-    const long within = ((steps_ % c.steps_per_turn) + c.steps_per_turn) % c.steps_per_turn;
-    world_->SetAngle(double(within) / c.steps_per_turn * turn);
+    // The angle from the step count modulo a turn of the motor as built, so a position
+    // reached by either way round is the same number to the last bit.
+    const double true_steps = double(c.steps_per_turn) * c.steps_factor;
+    const int sign = c.direction * (c.dir_invert ? -1 : 1);
+    double within = std::fmod(double(steps_ * sign), true_steps);
+    if (within < 0) within += true_steps;
+    world_->SetAngle(within / true_steps * turn);
   }
   TurntableStatus Status() const override {
     TurntableStatus s;

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "common/calib/board.h"
 #include "common/sim/object_scene.h"
 #include "common/sim/render.h"
 #include "drivers/devices.h"
@@ -31,8 +32,17 @@ struct WorldConfig {
   std::string object = "builtin:amphora";
   ObjectSceneOptions scene;
   RigLayout layout;
+  // The rig as it is (what renders) and as it was designed (what the rig reports before it
+  // is calibrated). They differ only with an as-built seed.
   VirtualRigModel rig = VirtualRigModel::Default();
+  VirtualRigModel nominal = VirtualRigModel::Default();
+  std::optional<std::uint64_t> as_built_seed;
   long steps_per_turn = 200 * 16 * 9;  // 1.8 degree motor, 1/16 microstepping, 9:1 belt
+  // The motor as built: steps it truly takes per platter turn over the configured ones (2 or
+  // 0.5 for a driver set one microstepping notch off), and the true sign of its turn.
+  double steps_factor = 1;
+  int direction = +1;
+  bool dir_invert = false;  // as the gpio backend's key: positive steps drive DIR low
   double speed_deg_s = 60;
   double accel_deg_s2 = 120;
   double settle_ms = 150;
@@ -50,6 +60,10 @@ class World {
 
   const WorldConfig& config() const { return config_; }
   const VirtualRigModel& rig() const { return config_.rig; }
+  // What the rig's design says, for a scan without a calibration file; and the truth, for
+  // scoring only (a session's ground_truth.calibration).
+  Calibration NominalCalibration() const;
+  Calibration TrueCalibration() const;
   // Built on first use (a camera's Configure() asks for it): listing the rig's devices
   // needs no world to look at, and building one takes a minute on an emulated CPU.
   const ObjectScene& scene() const;
@@ -65,6 +79,15 @@ class World {
   void ShowPattern(int k);
   void StartSequence();
   void StopSequence();
+
+  // Calibration: a board instead of the object, held still in front of the camera
+  // (`camera_from_board`; it stays put while the platter turns) or laid face up on the
+  // platter (`object_from_board`; it turns with it). The room light is ambient irradiance
+  // as a fraction of the projector's white (negative: the rig's own).
+  void HoldBoard(const BoardSpec& board, const Rigid3d& camera_from_board);
+  void LayBoard(const BoardSpec& board, const Rigid3d& object_from_board);
+  void RemoveBoard();
+  void SetRoomLight(double ambient);
 
   // Camera side: renders what the camera sees now and advances the simulated clock.
   // `exposure_scale` multiplies the signal: the camera's exposure time and gain against
@@ -83,12 +106,23 @@ class World {
  private:
   const ViewTrace& TraceLocked();
   const ObjectScene& SceneLocked() const;
+  Scene BoardSceneLocked() const;
+  void SetBoardLocked(const BoardSpec& board, const Rigid3d& pose, bool held);
+
+  struct Board {
+    BoardSpec spec;
+    std::shared_ptr<const PrintedImage> print;
+    Rigid3d pose = Rigid3d::Identity();  // camera_from_board when held, else object_from_board
+    bool held = true;
+  };
 
   WorldConfig config_;
   mutable std::optional<ObjectScene> scene_;
   mutable std::mutex mutex_;
   double angle_ = 0;
   std::optional<ViewTrace> trace_;
+  std::optional<Board> board_;
+  double room_light_ = -1;
   double trace_angle_ = 0;
   std::vector<cv::Mat> emitted_;
   cv::Mat black_;

@@ -7,6 +7,9 @@
 #include <fstream>
 #include <numbers>
 
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
 #include "drivers/devices.h"
 
 namespace sherd {
@@ -198,6 +201,65 @@ TEST(SimRig, TheWorldIsBuiltWhenTheCameraIsConfigured) {
   BackendContext other;
   EXPECT_THROW(MakeCamera("sim", {{"object", "/nonexistent/mesh.ply"}}, other), InputError);
   EXPECT_THROW(MakeCamera("sim", {{"object", "builtin:teapot"}}, other), InputError);
+}
+
+// The as-built rig turns by its own motor: a driver set to twice the microsteps turns the
+// platter half as far, a reversed one the other way; the nominal design is unchanged.
+TEST(SimRig, AsBuiltRigHidesItsTruthAndTurnsByItsOwnMotor) {
+  const json p = Params({{"as_built_seed", 5}, {"as_built", {{"steps_factor", 2}, {"direction", -1}}}});
+  BackendContext ctx;
+  auto tt = MakeTurntable("sim", p, ctx);
+  const auto world = sim::WorldOf(ctx, p);
+  const auto& c = world->config();
+  EXPECT_EQ(c.nominal.camera.fx, VirtualRigModel::Default().camera.fx);
+  EXPECT_NE(c.rig.camera.fx, c.nominal.camera.fx);
+  EXPECT_EQ(world->NominalCalibration().cameras[0].intrinsics.fx, c.nominal.camera.fx);
+  EXPECT_EQ(world->TrueCalibration().cameras[0].intrinsics.fx, c.rig.camera.fx);
+  EXPECT_EQ(world->TrueCalibration().steps_per_turn, 2 * c.steps_per_turn);
+  EXPECT_EQ(world->TrueCalibration().direction, -1);
+  tt->Home(std::chrono::seconds(1));
+  tt->MoveTo(std::numbers::pi / 2);
+  EXPECT_NEAR(world->angle(), 2 * std::numbers::pi - std::numbers::pi / 4, 1e-9);
+  EXPECT_THROW(sim::WorldConfig::FromJson(Params({{"as_built", {{"steps_factor", 3}}}})), InputError);
+}
+
+// A board held before the as-built camera images where that camera's true model says: its
+// pose from the detected corners is the pose it was held at.
+TEST(SimRig, AHeldBoardImagesWhereTheTrueCameraPutsIt) {
+  const json p = Params({{"as_built_seed", 11}});
+  BackendContext ctx;
+  auto cam = MakeCamera("sim", p, ctx);
+  const auto world = sim::WorldOf(ctx, p);
+  const BoardSpec board;
+  Rigid3d camera_from_board = Rigid3d::Identity();
+  camera_from_board.linear() = Eigen::AngleAxisd(0.5, Eigen::Vector3d(0.3, 1, 0).normalized()).toRotationMatrix();
+  // Its centre 400 mm down the optical axis, clear of the platter.
+  const Eigen::Vector3d centre(board.width_mm() / 2, board.height_mm() / 2, 0);
+  camera_from_board.translation() = Eigen::Vector3d(0, 0, 400) - camera_from_board.linear() * centre;
+  const Eigen::Vector3d origin = camera_from_board.translation();
+  world->HoldBoard(board, camera_from_board);
+  world->SetRoomLight(0.6);
+  world->SetPatterns({cv::Mat(800, 1280, CV_8U, cv::Scalar(0))});
+  world->ShowPattern(0);
+  cam->Configure({});
+  cam->Start();
+  const cv::Mat img = cam->Capture(std::chrono::milliseconds(100)).image;
+  const BoardDetection d = DetectBoard(board, img);
+  ASSERT_TRUE(d.ok()) << d.problem;
+  EXPECT_GT(int(d.ids.size()), board.CornerCount() * 3 / 4);
+  std::vector<cv::Point3f> object;
+  for (int id : d.ids) {
+    const Eigen::Vector3d c = board.Corner(id);
+    object.emplace_back(float(c.x()), float(c.y()), float(c.z()));
+  }
+  const PinholeCamera& k = world->rig().camera;
+  cv::Mat K, rvec, tvec;
+  cv::eigen2cv(k.K(), K);
+  ASSERT_TRUE(cv::solvePnP(object, d.pixels, K, k.distortion, rvec, tvec));
+  EXPECT_NEAR(tvec.at<double>(0), origin.x(), 0.05);  // mm
+  EXPECT_NEAR(tvec.at<double>(1), origin.y(), 0.05);
+  EXPECT_NEAR(tvec.at<double>(2), origin.z(), 0.3);
+  EXPECT_NEAR(cv::norm(rvec), 0.5, 1e-3);
 }
 
 }  // namespace
