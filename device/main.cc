@@ -8,11 +8,13 @@
 #include <filesystem>
 #include <iostream>
 #include <optional>
+#include <sstream>
 
 #include "common/base/error.h"
 #include "common/base/file_util.h"
 #include "common/base/main_guard.h"
 #include "common/base/progress.h"
+#include "device/calibrate.h"
 #include "device/capture.h"
 #include "device/rig_config.h"
 #include "device/scan.h"
@@ -30,6 +32,17 @@ void SetAsBuilt(sherd::RigConfig* rig, std::uint64_t seed) {
   if (!rig->IsVirtual()) throw sherd::InputError(sherd::Cat("--as-built is for the virtual rig (--rig sim), not ", rig->name));
   rig->sim["as_built_seed"] = seed;
   rig->Check();
+}
+
+void PrintCalibrationSummary(const sherd::RigCalibration& r, const std::string& out) {
+  const auto& rep = r.report;
+  std::cerr << "wrote " << out << "/calibration.json: camera RMS " << rep["camera"].value("rms_px", 0.0) << " px over "
+            << rep["camera"]["views"].size() << " views";
+  if (rep.contains("projector"))
+    std::cerr << "; projector RMS " << rep["projector"].value("rms_px", 0.0) << " px, stereo "
+              << rep["projector"].value("stereo_rms_px", 0.0) << " px";
+  if (rep.contains("turntable")) std::cerr << "; turntable circles " << rep["turntable"].value("circle_rms_mm", 0.0) << " mm";
+  std::cerr << "\n";
 }
 
 int Run(int argc, char** argv) {
@@ -84,6 +97,22 @@ int Run(int argc, char** argv) {
   scan->add_flag("--continue", keep_going,
                  "with --out: if DIR already holds a session, resume it (with the rig and plan it recorded), or "
                  "leave it if complete; the rig service runs this one command until it succeeds");
+
+  auto* calibrate = app.add_subcommand("calibrate", "calibrate the rig from captures of a board: camera, projector, turntable");
+  sherd::CalibrateOptions cal;
+  std::string calibrate_rig = "sim", calibrate_out, skip;
+  std::optional<std::uint64_t> calibrate_as_built;
+  calibrate->add_option("--rig", calibrate_rig, rig_help)->capture_default_str();
+  calibrate->add_option("--out", calibrate_out, "directory to create: calibration.json, its report and the captures")
+      ->required();
+  calibrate->add_option("--as-built", calibrate_as_built, as_built_help);
+  calibrate->add_option("--held", cal.held_poses, "board poses held before the camera")->capture_default_str();
+  calibrate->add_option("--platter", cal.platter_views, "views of the board turning on the platter")
+      ->capture_default_str();
+  calibrate->add_option("--skip", skip, "steps to leave out: projector, turntable (comma-separated)");
+  calibrate->add_option("--distortion", cal.solve.camera.distortion,
+                        "camera lens model: k1, k1k2, k1k2p1p2, k1k2p1p2k3, rational")
+      ->capture_default_str();
 
   try {
     app.parse(argc, argv);
@@ -140,6 +169,32 @@ int Run(int argc, char** argv) {
                   << " object pixels";
       std::cerr << "\n";
     }
+    return 0;
+  }
+  if (*calibrate) {
+    cal.rig = sherd::LoadRigConfig(calibrate_rig);
+    if (calibrate_as_built) SetAsBuilt(&cal.rig, *calibrate_as_built);
+    cal.out = calibrate_out;
+    std::stringstream steps(skip);
+    for (std::string step; std::getline(steps, step, ',');) {
+      if (step == "projector") cal.projector = false;
+      else if (step == "turntable") cal.turntable = false;
+      else throw sherd::InputError(sherd::Cat("--skip: unknown step '", step, "' (projector, turntable)"));
+    }
+    std::optional<sherd::ProgressBar> bar;
+    std::string step_now;
+    cal.progress = [&](const std::string& step, int done, int total) {
+      if (step != step_now) {
+        if (bar) bar->Finish();
+        bar.emplace(step, quiet);
+        step_now = step;
+      }
+      bar->Update(done, total);
+    };
+    const auto r = sherd::CalibrateRig(cal);
+    if (bar) bar->Finish();
+    for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
+    if (!quiet) PrintCalibrationSummary(r, calibrate_out);
     return 0;
   }
   if (*scan) {

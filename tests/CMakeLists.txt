@@ -204,6 +204,8 @@ endif()
 sherd_test(capture_test device/capture_test.cc LIBS sherd_device LABELS "integration;virtual-rig;faults"
   EMULATED Capture.CommandLine)  # one whole capture on the virtual rig, through the command line
 sherd_test_needs(capture_test sherd-scan)
+# One calibration of an as-built virtual rig, scored by every case.
+sherd_test(calibrate_test device/calibrate_test.cc LIBS sherd_device LABELS "integration;virtual-rig" WHOLE)
 sherd_test(structured_light_test common/sl/structured_light_test.cc LIBS sherd_sim LABELS "integration;virtual-rig")
 sherd_test(rig_config_test device/rig_config_test.cc LIBS sherd_device LABELS unit)
 # ViewsLieOnTheTrueSurface measures accuracy; the sanitizers see the same scan loop in the

@@ -43,27 +43,37 @@ int OurId(const BoardSpec& b, const cv::Point3f& p) {
 
 // The saddle of each corner to a hundredth of a pixel. OpenCV's ChArUco interpolation stops
 // half a pixel from it (its marker corners are found on the pixel grid, and its refinement
-// ends at 0.1 px); the window is kept clear of the markers.
+// ends at 0.1 px); the window is kept clear of the markers. Corners whose window the image's
+// border cuts, and corners whose saddle is not where OpenCV put them, are dropped.
 void RefineCorners(const BoardSpec& b, const cv::Mat& grey, BoardDetection* d) {
   if (d->pixels.size() < 2) return;
   std::map<int, cv::Point2f> at;
   for (std::size_t i = 0; i < d->ids.size(); ++i) at[d->ids[i]] = d->pixels[i];
   const int nx = b.squares_x - 1;
+  std::vector<int> kept_ids;
+  std::vector<cv::Point2f> kept;
   for (std::size_t i = 0; i < d->ids.size(); ++i) {
     double square_px = 1e9;  // the shortest side to a found neighbour
     for (int n : {d->ids[i] - 1, d->ids[i] + 1, d->ids[i] - nx, d->ids[i] + nx}) {
       const auto it = at.find(n);
       if (it != at.end()) square_px = std::min(square_px, double(cv::norm(it->second - d->pixels[i])));
     }
-    if (square_px > 1e8) continue;
+    if (square_px > 1e8) continue;  // a corner with no neighbour found is not trusted
     // Markers begin (square - marker) / 2 from the corner: the window stays short of them.
     const double clear = b.kind == BoardKind::kCharuco ? (b.square_mm - b.marker_mm) / (2 * b.square_mm) : 0.3;
     const int half = std::clamp(int(square_px * clear) - 1, 2, 12);
     std::vector<cv::Point2f> one{d->pixels[i]};
+    const cv::Rect inside(half + 2, half + 2, grey.cols - 2 * half - 4, grey.rows - 2 * half - 4);
+    if (!inside.contains(cv::Point(int(one[0].x), int(one[0].y)))) continue;  // its window is cut: dropped
     cv::cornerSubPix(grey, one, cv::Size(half, half), cv::Size(-1, -1),
                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-4));
-    if (cv::norm(one[0] - d->pixels[i]) < 0.25 * square_px) d->pixels[i] = one[0];
+    // OpenCV's estimate is within a pixel or so; a saddle much further is another one.
+    if (cv::norm(one[0] - d->pixels[i]) > 2.0) continue;
+    kept_ids.push_back(d->ids[i]);
+    kept.push_back(one[0]);
   }
+  d->ids = std::move(kept_ids);
+  d->pixels = std::move(kept);
 }
 
 BoardDetection DetectCharuco(const BoardSpec& b, const cv::Mat& grey, int min_corners) {

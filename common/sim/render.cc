@@ -121,11 +121,11 @@ ViewTrace TraceView(const Scene& scene, const VirtualRigModel& rig, const Rigid3
     double u = 0, v = 0, albedo = 0, lit_weight = 0;
     Hit h;
   };
-  // One camera ray through `pixel`, with its projector lookup and shadow test.
-  auto trace = [&](const Eigen::Vector2d& pixel) {
+  // One camera ray through the undistorted point `xy`, with its projector lookup and shadow test.
+  const PinholeCamera& cam = rig.camera;
+  auto trace = [&](const Eigen::Vector2d& xy) {
     Sample s;
-    Eigen::Vector3d dir_camera;
-    if (!rig.camera.Unproject(pixel, &dir_camera)) return s;
+    const Eigen::Vector3d dir_camera = Eigen::Vector3d(xy.x(), xy.y(), 1.0).normalized();
     Ray ray{object_from_camera.translation(), object_from_camera.linear() * dir_camera, 0.0, 1e30};
     if (!scene.Intersect(ray, &s.h)) return s;
     s.hit = true;
@@ -150,14 +150,27 @@ ViewTrace TraceView(const Scene& scene, const VirtualRigModel& rig, const Rigid3
     return s;
   };
 
+  // A pixel's centre is undistorted by Newton, from the previous pixel's answer; its samples,
+  // a fraction of a pixel away, through the distortion's Jacobian there (the map's curvature
+  // over a third of a pixel moves them by ~1e-6 px).
   tbb::parallel_for(0, H, [&](int y) {
+    Eigen::Vector2d near(nan, nan);
     for (int x = 0; x < W; ++x) {
       const std::size_t base = (std::size_t(y) * W + x) * S;
+      const Eigen::Vector2d distorted((x - cam.cx) / cam.fx, (y - cam.cy) / cam.fy);
+      Eigen::Vector2d centre;
+      if (!(near.allFinite() ? cam.UndistortFrom(distorted, near, &centre) : cam.Undistort(distorted, &centre))) {
+        near.setConstant(nan);
+        continue;
+      }
+      near = centre;
+      const Eigen::Matrix2d to_xy = n == 1 ? Eigen::Matrix2d(Eigen::Matrix2d::Identity())
+                                           : Eigen::Matrix2d(cam.DistortJacobian(centre).inverse());
       Sample only;
       for (int sy = 0; sy < n; ++sy)
         for (int sx = 0; sx < n; ++sx) {
-          const Eigen::Vector2d px(x + (sx + 0.5) / n - 0.5, y + (sy + 0.5) / n - 0.5);
-          const Sample s = trace(px);
+          const Eigen::Vector2d offset(((sx + 0.5) / n - 0.5) / cam.fx, ((sy + 0.5) / n - 0.5) / cam.fy);
+          const Sample s = trace(n == 1 ? centre : Eigen::Vector2d(centre + to_xy * offset));
           const std::size_t k = base + std::size_t(sy) * n + sx;
           tr.albedo[k] = float(s.albedo);
           if (s.lit) {
@@ -168,7 +181,7 @@ ViewTrace TraceView(const Scene& scene, const VirtualRigModel& rig, const Rigid3
           if (n == 1) only = s;
         }
       // Truth: the pixel centre's ray, which one ray per pixel has just traced.
-      const Sample c = n == 1 ? only : trace(Eigen::Vector2d(x, y));
+      const Sample c = n == 1 ? only : trace(centre);
       if (!c.hit) continue;
       const Eigen::Vector3d p = camera_from_object * c.h.point;
       const Eigen::Vector3d nrm = camera_from_object.linear() * c.h.normal;
@@ -181,6 +194,35 @@ ViewTrace TraceView(const Scene& scene, const VirtualRigModel& rig, const Rigid3
       }
     }
   });
+  return tr;
+}
+
+ViewTrace CollapseSamples(ViewTrace tr) {
+  const int S = tr.samples;
+  if (S == 1) return tr;
+  const std::size_t pixels = std::size_t(tr.width) * std::size_t(tr.height);
+  std::vector<float> u(pixels, 0.f), v(pixels, 0.f), albedo(pixels, 0.f), lit(pixels, 0.f);
+  tbb::parallel_for(std::size_t(0), pixels, [&](std::size_t i) {
+    double a = 0, al = 0, alu = 0, alv = 0;
+    for (int s = 0; s < S; ++s) {
+      const std::size_t k = i * std::size_t(S) + std::size_t(s);
+      const double w = double(tr.albedo[k]) * tr.lit[k];
+      a += tr.albedo[k];
+      al += w;
+      alu += w * tr.u[k];
+      alv += w * tr.v[k];
+    }
+    albedo[i] = float(a / S);
+    if (al <= 0) return;
+    lit[i] = float(al / a);  // albedo * lit, averaged, is al / S
+    u[i] = float(alu / al);
+    v[i] = float(alv / al);
+  });
+  tr.u = std::move(u);
+  tr.v = std::move(v);
+  tr.albedo = std::move(albedo);
+  tr.lit = std::move(lit);
+  tr.samples = 1;
   return tr;
 }
 

@@ -85,6 +85,13 @@ struct ViewTrace {
 
 ViewTrace TraceView(const Scene& scene, const VirtualRigModel& rig, const Rigid3d& camera_from_object);
 
+// One sample per pixel from many, so that each frame costs one lookup per pixel: the albedo
+// averaged, the projector's light weighted by it and looked up at the weighted mean of the
+// samples' projector coordinates. Exact under light even across a pixel's footprint (a
+// board's print under the room's light or a uniform grey), to first order under a pattern
+// (taken as linear across one camera pixel, ~1 projector pixel on the virtual rig).
+ViewTrace CollapseSamples(ViewTrace trace);
+
 // A pattern (CV_8U, CV_16U or CV_32F in [0, 1], projector size, one channel) turned into
 // the light the projector emits: response curve and lens blur applied. Do this once per
 // pattern, not once per view.

@@ -86,6 +86,7 @@ Calibration ParseCalibration(const std::string& text, const std::string& name) {
   }
   cal.steps_per_turn = Get<long>(tt, "steps_per_turn", name + ": turntable");
   cal.direction = Get<int>(tt, "direction", name + ": turntable");
+  if (j.contains("record")) cal.record = j["record"];
   try {
     cal.Check();
   } catch (const InputError& e) {
@@ -115,6 +116,7 @@ std::string SerializeCalibration(const Calibration& cal) {
   json j = {{"format", "sherd-calibration/1"}, {"units", "mm"}, {"cameras", cams}, {"projector", proj},
             {"turntable", {{"camera_from_turntable", cft}, {"steps_per_turn", cal.steps_per_turn},
                            {"direction", cal.direction}}}};
+  if (!cal.record.is_null()) j["record"] = cal.record;
   return j.dump(2) + "\n";
 }
 

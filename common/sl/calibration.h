@@ -8,7 +8,8 @@
 //     "projector": {"width", "height", "K": [9], "distortion": [...],
 //                   "camera_from_projector": [[16] per camera]},
 //     "turntable": {"camera_from_turntable": [[16] per camera], "steps_per_turn",
-//                   "direction": +1 | -1} }
+//                   "direction": +1 | -1},
+//     "record": {...} }   (optional: date, captures, residuals, uncertainties)
 // "direction" is the sign of the platter angle for positive motor steps.
 
 #include <filesystem>
@@ -34,6 +35,9 @@ struct Calibration {
   PinholeCamera projector;
   long steps_per_turn = 3200 * 16;
   int direction = +1;
+  // How it was made, when it was calibrated: date, captures, residuals and uncertainties
+  // ("record" in the file; null for a design or a hand-made calibration).
+  nlohmann::json record;
 
   void Check() const;  // throws InputError
 };

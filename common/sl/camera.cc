@@ -71,17 +71,33 @@ Eigen::Vector2d PinholeCamera::Distort(const Eigen::Vector2d& xy) const {
   return DistortWithJacobian(Coeffs(distortion), xy, nullptr);
 }
 
+Eigen::Matrix2d PinholeCamera::DistortJacobian(const Eigen::Vector2d& xy) const {
+  if (!HasDistortion()) return Eigen::Matrix2d::Identity();
+  Eigen::Matrix2d J;
+  DistortWithJacobian(Coeffs(distortion), xy, &J);
+  return J;
+}
+
 bool PinholeCamera::Undistort(const Eigen::Vector2d& distorted, Eigen::Vector2d* xy) const {
   if (!HasDistortion()) {
     *xy = distorted;
     return true;
   }
   const Coeffs c(distortion);
-  // Start from one fixed-point step of the radial part: Newton then needs two or three steps
-  // fewer (a quarter of a virtual frame's tracing was spent here).
+  // Start from one fixed-point step of the radial part: Newton then needs a step fewer.
   const double r2 = distorted.squaredNorm();
   const double radial = 1 + r2 * (c.k1 + r2 * (c.k2 + r2 * c.k3));
-  Eigen::Vector2d p = radial > 0.2 ? Eigen::Vector2d(distorted / radial) : distorted;
+  return UndistortFrom(distorted, radial > 0.2 ? Eigen::Vector2d(distorted / radial) : distorted, xy);
+}
+
+bool PinholeCamera::UndistortFrom(const Eigen::Vector2d& distorted, const Eigen::Vector2d& start,
+                                  Eigen::Vector2d* xy) const {
+  if (!HasDistortion()) {
+    *xy = distorted;
+    return true;
+  }
+  const Coeffs c(distortion);
+  Eigen::Vector2d p = start;
   for (int it = 0; it < 30; ++it) {
     Eigen::Matrix2d J;
     const Eigen::Vector2d r = DistortWithJacobian(c, p, &J) - distorted;

@@ -22,10 +22,14 @@ struct PinholeCamera {
 
   // Normalised undistorted image coordinates (x/z, y/z) -> distorted normalised.
   Eigen::Vector2d Distort(const Eigen::Vector2d& xy) const;
+  // d Distort / d xy at xy.
+  Eigen::Matrix2d DistortJacobian(const Eigen::Vector2d& xy) const;
   // Inverse of Distort by Gauss-Newton on the full model: converges to ~1e-14 where
   // OpenCV's fixed-point undistortPoints stops at its iteration count. Returns false if
   // it did not converge (far outside the calibrated field).
   bool Undistort(const Eigen::Vector2d& distorted, Eigen::Vector2d* xy) const;
+  // The same from a start near the answer (a neighbouring pixel's): fewer steps.
+  bool UndistortFrom(const Eigen::Vector2d& distorted, const Eigen::Vector2d& start, Eigen::Vector2d* xy) const;
 
   // Camera-frame point -> pixel. Returns false for points at or behind z = 0.
   bool Project(const Eigen::Vector3d& p_camera, Eigen::Vector2d* pixel) const;

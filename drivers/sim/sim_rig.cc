@@ -291,10 +291,11 @@ const ViewTrace& World::TraceLocked() {
   if (!trace_ || trace_angle_ != angle_) {
     const Rigid3d camera_from_object = config_.rig.camera_from_turntable * RotZ(angle_);
     if (board_) {
-      // A print's edges are the signal: each pixel integrates them over its area.
+      // A print's edges are the signal: each pixel integrates them over its area (then one
+      // sample per pixel carries that into every frame).
       VirtualRigModel rig = config_.rig;
       rig.sensor.supersampling = std::max(rig.sensor.supersampling, 3);
-      trace_.emplace(TraceView(BoardSceneLocked(), rig, camera_from_object));
+      trace_.emplace(CollapseSamples(TraceView(BoardSceneLocked(), rig, camera_from_object)));
     } else {
       trace_.emplace(TraceView(SceneLocked().scene, config_.rig, camera_from_object));
     }

@@ -1,0 +1,163 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "common/calib/rig_calibration.h"
+
+#include <cmath>
+#include <numbers>
+
+#include "common/base/error.h"
+#include "common/base/file_util.h"
+#include "common/base/json_util.h"
+#include "common/calib/projector.h"
+#include "common/calib/turntable.h"
+#include "common/io/image_io.h"
+
+namespace sherd {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+struct Captures {
+  fs::path dir;
+  json manifest;
+  BoardSpec board;
+  Calibration design;
+  std::string where;  // the manifest's path, for messages
+};
+
+Captures ReadCaptures(const fs::path& dir) {
+  Captures c;
+  c.dir = dir;
+  const fs::path file = dir / kCapturesManifest;
+  c.where = file.string();
+  SHERD_CHECK_INPUT(fs::exists(file), c.where, ": no calibration captures here (sherd-scan calibrate writes them)");
+  const auto bytes = ReadFileBytes(file);
+  c.manifest = ParseJsonText(std::string(bytes.begin(), bytes.end()), c.where);
+  const std::string format = JsonGet<std::string>(c.manifest, "format", c.where);
+  SHERD_CHECK_INPUT(format == kCapturesFormat, c.where, ": format is '", format, "', expected '", kCapturesFormat, "'");
+  c.board = BoardSpec::FromJson(JsonGet<json>(c.manifest, "board", c.where), c.where + ": board");
+  c.design = ParseCalibration(JsonGet<json>(c.manifest, "design", c.where).dump(), c.where + ": design");
+  return c;
+}
+
+cv::Mat ReadGrey(const Captures& c, const std::string& rel) {
+  cv::Mat m = ReadImage(c.dir / rel);
+  if (m.channels() == 3) cv::extractChannel(m, m, 1);
+  if (m.depth() == CV_16U) m.convertTo(m, CV_8U, 1.0 / 257);
+  SHERD_CHECK_INPUT(m.type() == CV_8U, (c.dir / rel).string(), ": a board image must be 8 or 16 bit grey or colour");
+  return m;
+}
+
+json Refusals(const std::vector<RefusedView>& r) {
+  json out = json::array();
+  for (const auto& v : r) out.push_back({{"capture", v.name}, {"reason", v.reason}});
+  return out;
+}
+
+json IntrinsicsReport(const IntrinsicsResult& r) {
+  return {{"rms_px", r.rms_px}, {"views", r.used}, {"view_rms_px", r.view_rms_px},
+          {"sigma", {{"fx", r.sigma[0]}, {"fy", r.sigma[1]}, {"cx", r.sigma[2]}, {"cy", r.sigma[3]},
+                     {"distortion", std::vector<double>(r.sigma.begin() + 4, r.sigma.end())}}},
+          {"refused", Refusals(r.refused)}, {"warnings", r.warnings}};
+}
+
+void Camera(const Captures& c, const RigCalibrationOptions& o, std::vector<BoardView>* views, RigCalibration* out) {
+  for (const auto& h : JsonGet<json>(c.manifest, "held", c.where)) {
+    const std::string name = JsonGet<std::string>(h, "name", c.where + ": held");
+    views->push_back({name, DetectBoard(c.board, ReadGrey(c, JsonGet<std::string>(h, "board", c.where + ": " + name)))});
+  }
+  const auto& cam = c.design.cameras.at(0).intrinsics;
+  const IntrinsicsResult r = CalibrateIntrinsics(c.board, *views, cam.width, cam.height, o.camera);
+  CameraCalibration& dst = out->calibration.cameras.at(0);
+  dst.intrinsics = r.camera;
+  dst.reprojection_rms_px = r.rms_px;
+  out->report["camera"] = IntrinsicsReport(r);
+  for (const auto& w : r.warnings) out->warnings.push_back("camera: " + w);
+}
+
+void Projector(const Captures& c, const RigCalibrationOptions& o, const std::vector<BoardView>& camera_views,
+               RigCalibration* out) {
+  std::vector<BoardView> views;
+  std::size_t i = 0;
+  for (const auto& h : JsonGet<json>(c.manifest, "held", c.where)) {
+    const BoardView& cv = camera_views[i++];
+    if (!h.contains("u") || !cv.detection.ok()) continue;
+    const cv::Mat u = ReadImage(c.dir / JsonGet<std::string>(h, "u", c.where));
+    const cv::Mat v = ReadImage(c.dir / JsonGet<std::string>(h, "v", c.where));
+    SHERD_CHECK_INPUT(u.type() == CV_32F && v.type() == CV_32F, c.where, ": ", cv.name,
+                      ": projector coordinates must be float TIFF images");
+    views.push_back({cv.name, ProjectorCorners(c.board, cv.detection, u, v)});
+  }
+  if (views.empty()) return;  // the projector was not captured: its design stays
+  const PinholeCamera& cam = out->calibration.cameras[0].intrinsics;
+  const auto& p = c.design.projector;
+  const ProjectorCalibrationResult r =
+      CalibrateProjector(c.board, camera_views, views, cam, p.width, p.height, o.projector);
+  out->calibration.projector = r.intrinsics.camera;
+  out->calibration.cameras[0].camera_from_projector = r.camera_from_projector;
+  json rep = IntrinsicsReport(r.intrinsics);
+  rep["stereo_rms_px"] = r.stereo_rms_px;
+  rep["stereo_views"] = r.views;
+  out->report["projector"] = rep;
+  for (const auto& w : r.intrinsics.warnings) out->warnings.push_back("projector: " + w);
+}
+
+// A motor that does not turn as configured is refused with what to change.
+void CheckTurn(double ratio, long configured, double tolerance) {
+  if (ratio < 0)
+    throw InputError(Cat("turntable: the platter turns the wrong way (", -ratio * 100,
+                         " % of each commanded angle, clockwise seen from above): set dir_invert = true for the ",
+                         "turntable, or swap one of the motor's coil pairs"));
+  if (std::abs(ratio - 1) <= tolerance) return;
+  const long truth = std::lround(double(configured) / ratio);
+  throw InputError(Cat("turntable: the platter turned ", ratio * 100, " % of each commanded angle: the motor takes ",
+                       truth, " steps per turn, not the configured ", configured,
+                       " (a driver's microstepping set differently from the rig file's `microstepping`?)"));
+}
+
+void Turntable(const Captures& c, const RigCalibrationOptions& o, RigCalibration* out) {
+  std::vector<PlatterView> views;
+  for (const auto& p : JsonGet<json>(c.manifest, "platter", c.where)) {
+    const std::string name = JsonGet<std::string>(p, "name", c.where + ": platter");
+    views.push_back({name, DetectBoard(c.board, ReadGrey(c, JsonGet<std::string>(p, "board", c.where + ": " + name))),
+                     JsonGet<double>(p, "commanded_deg", c.where + ": " + name) * std::numbers::pi / 180});
+  }
+  if (views.empty()) return;
+  const TurntableCalibrationResult r = CalibrateTurntable(
+      c.board, views, out->calibration.cameras[0].intrinsics, c.design.cameras.at(0).camera_from_turntable);
+  const long configured = c.manifest.value("configured_steps_per_turn", c.design.steps_per_turn);
+  CheckTurn(r.turn_ratio, configured, o.max_turn_error);
+  out->calibration.cameras[0].camera_from_turntable = r.camera_from_turntable;
+  out->calibration.steps_per_turn = configured;
+  out->calibration.direction = +1;
+  out->report["turntable"] = {{"turn_ratio", r.turn_ratio}, {"measured_deg", r.measured_deg},
+                              {"circle_rms_mm", r.circle_rms_mm}, {"views", r.used},
+                              {"refused", Refusals(r.refused)}};
+}
+
+}  // namespace
+
+void RigCalibrationOptions::Check() const {
+  camera.Check();
+  projector.Check();
+  SHERD_CHECK_INPUT(max_turn_error > 0 && max_turn_error < 0.5, "max_turn_error must be in (0, 0.5)");
+}
+
+RigCalibration SolveRigCalibration(const fs::path& dir, const RigCalibrationOptions& o) {
+  o.Check();
+  const Captures c = ReadCaptures(dir);
+  RigCalibration out;
+  out.calibration = c.design;
+  std::vector<BoardView> camera_views;
+  Camera(c, o, &camera_views, &out);
+  Projector(c, o, camera_views, &out);
+  Turntable(c, o, &out);
+  out.report["warnings"] = out.warnings;
+  out.calibration.record = {{"date", c.manifest.value("date", std::string())},
+                            {"rig", c.manifest.value("rig", std::string())},
+                            {"board", c.board.ToJson()}};
+  out.calibration.record.update(out.report);
+  return out;
+}
+
+}  // namespace sherd

@@ -1,0 +1,125 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "common/calib/turntable.h"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <numbers>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "common/base/error.h"
+
+namespace sherd {
+namespace {
+
+constexpr double kRadToDeg = 180 / std::numbers::pi;
+
+double Wrap(double a) { return std::remainder(a, 2 * std::numbers::pi); }
+
+Rigid3d BoardPose(const BoardSpec& b, const BoardDetection& d, const PinholeCamera& cam) {
+  cv::Mat K, rvec, tvec;
+  cv::eigen2cv(cam.K(), K);
+  cv::solvePnP(BoardPoints(b, d.ids), d.pixels, K, cam.distortion, rvec, tvec, false, cv::SOLVEPNP_ITERATIVE);
+  return RigidFromRvecTvec(rvec, tvec);
+}
+
+// The unit direction every relative rotation M_k = R_k R_0^T leaves fixed: the eigenvector
+// of sum (M_k - I)^T (M_k - I) with the smallest eigenvalue. Pointing up: against the
+// board's z, which points into the platter.
+Eigen::Vector3d AxisDirection(const std::vector<Rigid3d>& poses) {
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  for (std::size_t k = 1; k < poses.size(); ++k) {
+    const Eigen::Matrix3d D = poses[k].linear() * poses[0].linear().transpose() - Eigen::Matrix3d::Identity();
+    A += D.transpose() * D;
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(A);
+  Eigen::Vector3d a = es.eigenvectors().col(0);
+  if (a.dot(poses[0].linear().col(2)) > 0) a = -a;
+  return a;
+}
+
+// A point of the axis: (I - M_k) c = t_k - M_k t_0 for every k, with a.c = a.t_0 fixing
+// where along the axis.
+Eigen::Vector3d AxisPoint(const std::vector<Rigid3d>& poses, const Eigen::Vector3d& a) {
+  const int n = int(poses.size());
+  Eigen::MatrixXd A(3 * (n - 1) + 1, 3);
+  Eigen::VectorXd rhs(3 * (n - 1) + 1);
+  for (int k = 1; k < n; ++k) {
+    const Eigen::Matrix3d M = poses[std::size_t(k)].linear() * poses[0].linear().transpose();
+    A.block<3, 3>(3 * (k - 1), 0) = Eigen::Matrix3d::Identity() - M;
+    rhs.segment<3>(3 * (k - 1)) = poses[std::size_t(k)].translation() - M * poses[0].translation();
+  }
+  A.row(3 * (n - 1)) = a.transpose();
+  rhs(3 * (n - 1)) = a.dot(poses[0].translation());
+  return A.colPivHouseholderQr().solve(rhs);
+}
+
+// The signed angle of M_k about a.
+double AngleAbout(const Eigen::Matrix3d& M, const Eigen::Vector3d& a) {
+  const Eigen::AngleAxisd aa(M);
+  return aa.angle() * (aa.axis().dot(a) >= 0 ? 1 : -1);
+}
+
+double CircleRms(const BoardSpec& b, const std::vector<Rigid3d>& poses, const Eigen::Vector3d& a,
+                 const Eigen::Vector3d& c, const std::vector<double>& angles) {
+  double sq = 0;
+  long n = 0;
+  for (std::size_t k = 1; k < poses.size(); ++k) {
+    const Eigen::Matrix3d M = Eigen::AngleAxisd(angles[k], a).toRotationMatrix();
+    for (int id = 0; id < b.CornerCount(); ++id) {
+      const Eigen::Vector3d x0 = poses[0] * b.Corner(id), xk = poses[k] * b.Corner(id);
+      sq += (xk - (c + M * (x0 - c))).squaredNorm();
+      ++n;
+    }
+  }
+  return std::sqrt(sq / double(std::max(1L, n)));
+}
+
+}  // namespace
+
+TurntableCalibrationResult CalibrateTurntable(const BoardSpec& b, const std::vector<PlatterView>& views,
+                                              const PinholeCamera& cam, const Rigid3d& design) {
+  TurntableCalibrationResult out;
+  std::vector<Rigid3d> poses;
+  std::vector<double> commanded;
+  for (const auto& v : views) {
+    if (!v.detection.ok()) {
+      out.refused.push_back({v.name, v.detection.problem});
+      continue;
+    }
+    poses.push_back(BoardPose(b, v.detection, cam));
+    commanded.push_back(v.commanded_rad);
+    out.used.push_back(v.name);
+  }
+  SHERD_CHECK_INPUT(poses.size() >= 3, "turntable calibration: the board on the platter was seen in ", poses.size(),
+                    " of ", views.size(), " views; at least 3 are needed (is the board on the platter, in view?)");
+  const Eigen::Vector3d a = AxisDirection(poses);
+  std::vector<double> angles{0.0};
+  double turned = 0, asked = 0;
+  for (std::size_t k = 1; k < poses.size(); ++k) {
+    angles.push_back(AngleAbout(poses[k].linear() * poses[0].linear().transpose(), a));
+    // Step by step, so a turn of more than half a revolution in all is not folded.
+    turned += Wrap(angles[k] - angles[k - 1]);
+    asked += Wrap(commanded[k] - commanded[k - 1]);
+  }
+  SHERD_CHECK_INPUT(std::abs(asked) > 1e-6, "turntable calibration: the views were all taken at one commanded angle");
+  SHERD_CHECK_INPUT(std::abs(turned) > 0.05, "turntable calibration: the board did not turn (",
+                    turned * kRadToDeg, " degrees for ", asked * kRadToDeg, " commanded): is the motor driven?");
+  out.turn_ratio = turned / asked;
+  const Eigen::Vector3d c = AxisPoint(poses, a);
+  out.circle_rms_mm = CircleRms(b, poses, a, c, angles);
+  for (double x : angles) out.measured_deg.push_back(x * kRadToDeg);
+  // The platter's surface: where the axis meets the printed face, less the board's thickness.
+  const Eigen::Vector3d n = poses[0].linear().col(2), face = poses[0].translation();
+  const Eigen::Vector3d on_face = c + a * (n.dot(face - c) / n.dot(a));
+  Eigen::Vector3d x = design.linear().col(0) - a * a.dot(design.linear().col(0));
+  SHERD_CHECK_INPUT(x.norm() > 1e-3, "turntable calibration: the axis lies along the design's x axis");
+  x.normalize();
+  out.camera_from_turntable = Rigid3d::Identity();
+  out.camera_from_turntable.linear() << x, a.cross(x), a;
+  out.camera_from_turntable.translation() = on_face - a * b.thickness_mm;
+  return out;
+}
+
+}  // namespace sherd

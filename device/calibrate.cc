@@ -1,0 +1,184 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "device/calibrate.h"
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <numbers>
+
+#include "common/base/error.h"
+#include "common/base/file_util.h"
+#include "common/io/image_io.h"
+#include "common/sim/board_poses.h"
+#include "common/sl/decode.h"
+#include "device/pattern_capture.h"
+#include "device/rig.h"
+
+namespace sherd {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+// The virtual room's light, as a fraction of the projector's white: the board's frame is lit
+// by the room alone (the edge of the projector's light across a square would shift its
+// corners), the pattern sequence in a dimmed room.
+constexpr double kRoomLight = 1.0, kDimmedRoomLight = 0.1;
+
+std::string Numbered(const char* stem, int i) { return Cat(stem, i < 10 ? "_00" : i < 100 ? "_0" : "_", i); }
+
+std::string IsoDate() {
+  const std::time_t now = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  return buf;
+}
+
+class Session {
+ public:
+  Session(const CalibrateOptions& o, Rig& rig) : o_(o), rig_(rig) {
+    const ProjectorInfo p = rig.projector->Info();
+    PatternOptions po = o.rig.patterns;
+    po.width = p.width;
+    po.height = p.height;
+    po.rows = true;  // the projector's rows are half of what it is calibrated from
+    set_ = MakePatternSet(po);
+    rig.projector->Upload(RenderPatterns(set_));
+    CameraConfig c = o.rig.camera;
+    c.exposure_us *= o.exposure_scale;
+    rig.camera->Configure(c);
+    rig.camera->Start();
+  }
+  ~Session() {
+    try {
+      rig_.camera->Stop();
+      rig_.projector->Stop();
+    } catch (...) {  // a device already gone: the error that got us here is the one to report
+    }
+  }
+
+  // One frame of the board in the room's light, the projector dark.
+  cv::Mat BoardFrame() {
+    if (rig_.world) rig_.world->SetRoomLight(kRoomLight);
+    rig_.projector->Show(-1);
+    CameraFrame f = rig_.camera->Capture(std::chrono::milliseconds(1000));
+    if (rig_.world) rig_.world->SetRoomLight(kDimmedRoomLight);
+    return ToGrey8(f.image);
+  }
+
+  // The sequence, decoded to projector columns and rows per camera pixel.
+  DecodedView Sequence() {
+    PatternCaptureOptions pc;
+    pc.timing = o_.rig.Timing();
+    pc.timing.exposure_us *= o_.exposure_scale;
+    std::vector<CameraFrame> captured = CapturePatterns(*rig_.camera, *rig_.projector, int(set_.frames.size()), pc);
+    std::vector<cv::Mat> frames;
+    for (auto& f : captured) frames.push_back(std::move(f.image));
+    return Decode(set_, frames, rig_.bits);
+  }
+
+ private:
+  cv::Mat ToGrey8(const cv::Mat& m) const {
+    if (m.depth() == CV_8U) return m;
+    cv::Mat out;
+    m.convertTo(out, CV_8U, 255.0 / ((1 << rig_.bits) - 1));
+    return out;
+  }
+
+  const CalibrateOptions& o_;
+  Rig& rig_;
+  PatternSet set_;
+};
+
+json CaptureHeld(const CalibrateOptions& o, Rig& rig, Session& s, const fs::path& dir) {
+  const auto poses = HeldBoardPoses(rig.world->rig(), o.board, {.count = o.held_poses, .in_projector = o.projector});
+  json held = json::array();
+  for (int i = 0; i < int(poses.size()); ++i) {
+    const std::string name = Numbered("held", i);
+    fs::create_directories(dir / name);
+    rig.world->HoldBoard(o.board, poses[std::size_t(i)]);
+    WriteImage(dir / name / "board.png", s.BoardFrame());
+    json entry = {{"name", name}, {"board", name + "/board.png"}};
+    if (o.projector) {
+      const DecodedView d = s.Sequence();
+      WriteImage(dir / name / "u.tiff", d.u);
+      WriteImage(dir / name / "v.tiff", d.v);
+      entry["u"] = name + "/u.tiff";
+      entry["v"] = name + "/v.tiff";
+    }
+    held.push_back(entry);
+    if (o.progress) o.progress("held poses", i + 1, int(poses.size()));
+  }
+  return held;
+}
+
+json CapturePlatter(const CalibrateOptions& o, Rig& rig, Session& s, const fs::path& dir) {
+  rig.world->LayBoard(o.board, PlatterBoardPose(o.board));
+  rig.turntable->Home(o.rig.turntable.HomeTimeout());
+  json platter = json::array();
+  for (int i = 0; i < o.platter_views; ++i) {
+    const std::string name = Numbered("platter", i);
+    const double commanded = 360.0 * i / o.platter_views;
+    rig.turntable->MoveTo(commanded * std::numbers::pi / 180);
+    fs::create_directories(dir / name);
+    WriteImage(dir / name / "board.png", s.BoardFrame());
+    platter.push_back({{"name", name}, {"board", name + "/board.png"}, {"commanded_deg", commanded},
+                       {"steps", rig.turntable->Status().steps}});
+    if (o.progress) o.progress("platter views", i + 1, o.platter_views);
+  }
+  rig.world->RemoveBoard();
+  return platter;
+}
+
+json Manifest(const CalibrateOptions& o, const Rig& rig) {
+  const auto& cam = rig.calibration.cameras.at(0).intrinsics;
+  return {{"format", kCapturesFormat},
+          {"date", IsoDate()},
+          {"rig", o.rig.name},
+          {"board", o.board.ToJson()},
+          {"camera", {{"name", rig.camera->Id()}, {"width", cam.width}, {"height", cam.height}, {"bits", rig.bits}}},
+          {"projector", {{"width", rig.calibration.projector.width}, {"height", rig.calibration.projector.height}}},
+          {"design", json::parse(SerializeCalibration(rig.calibration))},
+          {"configured_steps_per_turn", o.rig.turntable.StepsPerTurn()}};
+}
+
+}  // namespace
+
+void CalibrateOptions::Check() const {
+  SHERD_CHECK_INPUT(!out.empty(), "--out is required");
+  rig.Check();
+  board.Check();
+  solve.Check();
+  SHERD_CHECK_INPUT(held_poses >= 6 && held_poses <= 200, "calibration needs 6 to 200 held board poses");
+  SHERD_CHECK_INPUT(!turntable || (platter_views >= 4 && platter_views <= 72), "calibration needs 4 to 72 platter views");
+  SHERD_CHECK_INPUT(exposure_scale > 0 && exposure_scale <= 4, "exposure scale must be in (0, 4]");
+}
+
+RigCalibration CalibrateRig(const CalibrateOptions& o) {
+  o.Check();
+  CreateSessionDir(o.out, "choose a new --out");
+  fs::remove(o.out / "views");  // a calibration has captures, not views
+  auto rig = OpenRig(o.rig, "builtin:sphere");
+  // A real rig needs an operator to show the board; that loop is not built yet.
+  SHERD_CHECK_INPUT(rig->world, "sherd-scan calibrate: only the virtual rig (--rig sim) moves the board by itself; ",
+                    "on ", o.rig.name, " capture the board with a tool of your own and import the result");
+  const fs::path dir = o.out / "captures";
+  fs::create_directories(dir);
+  json manifest = Manifest(o, *rig);
+  {
+    Session s(o, *rig);
+    manifest["held"] = CaptureHeld(o, *rig, s, dir);
+    manifest["platter"] = o.turntable ? CapturePlatter(o, *rig, s, dir) : json::array();
+  }
+  rig->world->SetRoomLight(-1);
+  WriteFileAtomically(dir / kCapturesManifest, manifest.dump(2) + "\n");
+  // The virtual rig's hidden truth, for scoring only (nothing reads it to calibrate).
+  fs::create_directories(o.out / "truth");
+  WriteCalibration(o.out / "truth" / "calibration.json", rig->world->TrueCalibration());
+  RigCalibration r = SolveRigCalibration(dir, o.solve);
+  WriteFileAtomically(o.out / "calibration_report.json", r.report.dump(2) + "\n");
+  WriteCalibration(o.out / "calibration.json", r.calibration);
+  return r;
+}
+
+}  // namespace sherd

@@ -1,0 +1,99 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Calibration on an as-built virtual rig, scored against the truth the rig hides. One
+// capture is shared by every case (a calibration takes the virtual rig tens of seconds).
+#include "device/calibrate.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+
+#include "common/base/error.h"
+#include "common/sl/calibration.h"
+
+namespace sherd {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kDeg = 180 / std::numbers::pi;
+
+struct Scored {
+  RigCalibration result;
+  Calibration truth;
+};
+
+fs::path Scratch(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("sherd_calibrate_test_" + name);
+  fs::remove_all(p);
+  return p;
+}
+
+CalibrateOptions Options(const std::string& name, std::uint64_t seed) {
+  CalibrateOptions o;
+  o.rig.sim["as_built_seed"] = seed;
+  o.out = Scratch(name);
+  return o;
+}
+
+const Scored& Calibrated() {
+  static const Scored s = [] {
+    const CalibrateOptions o = Options("seed3", 3);
+    Scored out{CalibrateRig(o), ReadCalibration(o.out / "truth" / "calibration.json")};
+    return out;
+  }();
+  return s;
+}
+
+void Report(const char* what, double value, const char* unit) {
+  std::printf("  %-40s %10.5f %s\n", what, value, unit);
+}
+
+TEST(Calibrate, CameraIntrinsicsWithinTheirBounds) {
+  const auto& est = Calibrated().result.calibration.cameras.at(0).intrinsics;
+  const auto& tru = Calibrated().truth.cameras.at(0).intrinsics;
+  Report("camera fx error", 100 * (est.fx / tru.fx - 1), "%");
+  Report("camera fy error", 100 * (est.fy / tru.fy - 1), "%");
+  Report("camera cx error", est.cx - tru.cx, "px");
+  Report("camera cy error", est.cy - tru.cy, "px");
+  EXPECT_LT(std::abs(est.fx / tru.fx - 1), 0.001);
+  EXPECT_LT(std::abs(est.fy / tru.fy - 1), 0.001);
+  EXPECT_LT(std::abs(est.cx - tru.cx), 0.5);
+  EXPECT_LT(std::abs(est.cy - tru.cy), 0.5);
+  EXPECT_LT(Calibrated().result.calibration.cameras[0].reprojection_rms_px, 0.3);
+}
+
+TEST(Calibrate, ProjectorAndItsPoseWithinTheirBounds) {
+  const auto& e = Calibrated().result.calibration;
+  const auto& t = Calibrated().truth;
+  Report("projector fx error", 100 * (e.projector.fx / t.projector.fx - 1), "%");
+  Report("projector fy error", 100 * (e.projector.fy / t.projector.fy - 1), "%");
+  Report("projector cx error", e.projector.cx - t.projector.cx, "px");
+  Report("projector cy error", e.projector.cy - t.projector.cy, "px");
+  const Rigid3d d = t.cameras[0].camera_from_projector.inverse() * e.cameras[0].camera_from_projector;
+  const double shift = (e.cameras[0].camera_from_projector.translation() - t.cameras[0].camera_from_projector.translation()).norm();
+  Report("camera_from_projector rotation error", RotationAngle(d) * kDeg, "deg");
+  Report("camera_from_projector translation error", shift, "mm");
+  EXPECT_LT(std::abs(e.projector.fx / t.projector.fx - 1), 0.002);
+  EXPECT_LT(std::abs(e.projector.fy / t.projector.fy - 1), 0.002);
+  EXPECT_LT(RotationAngle(d) * kDeg, 0.05);
+  EXPECT_LT(shift, 0.1);
+}
+
+TEST(Calibrate, TurntableAxisWithinItsBounds) {
+  const Rigid3d& e = Calibrated().result.calibration.cameras.at(0).camera_from_turntable;
+  const Rigid3d& t = Calibrated().truth.cameras.at(0).camera_from_turntable;
+  const Eigen::Vector3d ae = e.linear().col(2), at = t.linear().col(2);
+  const double angle = std::acos(std::min(1.0, ae.dot(at))) * kDeg;
+  // Position: the estimated origin's distance from the true axis, and along it.
+  const Eigen::Vector3d off = e.translation() - t.translation();
+  Report("turntable axis direction error", angle, "deg");
+  Report("turntable origin off the true axis", off.cross(at).norm(), "mm");
+  Report("turntable origin along the axis", off.dot(at), "mm");
+  EXPECT_LT(angle, 0.05);
+  EXPECT_LT(off.cross(at).norm(), 0.1);
+  EXPECT_LT(std::abs(off.dot(at)), 0.1);
+}
+
+}  // namespace
+}  // namespace sherd
