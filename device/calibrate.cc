@@ -118,7 +118,9 @@ json CapturePlatter(const CalibrateOptions& o, Rig& rig, Session& s, const fs::p
   json platter = json::array();
   for (int i = 0; i < o.platter_views; ++i) {
     const std::string name = Numbered("platter", i);
-    const double commanded = 360.0 * i / o.platter_views;
+    // A small first step, so that a motor off by any factor cannot fold its turn; the rest
+    // spread over the whole turn.
+    const double commanded = i == 0 ? 0.0 : i == 1 ? 15.0 : 360.0 * (i - 1) / (o.platter_views - 1);
     rig.turntable->MoveTo(commanded * std::numbers::pi / 180);
     fs::create_directories(dir / name);
     WriteImage(dir / name / "board.png", s.BoardFrame());

@@ -79,6 +79,9 @@ int Run(int argc, char** argv) {
   std::optional<std::uint64_t> capture_as_built, scan_as_built;
   const std::string as_built_help = "virtual rig: build it with the hidden as-built state of seed N ([sim] as_built_seed)";
   capture->add_option("--as-built", capture_as_built, as_built_help);
+  std::string capture_calibration, scan_calibration;
+  const std::string calibration_help = "calibration.json to scan with (instead of the rig file's, or the virtual rig's design)";
+  capture->add_option("--calibration", capture_calibration, calibration_help)->check(CLI::ExistingFile);
 
   auto* scan = app.add_subcommand("scan", "a turntable scan of N views into a session; --resume continues one");
   sherd::ScanOptions so;
@@ -92,6 +95,7 @@ int Run(int argc, char** argv) {
   scan->add_option("--start-deg", start_deg, "platter angle of the first view (default: the rig's plan)");
   scan->add_option("--retries", retries, "retries per view for transient faults (default: the rig's)");
   scan->add_option("--as-built", scan_as_built, as_built_help);
+  scan->add_option("--calibration", scan_calibration, calibration_help)->check(CLI::ExistingFile);
   scan->add_option("--resume", resume, "continue this stopped or interrupted session")->check(CLI::ExistingDirectory);
   bool keep_going = false;
   scan->add_flag("--continue", keep_going,
@@ -110,7 +114,7 @@ int Run(int argc, char** argv) {
   calibrate->add_option("--platter", cal.platter_views, "views of the board turning on the platter")
       ->capture_default_str();
   calibrate->add_option("--skip", skip, "steps to leave out: projector, turntable (comma-separated)");
-  calibrate->add_option("--distortion", cal.solve.camera.distortion,
+  calibrate->add_option("--camera-model", cal.solve.camera.distortion,
                         "camera lens model: k1, k1k2, k1k2p1p2, k1k2p1p2k3, rational")
       ->capture_default_str();
 
@@ -151,6 +155,7 @@ int Run(int argc, char** argv) {
   if (*capture) {
     co.rig = sherd::LoadRigConfig(capture_rig);
     if (capture_as_built) SetAsBuilt(&co.rig, *capture_as_built);
+    if (!capture_calibration.empty()) co.rig.calibration = capture_calibration;
     if (phase_steps) co.rig.patterns.phase_steps = *phase_steps;
     if (phase_period) co.rig.patterns.phase_period_px = *phase_period;
     if (rows) co.rig.patterns.rows = true;
@@ -220,10 +225,11 @@ int Run(int argc, char** argv) {
     if (resume.empty()) {
       so.rig = sherd::LoadRigConfig(scan_rig);
       if (scan_as_built) SetAsBuilt(&so.rig, *scan_as_built);
+      if (!scan_calibration.empty()) so.rig.calibration = scan_calibration;
       if (views) so.rig.views = *views;
       if (start_deg) so.rig.start_deg = *start_deg;
       if (retries) so.rig.retries = *retries;
-    } else if (!keep_going && (views || start_deg || retries || scan_as_built || scan_rig != "sim" || !so.object.empty())) {
+    } else if (!keep_going && (views || start_deg || retries || scan_as_built || !scan_calibration.empty() || scan_rig != "sim" || !so.object.empty())) {
       throw sherd::InputError("--resume continues with the rig and plan the session recorded; drop the other options");
     }
     sherd::ProgressBar bar("scan", quiet);

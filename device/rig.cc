@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "device/rig.h"
 
+#include <algorithm>
+
 #include "common/base/error.h"
 #include "common/io/ply.h"
 
@@ -9,6 +11,32 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
+
+// Residuals past these say the calibration did not hold (a moved board, a wrong board size).
+constexpr double kMaxCameraRmsPx = 1.0, kMaxProjectorRmsPx = 1.0;
+
+// A calibration of another camera or projector, or one whose residuals are out of bounds, is
+// refused before anything is captured with it.
+void CheckCalibrationFits(const Calibration& cal, const Rig& rig, const fs::path& file) {
+  const std::string where = file.string();
+  const auto& cam = cal.cameras.at(0);
+  const auto modes = rig.camera->Modes();
+  const bool fits = std::any_of(modes.begin(), modes.end(), [&](const CameraMode& m) {
+    return m.width == cam.intrinsics.width && m.height == cam.intrinsics.height;
+  });
+  SHERD_CHECK_INPUT(fits, where, ": calibrated for a ", cam.intrinsics.width, "x", cam.intrinsics.height, " camera; ",
+                    rig.camera->Id(), " has no such mode");
+  const ProjectorInfo p = rig.projector->Info();
+  SHERD_CHECK_INPUT(cal.projector.width == p.width && cal.projector.height == p.height, where, ": calibrated for a ",
+                    cal.projector.width, "x", cal.projector.height, " projector, but ", rig.projector->Id(), " is ",
+                    p.width, "x", p.height);
+  SHERD_CHECK_INPUT(cam.reprojection_rms_px <= kMaxCameraRmsPx, where, ": the camera's reprojection RMS is ",
+                    cam.reprojection_rms_px, " px (at most ", kMaxCameraRmsPx, "): calibrate again (sherd-scan calibrate)");
+  const double prms = cal.record.is_object() && cal.record.contains("projector")
+                          ? cal.record["projector"].value("rms_px", 0.0) : 0.0;
+  SHERD_CHECK_INPUT(prms <= kMaxProjectorRmsPx, where, ": the projector's reprojection RMS is ", prms, " px (at most ",
+                    kMaxProjectorRmsPx, "): calibrate again (sherd-scan calibrate)");
+}
 
 std::unique_ptr<Rig> Open(RigConfig config, json params, const fs::path& calibration) {
   auto rig = std::make_unique<Rig>();
@@ -22,12 +50,15 @@ std::unique_ptr<Rig> Open(RigConfig config, json params, const fs::path& calibra
     rig->world = sim::WorldOf(rig->context, rig->params);
     rig->bits = rig->world->rig().sensor.bits;
   }
-  if (!calibration.empty())
+  if (!calibration.empty()) {
     rig->calibration = ReadCalibration(calibration);
-  else if (rig->world)
+    CheckCalibrationFits(rig->calibration, *rig, calibration);
+  } else if (rig->world) {
     rig->calibration = rig->world->NominalCalibration();
-  else
-    throw InputError("a real rig needs a calibration file (calibration = \"...\" in the rig configuration)");
+  } else {
+    throw InputError(Cat(c.name, ": a real rig needs a calibration; run `sherd-scan calibrate --rig RIG --out DIR`, then ",
+                         "set calibration = \"DIR/calibration.json\" in the rig file or pass --calibration"));
+  }
   return rig;
 }
 

@@ -134,6 +134,7 @@ sherd_test(session_file_test common/io/session_file_test.cc LIBS sherd_io LABELS
 sherd_test(camera_test common/sl/camera_test.cc LIBS sherd_sl LABELS unit)
 sherd_test(calibration_test common/sl/calibration_test.cc LIBS sherd_sim LABELS unit)
 sherd_test(board_test common/calib/board_test.cc LIBS sherd_calib LABELS unit)
+sherd_test(opencv_import_test common/calib/opencv_import_test.cc LIBS sherd_sim LABELS unit)
 sherd_test(knn_test common/geometry/knn_test.cc LIBS sherd_geometry LABELS unit)
 sherd_test(cell_grid_test common/geometry/cell_grid_test.cc LIBS sherd_geometry LABELS unit)
 sherd_test(icp_test host/registration/icp_test.cc LIBS sherd_registration sherd_sim LABELS unit)
@@ -206,6 +207,8 @@ sherd_test(capture_test device/capture_test.cc LIBS sherd_device LABELS "integra
 sherd_test_needs(capture_test sherd-scan)
 # One calibration of an as-built virtual rig, scored by every case.
 sherd_test(calibrate_test device/calibrate_test.cc LIBS sherd_device LABELS "integration;virtual-rig" WHOLE)
+sherd_test(calibrate_cli_test device/calibrate_cli_test.cc LIBS sherd_device LABELS "integration;virtual-rig;faults")
+sherd_test_needs(calibrate_cli_test sherd-scan)
 sherd_test(structured_light_test common/sl/structured_light_test.cc LIBS sherd_sim LABELS "integration;virtual-rig")
 sherd_test(rig_config_test device/rig_config_test.cc LIBS sherd_device LABELS unit)
 # ViewsLieOnTheTrueSurface measures accuracy; the sanitizers see the same scan loop in the

@@ -102,17 +102,26 @@ void Projector(const Captures& c, const RigCalibrationOptions& o, const std::vec
   for (const auto& w : r.intrinsics.warnings) out->warnings.push_back("projector: " + w);
 }
 
-// A motor that does not turn as configured is refused with what to change.
+// A motor that does not turn as configured is refused with what to change: both faults at
+// once when it has both.
 void CheckTurn(double ratio, long configured, double tolerance) {
+  std::vector<std::string> faults;
   if (ratio < 0)
-    throw InputError(Cat("turntable: the platter turns the wrong way (", -ratio * 100,
-                         " % of each commanded angle, clockwise seen from above): set dir_invert = true for the ",
-                         "turntable, or swap one of the motor's coil pairs"));
-  if (std::abs(ratio - 1) <= tolerance) return;
-  const long truth = std::lround(double(configured) / ratio);
-  throw InputError(Cat("turntable: the platter turned ", ratio * 100, " % of each commanded angle: the motor takes ",
-                       truth, " steps per turn, not the configured ", configured,
-                       " (a driver's microstepping set differently from the rig file's `microstepping`?)"));
+    faults.push_back("the platter turns the wrong way (clockwise seen from above): set dir_invert = true in "
+                     "[turntable] (the virtual rig: [sim.turntable]), or swap one of the motor's coil pairs");
+  // A microstepping setting is off by a power of two: name that count, not the measured one
+  // with its noise.
+  const double octaves = std::round(std::log2(std::abs(ratio)));
+  const bool power_of_two = std::abs(std::abs(ratio) / std::exp2(octaves) - 1) < 0.01;
+  const double measured = double(configured) / (power_of_two ? std::exp2(octaves) : std::abs(ratio));
+  if (std::abs(std::abs(ratio) - 1) > tolerance)
+    faults.push_back(Cat("the motor takes ", std::lround(measured),
+                         " steps per turn, not the configured ", configured,
+                         " (is the driver's microstepping set as the rig file's `microstepping`?)"));
+  if (faults.empty()) return;
+  std::string msg = Cat("turntable: the platter turned ", ratio * 100, " % of each commanded angle: ", faults[0]);
+  if (faults.size() > 1) msg += "; and " + faults[1];
+  throw InputError(msg);
 }
 
 void Turntable(const Captures& c, const RigCalibrationOptions& o, RigCalibration* out) {

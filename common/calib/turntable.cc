@@ -61,6 +61,36 @@ double AngleAbout(const Eigen::Matrix3d& M, const Eigen::Vector3d& a) {
   return aa.angle() * (aa.axis().dot(a) >= 0 ? 1 : -1);
 }
 
+// Platter angle per commanded angle, from the first step alone: the capture makes it small
+// (15 degrees), so that even a motor turning twice as far or backwards is not folded.
+double TurnRatio(const std::vector<Rigid3d>& poses, const std::vector<double>& commanded, const Eigen::Vector3d& a) {
+  const double asked = Wrap(commanded[1] - commanded[0]);
+  SHERD_CHECK_INPUT(std::abs(asked) > 1e-6, "turntable calibration: the first two views were taken at one commanded angle");
+  SHERD_CHECK_INPUT(std::abs(asked) <= 60 / kRadToDeg, "turntable calibration: the first two usable views are ",
+                    asked * kRadToDeg, " degrees apart; a motor off by a factor of 2 could not be told (at most 60)");
+  const double turned = AngleAbout(poses[1].linear() * poses[0].linear().transpose(), a);
+  SHERD_CHECK_INPUT(std::abs(turned) > 1e-3, "turntable calibration: the board did not turn (", turned * kRadToDeg,
+                    " degrees for ", asked * kRadToDeg, " commanded): is the motor driven?");
+  return turned / asked;
+}
+
+// Each view's angle from the first, the turn that the ratio predicts choosing the whole turns;
+// then the ratio refitted over them all.
+std::vector<double> Unwrapped(const std::vector<Rigid3d>& poses, const std::vector<double>& commanded,
+                              const Eigen::Vector3d& a, double& ratio) {
+  std::vector<double> angles{0.0};
+  double num = 0, den = 0;
+  for (std::size_t k = 1; k < poses.size(); ++k) {
+    const double measured = AngleAbout(poses[k].linear() * poses[0].linear().transpose(), a);
+    const double asked = commanded[k] - commanded[0], predicted = ratio * asked;
+    angles.push_back(measured + 2 * std::numbers::pi * std::round((predicted - measured) / (2 * std::numbers::pi)));
+    num += angles.back() * asked;
+    den += asked * asked;
+  }
+  ratio = num / den;
+  return angles;
+}
+
 double CircleRms(const BoardSpec& b, const std::vector<Rigid3d>& poses, const Eigen::Vector3d& a,
                  const Eigen::Vector3d& c, const std::vector<double>& angles) {
   double sq = 0;
@@ -95,18 +125,8 @@ TurntableCalibrationResult CalibrateTurntable(const BoardSpec& b, const std::vec
   SHERD_CHECK_INPUT(poses.size() >= 3, "turntable calibration: the board on the platter was seen in ", poses.size(),
                     " of ", views.size(), " views; at least 3 are needed (is the board on the platter, in view?)");
   const Eigen::Vector3d a = AxisDirection(poses);
-  std::vector<double> angles{0.0};
-  double turned = 0, asked = 0;
-  for (std::size_t k = 1; k < poses.size(); ++k) {
-    angles.push_back(AngleAbout(poses[k].linear() * poses[0].linear().transpose(), a));
-    // Step by step, so a turn of more than half a revolution in all is not folded.
-    turned += Wrap(angles[k] - angles[k - 1]);
-    asked += Wrap(commanded[k] - commanded[k - 1]);
-  }
-  SHERD_CHECK_INPUT(std::abs(asked) > 1e-6, "turntable calibration: the views were all taken at one commanded angle");
-  SHERD_CHECK_INPUT(std::abs(turned) > 0.05, "turntable calibration: the board did not turn (",
-                    turned * kRadToDeg, " degrees for ", asked * kRadToDeg, " commanded): is the motor driven?");
-  out.turn_ratio = turned / asked;
+  out.turn_ratio = TurnRatio(poses, commanded, a);
+  const std::vector<double> angles = Unwrapped(poses, commanded, a, out.turn_ratio);
   const Eigen::Vector3d c = AxisPoint(poses, a);
   out.circle_rms_mm = CircleRms(b, poses, a, c, angles);
   for (double x : angles) out.measured_deg.push_back(x * kRadToDeg);

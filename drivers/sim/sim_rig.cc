@@ -123,12 +123,13 @@ WorldConfig WorldConfig::FromJson(const json& j) {
   if (j.contains("faults")) {
     const json& f = j["faults"];
     OnlyKeys(f, "faults", {"camera_timeout_at_frame", "camera_disconnect_at_frame", "corrupt_frame_at",
-                           "turntable_stall_at_move", "home_not_found"});
+                           "turntable_stall_at_move", "home_not_found", "board_unseen"});
     Take(f, "camera_timeout_at_frame", "faults", &c.faults.camera_timeout_at_frame);
     Take(f, "camera_disconnect_at_frame", "faults", &c.faults.camera_disconnect_at_frame);
     Take(f, "corrupt_frame_at", "faults", &c.faults.corrupt_frame_at);
     Take(f, "turntable_stall_at_move", "faults", &c.faults.turntable_stall_at_move);
     Take(f, "home_not_found", "faults", &c.faults.home_not_found);
+    Take(f, "board_unseen", "faults", &c.faults.board_unseen);
   }
   TakeAsBuilt(j, &c);
   c.Check();
@@ -228,6 +229,7 @@ const ObjectScene& World::scene() const {
 
 void World::SetBoardLocked(const BoardSpec& board, const Rigid3d& pose, bool held) {
   board.Check();
+  if (config_.faults.board_unseen) return;  // held out of the camera's view
   if (!board_ || board_->spec.ToJson() != board.ToJson()) {
     const cv::Mat img = board.Print(48);
     auto print = std::make_shared<PrintedImage>();

@@ -26,6 +26,7 @@ struct FaultPlan {
   long corrupt_frame_at = -1;            // one frame arrives truncated
   long turntable_stall_at_move = -1;
   bool home_not_found = false;
+  bool board_unseen = false;  // calibration: the board is never where the camera looks
 };
 
 struct WorldConfig {

@@ -26,6 +26,7 @@ const std::vector<Command>& Commands();
 
 // One line per subcommand, in the table's order.
 Runner AddInfo(CLI::App& sub);
+Runner AddCalibrate(CLI::App& sub);
 Runner AddDecode(CLI::App& sub);
 Runner AddAlign(CLI::App& sub);
 Runner AddDenoise(CLI::App& sub);

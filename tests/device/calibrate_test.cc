@@ -10,7 +10,12 @@
 #include <numbers>
 
 #include "common/base/error.h"
+#include "common/io/obj.h"
+#include "common/io/ply.h"
+#include "common/io/session_file.h"
+#include "common/sim/mesh_distance.h"
 #include "common/sl/calibration.h"
+#include "device/scan.h"
 
 namespace sherd {
 namespace {
@@ -24,15 +29,14 @@ struct Scored {
 };
 
 fs::path Scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("sherd_calibrate_test_" + name);
-  fs::remove_all(p);
-  return p;
+  return fs::temp_directory_path() / ("sherd_calibrate_test_" + name);
 }
 
 CalibrateOptions Options(const std::string& name, std::uint64_t seed) {
   CalibrateOptions o;
   o.rig.sim["as_built_seed"] = seed;
   o.out = Scratch(name);
+  fs::remove_all(o.out);
   return o;
 }
 
@@ -93,6 +97,54 @@ TEST(Calibrate, TurntableAxisWithinItsBounds) {
   EXPECT_LT(angle, 0.05);
   EXPECT_LT(off.cross(at).norm(), 0.1);
   EXPECT_LT(std::abs(off.dot(at)), 0.1);
+}
+
+// A 12-view scan of the amphora on the same as-built rig, its views put together by the
+// calibration's own turntable and angles, then moved rigidly onto the true mesh (the
+// turntable frame's angle zero is the calibration's choice): what is left is what the
+// calibration got wrong.
+SurfaceErrorStats ScanWith(const fs::path& calibration, const std::string& name) {
+  ScanOptions o;
+  o.rig.sim["as_built_seed"] = 3;
+  o.rig.views = 12;
+  o.rig.calibration = calibration;
+  o.out = Scratch(name);
+  fs::remove_all(o.out);
+  const SessionFile s = Scan(o);
+  const Calibration cal = ReadCalibration(o.out / "calibration.json");
+  const Rigid3d& camera_from_turntable = cal.cameras.at(0).camera_from_turntable;
+  std::vector<Eigen::Vector3f> all;
+  for (const auto& v : s.views) {
+    const Rigid3d object_from_camera = (camera_from_turntable * RotZ(v.angle_deg / kDeg)).inverse();
+    for (const auto& p : ReadPly(o.out / v.file).cloud.positions)
+      all.push_back((object_from_camera * p.cast<double>()).cast<float>());
+  }
+  const MeshDistance truth(ReadMesh(o.out / "truth" / "object.ply"));
+  // Point-to-mesh ICP (closest points, Umeyama), pairs within 2 mm.
+  for (int it = 0; it < 15; ++it) {
+    std::vector<Eigen::Vector3f> from, to;
+    for (std::size_t i = 0; i < all.size(); i += 7) {
+      Eigen::Vector3d c;
+      if (std::isfinite(truth.Distance(all[i].cast<double>(), 2.0, &c))) {
+        from.push_back(all[i]);
+        to.push_back(c.cast<float>());
+      }
+    }
+    const Rigid3d step = FitRigid(from, to);
+    for (auto& p : all) p = (step * p.cast<double>()).cast<float>();
+  }
+  return SummariseErrors(truth.Distances(all), 0.5);
+}
+
+TEST(Calibrate, TheEstimatedCalibrationScansTheTrueSurface) {
+  (void)Calibrated();
+  const SurfaceErrorStats estimated = ScanWith(Scratch("seed3") / "calibration.json", "scan_estimated");
+  // No calibration file: the rig's nominal design, what it scans with before it is calibrated.
+  const SurfaceErrorStats nominal = ScanWith("", "scan_nominal");
+  Report("12 views, estimated calibration: RMS", estimated.rms_mm, "mm");
+  Report("12 views, nominal calibration: RMS", nominal.rms_mm, "mm");
+  EXPECT_LE(estimated.rms_mm, 0.08);
+  EXPECT_GT(nominal.rms_mm, 0.3);  // so the calibration is what makes the difference
 }
 
 }  // namespace
