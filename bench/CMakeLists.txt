@@ -41,3 +41,5 @@ target_compile_definitions(splice_bench PRIVATE SHERD_DATA="${SHERD_DATA_DIR}" S
 add_executable(mesh_bench mesh_bench.cc)
 target_link_libraries(mesh_bench PRIVATE sherd_registration sherd_device TBB::tbb sherd_warnings)
 target_compile_definitions(mesh_bench PRIVATE SHERD_BENCH_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+add_executable(calibrate_bench calibrate_bench.cc)
+target_link_libraries(calibrate_bench PRIVATE sherd_device sherd_warnings)

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # `sherd-scan`: capture, on-device processing, the session writer, the rig file.
-sherd_library(sherd_device SOURCES calibrate.cc capture.cc pattern_capture.cc rig.cc rig_config.cc scan.cc
+sherd_library(sherd_device SOURCES board_steady.cc calibrate.cc capture.cc pattern_capture.cc rig.cc rig_config.cc scan.cc
   PUBLIC sherd_drivers sherd_filters
   PRIVATE toml11::toml11)
 sherd_cold_code(sherd_device SOURCES rig_config.cc)

@@ -10,6 +10,7 @@
 #include "common/base/file_util.h"
 #include "common/io/image_io.h"
 #include "common/sim/board_poses.h"
+#include "common/calib/intrinsics.h"
 #include "common/sl/decode.h"
 #include "device/pattern_capture.h"
 #include "device/rig.h"
@@ -90,14 +91,49 @@ class Session {
   PatternSet set_;
 };
 
+// The uncovered parts of the image so far, for the operator.
+std::string StillMissing(const std::vector<BoardDetection>& taken, int width, int height) {
+  std::vector<BoardView> views;
+  for (const auto& d : taken) views.push_back({"", d});
+  std::string missing;
+  for (const auto& part : UncoveredParts(views, width, height)) missing += (missing.empty() ? "" : ", ") + part;
+  return missing.empty() ? std::string() : "; not yet reached: " + missing;
+}
+
+// One held pose: on the virtual rig the board is put there; on a real one the operator shows
+// it, and the pose is taken once it is still and new.
+void HoldPose(const CalibrateOptions& o, Rig& rig, Session& s, const Rigid3d* pose, std::vector<BoardDetection>* taken,
+              cv::Mat* frame) {
+  if (pose) {
+    rig.world->HoldBoard(o.board, *pose);
+    *frame = s.BoardFrame();
+    taken->push_back(DetectBoard(o.board, *frame));
+    return;
+  }
+  const auto& cam = rig.calibration.cameras.at(0).intrinsics;
+  if (o.tell) o.tell(Cat("pose ", taken->size() + 1, " of ", o.held_poses, StillMissing(*taken, cam.width, cam.height)));
+  rig.projector->Show(-1);
+  SteadyBoard b = WaitForSteadyBoard(*rig.camera, o.board, *taken, o.steady, o.tell);
+  *frame = b.image;
+  taken->push_back(b.detection);
+}
+
 json CaptureHeld(const CalibrateOptions& o, Rig& rig, Session& s, const fs::path& dir) {
-  const auto poses = HeldBoardPoses(rig.world->rig(), o.board, {.count = o.held_poses, .in_projector = o.projector});
+  std::vector<Rigid3d> poses;
+  if (!o.operator_shows_board) {
+    // A checkerboard is found only whole; a ChArUco board may leave the image in part.
+    const double visible = o.board.kind == BoardKind::kCheckerboard ? 1.0 : 0.6;
+    poses = HeldBoardPoses(rig.world->rig(), o.board,
+                           {.count = o.held_poses, .min_visible = visible, .in_projector = o.projector});
+  }
+  std::vector<BoardDetection> taken;
   json held = json::array();
-  for (int i = 0; i < int(poses.size()); ++i) {
+  for (int i = 0; i < o.held_poses; ++i) {
     const std::string name = Numbered("held", i);
     fs::create_directories(dir / name);
-    rig.world->HoldBoard(o.board, poses[std::size_t(i)]);
-    WriteImage(dir / name / "board.png", s.BoardFrame());
+    cv::Mat frame;
+    HoldPose(o, rig, s, poses.empty() ? nullptr : &poses[std::size_t(i)], &taken, &frame);
+    WriteImage(dir / name / "board.png", frame);
     json entry = {{"name", name}, {"board", name + "/board.png"}};
     if (o.projector) {
       const DecodedView d = s.Sequence();
@@ -107,14 +143,20 @@ json CaptureHeld(const CalibrateOptions& o, Rig& rig, Session& s, const fs::path
       entry["v"] = name + "/v.tiff";
     }
     held.push_back(entry);
-    if (o.progress) o.progress("held poses", i + 1, int(poses.size()));
+    if (o.progress) o.progress("held poses", i + 1, o.held_poses);
   }
   return held;
 }
 
 json CapturePlatter(const CalibrateOptions& o, Rig& rig, Session& s, const fs::path& dir) {
-  rig.world->LayBoard(o.board, PlatterBoardPose(o.board));
   rig.turntable->Home(o.rig.turntable.HomeTimeout());
+  if (!o.operator_shows_board) {
+    rig.world->LayBoard(o.board, PlatterBoardPose(o.board));
+  } else {
+    if (o.tell) o.tell("lay the board face up on the platter, near its centre, and let go");
+    rig.projector->Show(-1);
+    (void)WaitForSteadyBoard(*rig.camera, o.board, {}, o.steady, o.tell);
+  }
   json platter = json::array();
   for (int i = 0; i < o.platter_views; ++i) {
     const std::string name = Numbered("platter", i);
@@ -128,7 +170,7 @@ json CapturePlatter(const CalibrateOptions& o, Rig& rig, Session& s, const fs::p
                        {"steps", rig.turntable->Status().steps}});
     if (o.progress) o.progress("platter views", i + 1, o.platter_views);
   }
-  rig.world->RemoveBoard();
+  if (rig.world) rig.world->RemoveBoard();
   return platter;
 }
 
@@ -151,7 +193,8 @@ void CalibrateOptions::Check() const {
   rig.Check();
   board.Check();
   solve.Check();
-  SHERD_CHECK_INPUT(held_poses >= 6 && held_poses <= 200, "calibration needs 6 to 200 held board poses");
+  SHERD_CHECK_INPUT(!camera || (held_poses >= 6 && held_poses <= 200), "calibration needs 6 to 200 held board poses");
+  SHERD_CHECK_INPUT(camera || turntable, "calibration: nothing left to calibrate (camera and turntable both skipped)");
   SHERD_CHECK_INPUT(!turntable || (platter_views >= 4 && platter_views <= 72), "calibration needs 4 to 72 platter views");
   SHERD_CHECK_INPUT(exposure_scale > 0 && exposure_scale <= 4, "exposure scale must be in (0, 4]");
 }
@@ -161,22 +204,22 @@ RigCalibration CalibrateRig(const CalibrateOptions& o) {
   CreateSessionDir(o.out, "choose a new --out");
   fs::remove(o.out / "views");  // a calibration has captures, not views
   auto rig = OpenRig(o.rig, "builtin:sphere");
-  // A real rig needs an operator to show the board; that loop is not built yet.
-  SHERD_CHECK_INPUT(rig->world, "sherd-scan calibrate: only the virtual rig (--rig sim) moves the board by itself; ",
-                    "on ", o.rig.name, " capture the board with a tool of your own and import the result");
+  CalibrateOptions with = o;
+  with.operator_shows_board = o.operator_shows_board || !rig->world;
   const fs::path dir = o.out / "captures";
   fs::create_directories(dir);
   json manifest = Manifest(o, *rig);
   {
-    Session s(o, *rig);
-    manifest["held"] = CaptureHeld(o, *rig, s, dir);
-    manifest["platter"] = o.turntable ? CapturePlatter(o, *rig, s, dir) : json::array();
+    Session s(with, *rig);
+    manifest["held"] = o.camera ? CaptureHeld(with, *rig, s, dir) : json::array();
+    manifest["platter"] = o.turntable ? CapturePlatter(with, *rig, s, dir) : json::array();
   }
-  rig->world->SetRoomLight(-1);
+  if (rig->world) rig->world->SetRoomLight(-1);
   WriteFileAtomically(dir / kCapturesManifest, manifest.dump(2) + "\n");
-  // The virtual rig's hidden truth, for scoring only (nothing reads it to calibrate).
-  fs::create_directories(o.out / "truth");
-  WriteCalibration(o.out / "truth" / "calibration.json", rig->world->TrueCalibration());
+  if (rig->world) {  // the virtual rig's hidden truth, for scoring only (nothing reads it to calibrate)
+    fs::create_directories(o.out / "truth");
+    WriteCalibration(o.out / "truth" / "calibration.json", rig->world->TrueCalibration());
+  }
   RigCalibration r = SolveRigCalibration(dir, o.solve);
   WriteFileAtomically(o.out / "calibration_report.json", r.report.dump(2) + "\n");
   WriteCalibration(o.out / "calibration.json", r.calibration);

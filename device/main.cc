@@ -113,7 +113,24 @@ int Run(int argc, char** argv) {
   calibrate->add_option("--held", cal.held_poses, "board poses held before the camera")->capture_default_str();
   calibrate->add_option("--platter", cal.platter_views, "views of the board turning on the platter")
       ->capture_default_str();
-  calibrate->add_option("--skip", skip, "steps to leave out: projector, turntable (comma-separated)");
+  std::string board_kind = "charuco", squares;
+  calibrate->add_option("--board", board_kind, "the board: charuco (may be seen in part) or checkerboard (seen whole)")
+      ->check(CLI::IsMember({"charuco", "checkerboard"}))
+      ->capture_default_str();
+  calibrate->add_option("--squares", squares, "squares across and down, e.g. 11x8 (default: 11x8)");
+  calibrate->add_option("--square-mm", cal.board.square_mm, "side of a square as printed, mm")->capture_default_str();
+  calibrate->add_option("--marker-mm", cal.board.marker_mm, "charuco: side of a marker, mm")->capture_default_str();
+  calibrate->add_option("--dictionary", cal.board.dictionary, "charuco: OpenCV's ArUco dictionary (DICT_<name>)")
+      ->capture_default_str();
+  calibrate->add_option("--board-thickness-mm", cal.board.thickness_mm, "the card's thickness under its print, mm")
+      ->capture_default_str();
+  calibrate->add_option("--skip", skip,
+                        "steps to leave out, comma-separated: camera (and with it the projector: they stay as the "
+                        "rig's calibration has them), projector, turntable");
+  std::string calibrate_calibration;
+  calibrate->add_option("--calibration", calibrate_calibration,
+                        "the calibration to start from (what is skipped stays as it has it)")
+      ->check(CLI::ExistingFile);
   calibrate->add_option("--camera-model", cal.solve.camera.distortion,
                         "camera lens model: k1, k1k2, k1k2p1p2, k1k2p1p2k3, rational")
       ->capture_default_str();
@@ -179,12 +196,17 @@ int Run(int argc, char** argv) {
   if (*calibrate) {
     cal.rig = sherd::LoadRigConfig(calibrate_rig);
     if (calibrate_as_built) SetAsBuilt(&cal.rig, *calibrate_as_built);
+    if (!calibrate_calibration.empty()) cal.rig.calibration = calibrate_calibration;
     cal.out = calibrate_out;
+    cal.board.kind = board_kind == "charuco" ? sherd::BoardKind::kCharuco : sherd::BoardKind::kCheckerboard;
+    if (!squares.empty() && std::sscanf(squares.c_str(), "%dx%d", &cal.board.squares_x, &cal.board.squares_y) != 2)
+      throw sherd::InputError(sherd::Cat("--squares: '", squares, "' is not WxH (e.g. 11x8)"));
     std::stringstream steps(skip);
     for (std::string step; std::getline(steps, step, ',');) {
-      if (step == "projector") cal.projector = false;
+      if (step == "camera") cal.camera = false;
+      else if (step == "projector") cal.projector = false;
       else if (step == "turntable") cal.turntable = false;
-      else throw sherd::InputError(sherd::Cat("--skip: unknown step '", step, "' (projector, turntable)"));
+      else throw sherd::InputError(sherd::Cat("--skip: unknown step '", step, "' (camera, projector, turntable)"));
     }
     std::optional<sherd::ProgressBar> bar;
     std::string step_now;
@@ -196,6 +218,7 @@ int Run(int argc, char** argv) {
       }
       bar->Update(done, total);
     };
+    cal.tell = [&](const std::string& what) { std::cerr << "\r" << what << "\n"; };
     const auto r = sherd::CalibrateRig(cal);
     if (bar) bar->Finish();
     for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";

@@ -207,6 +207,7 @@ sherd_test(capture_test device/capture_test.cc LIBS sherd_device LABELS "integra
 sherd_test_needs(capture_test sherd-scan)
 # One calibration of an as-built virtual rig, scored by every case.
 sherd_test(calibrate_test device/calibrate_test.cc LIBS sherd_device LABELS "integration;virtual-rig" WHOLE)
+sherd_test(board_steady_test device/board_steady_test.cc LIBS sherd_device LABELS unit)
 sherd_test(calibrate_cli_test device/calibrate_cli_test.cc LIBS sherd_device LABELS "integration;virtual-rig;faults")
 sherd_test_needs(calibrate_cli_test sherd-scan)
 sherd_test(structured_light_test common/sl/structured_light_test.cc LIBS sherd_sim LABELS "integration;virtual-rig")

@@ -108,7 +108,7 @@ BoardDetection DetectCheckerboard(const BoardSpec& b, const cv::Mat& grey, int m
   BoardDetection out;
   const cv::Size inner(b.squares_x - 1, b.squares_y - 1);
   std::vector<cv::Point2f> corners;
-  if (!cv::findChessboardCornersSB(grey, inner, corners, cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY)) {
+  if (!cv::findChessboardCornersSB(grey, inner, corners, cv::CALIB_CB_ACCURACY)) {
     out.problem = "the checkerboard was not found whole (a checkerboard must be seen entire)";
     return out;
   }

@@ -47,24 +47,29 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// Parts of a 3 x 3 grid over the image that no corner reached.
-void WarnUncovered(const std::vector<std::vector<cv::Point2f>>& image, cv::Size size, std::vector<std::string>* w) {
-  int hits[3][3] = {};
-  for (const auto& view : image)
-    for (const auto& p : view) {
-      const int cx = std::clamp(int(3 * p.x / size.width), 0, 2), cy = std::clamp(int(3 * p.y / size.height), 0, 2);
-      ++hits[cy][cx];
-    }
-  const char* rows[] = {"top", "middle", "bottom"};
-  const char* cols[] = {"left", "centre", "right"};
-  for (int y = 0; y < 3; ++y)
-    for (int x = 0; x < 3; ++x)
-      if (!hits[y][x])
-        w->push_back(Cat("no corner reached the ", rows[y], " ", cols[x],
-                         " of the image: lens distortion there is extrapolated; show the board there"));
+void WarnUncovered(const std::vector<const BoardView*>& views, cv::Size size, std::vector<std::string>* w) {
+  std::vector<BoardView> copy;
+  for (const auto* v : views) copy.push_back(*v);
+  for (const auto& part : UncoveredParts(copy, size.width, size.height))
+    w->push_back(Cat("no corner reached the ", part, " of the image: lens distortion there is extrapolated; show the ",
+                     "board there"));
 }
 
 }  // namespace
+
+std::vector<std::string> UncoveredParts(const std::vector<BoardView>& views, int width, int height) {
+  int hits[3][3] = {};
+  for (const auto& view : views)
+    for (const auto& p : view.detection.pixels)
+      ++hits[std::clamp(int(3 * p.y / height), 0, 2)][std::clamp(int(3 * p.x / width), 0, 2)];
+  const char* rows[] = {"top", "middle", "bottom"};
+  const char* cols[] = {"left", "centre", "right"};
+  std::vector<std::string> out;
+  for (int y = 0; y < 3; ++y)
+    for (int x = 0; x < 3; ++x)
+      if (!hits[y][x]) out.push_back(Cat(rows[y], " ", cols[x]));
+  return out;
+}
 
 void IntrinsicsOptions::Check() const {
   static const char* models[] = {"k1", "k1k2", "k1k2p1p2", "k1k2p1p2k3", "rational"};
@@ -156,9 +161,7 @@ void Fill(const Solve& s, const std::vector<const BoardView*>& views, cv::Size s
 
 void Warn(const std::vector<const BoardView*>& views, cv::Size size, const IntrinsicsOptions& o,
           IntrinsicsResult* out) {
-  std::vector<std::vector<cv::Point2f>> image;
-  for (const auto* v : views) image.push_back(v->detection.pixels);
-  WarnUncovered(image, size, &out->warnings);
+  WarnUncovered(views, size, &out->warnings);
   double max_tilt = 0;
   for (const Rigid3d& p : out->camera_from_board)
     max_tilt = std::max(max_tilt, std::acos(std::clamp(p.linear()(2, 2), -1.0, 1.0)) * kDeg);

@@ -50,6 +50,9 @@ struct IntrinsicsResult {
 IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, const std::vector<BoardView>& views, int width,
                                      int height, const IntrinsicsOptions& options = {});
 
+// Parts of a 3 x 3 grid over the image ("top left", ...) that no corner of the views reached.
+std::vector<std::string> UncoveredParts(const std::vector<BoardView>& views, int width, int height);
+
 // The board's corners for OpenCV, and the pose cv::solvePnP's rvec/tvec describe.
 std::vector<cv::Point3f> BoardPoints(const BoardSpec& board, const std::vector<int>& ids);
 Rigid3d RigidFromRvecTvec(const cv::Mat& rvec, const cv::Mat& tvec);

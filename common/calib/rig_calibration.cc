@@ -62,7 +62,9 @@ json IntrinsicsReport(const IntrinsicsResult& r) {
 }
 
 void Camera(const Captures& c, const RigCalibrationOptions& o, std::vector<BoardView>* views, RigCalibration* out) {
-  for (const auto& h : JsonGet<json>(c.manifest, "held", c.where)) {
+  const json& held = JsonGet<json>(c.manifest, "held", c.where);
+  if (held.empty()) return;  // the camera and the projector stay as the design has them
+  for (const auto& h : held) {
     const std::string name = JsonGet<std::string>(h, "name", c.where + ": held");
     views->push_back({name, DetectBoard(c.board, ReadGrey(c, JsonGet<std::string>(h, "board", c.where + ": " + name)))});
   }

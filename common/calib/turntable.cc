@@ -39,20 +39,32 @@ Eigen::Vector3d AxisDirection(const std::vector<Rigid3d>& poses) {
   return a;
 }
 
-// A point of the axis: (I - M_k) c = t_k - M_k t_0 for every k, with a.c = a.t_0 fixing
-// where along the axis.
-Eigen::Vector3d AxisPoint(const std::vector<Rigid3d>& poses, const Eigen::Vector3d& a) {
-  const int n = int(poses.size());
-  Eigen::MatrixXd A(3 * (n - 1) + 1, 3);
-  Eigen::VectorXd rhs(3 * (n - 1) + 1);
-  for (int k = 1; k < n; ++k) {
-    const Eigen::Matrix3d M = poses[std::size_t(k)].linear() * poses[0].linear().transpose();
-    A.block<3, 3>(3 * (k - 1), 0) = Eigen::Matrix3d::Identity() - M;
-    rhs.segment<3>(3 * (k - 1)) = poses[std::size_t(k)].translation() - M * poses[0].translation();
-  }
-  A.row(3 * (n - 1)) = a.transpose();
-  rhs(3 * (n - 1)) = a.dot(poses[0].translation());
-  return A.colPivHouseholderQr().solve(rhs);
+// A point of the axis: the common centre of the circles the board's corners run on, in the
+// plane across the axis. Each corner j at view k projects to p_kj; |p_kj - c|^2 = r_j^2 is
+// linear in c and e_j = r_j^2 - |c|^2 (2 p.c + e_j = |p|^2), solved in least squares over
+// every corner seen. The points are the boards' corners where each view's pose puts them:
+// a pose's rotation error moves them by its angle times the board's size, not times the
+// camera's distance, as a centre from the relative rotations would.
+Eigen::Vector3d AxisPoint(const BoardSpec& b, const std::vector<Rigid3d>& poses, const Eigen::Vector3d& a) {
+  Eigen::Vector3d u = a.unitOrthogonal(), w = a.cross(u);
+  const int corners = b.CornerCount(), n = int(poses.size());
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n * corners, 2 + corners);
+  Eigen::VectorXd rhs(n * corners);
+  double height = 0;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < corners; ++j) {
+      const Eigen::Vector3d x = poses[std::size_t(k)] * b.Corner(j);
+      const Eigen::Vector2d p(x.dot(u), x.dot(w));
+      const int row = k * corners + j;
+      A(row, 0) = 2 * p.x();
+      A(row, 1) = 2 * p.y();
+      A(row, 2 + j) = 1;
+      rhs(row) = p.squaredNorm();
+      height += x.dot(a);
+    }
+  const Eigen::VectorXd sol = A.colPivHouseholderQr().solve(rhs);
+  // Along the axis: the corners' mean height, which the caller moves to the platter.
+  return sol(0) * u + sol(1) * w + a * (height / double(n * corners));
 }
 
 // The signed angle of M_k about a.
@@ -127,7 +139,7 @@ TurntableCalibrationResult CalibrateTurntable(const BoardSpec& b, const std::vec
   const Eigen::Vector3d a = AxisDirection(poses);
   out.turn_ratio = TurnRatio(poses, commanded, a);
   const std::vector<double> angles = Unwrapped(poses, commanded, a, out.turn_ratio);
-  const Eigen::Vector3d c = AxisPoint(poses, a);
+  const Eigen::Vector3d c = AxisPoint(b, poses, a);
   out.circle_rms_mm = CircleRms(b, poses, a, c, angles);
   for (double x : angles) out.measured_deg.push_back(x * kRadToDeg);
   // The platter's surface: where the axis meets the printed face, less the board's thickness.

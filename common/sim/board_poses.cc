@@ -2,6 +2,7 @@
 #include "common/sim/board_poses.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -59,12 +60,16 @@ std::vector<Rigid3d> HeldBoardPoses(const VirtualRigModel& rig, const BoardSpec&
   std::mt19937_64 rng(o.seed);
   auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
   std::vector<Rigid3d> poses;
-  for (int attempt = 0; int(poses.size()) < o.count; ++attempt) {
+  int tries = 0;  // for the pose being placed
+  for (int attempt = 0; int(poses.size()) < o.count; ++attempt, ++tries) {
     SHERD_CHECK_INPUT(attempt < 200 * o.count, "held board poses: the rig leaves no room for a ", b.width_mm(), " x ",
                       b.height_mm(), " mm board in ", poses.size(), " of ", o.count, " poses");
     static const int order[9] = {4, 0, 8, 2, 6, 1, 7, 3, 5};  // the centre, then corners, then edges
     const int cell = order[poses.size() % 9];
-    const double fx = (cell % 3 + uniform(0.2, 0.8)) / 3, fy = (cell / 3 + uniform(0.2, 0.8)) / 3;
+    // Aimed at the cell, then, where the board does not fit there, nearer the centre.
+    const double pull = std::max(0.2, 1.0 - tries / 60.0);
+    const double fx = 0.5 + pull * ((cell % 3 + uniform(0.2, 0.8)) / 3 - 0.5);
+    const double fy = 0.5 + pull * ((cell / 3 + uniform(0.2, 0.8)) / 3 - 0.5);
     Eigen::Vector3d ray;
     if (!rig.camera.Unproject(Eigen::Vector2d(fx * rig.camera.width, fy * rig.camera.height), &ray)) continue;
     const double distance = uniform(o.min_distance_mm, o.max_distance_mm);
@@ -72,7 +77,9 @@ std::vector<Rigid3d> HeldBoardPoses(const VirtualRigModel& rig, const BoardSpec&
     const double tilt = square_on ? 0 : uniform(0.5 * o.max_tilt_deg, o.max_tilt_deg) * kDeg;
     const Rigid3d pose = Facing(ray / ray.z() * distance, uniform(-15, 15) * kDeg, tilt,
                                 uniform(0, 2 * std::numbers::pi), b);
-    if (Acceptable(rig, pose, b, o)) poses.push_back(pose);
+    if (!Acceptable(rig, pose, b, o)) continue;
+    poses.push_back(pose);
+    tries = 0;
   }
   return poses;
 }

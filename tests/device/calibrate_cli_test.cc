@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "common/sl/calibration.h"
 #include "device/rig_config.h"
 #include "tests/cli_util.h"
 
@@ -25,11 +26,12 @@ class CalibrateCli : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
 
   // The virtual rig as built from seed 3, with `extra` TOML appended.
-  sherd::testing::CommandResult Calibrate(const std::string& extra) {
+  sherd::testing::CommandResult Calibrate(const std::string& extra,
+                                          const std::string& options = "--skip camera --platter 4") {
     const fs::path rig = dir_ / "rig.toml";
     std::ofstream(rig) << DefaultRigToml() << "as_built_seed = 3\n" << extra;
-    return RunCommand(std::string(SHERD_SCAN_EXE) + " calibrate --rig " + rig.string() +
-                      " --skip projector --held 6 --platter 4 --out " + (dir_ / "out").string());
+    return RunCommand(std::string(SHERD_SCAN_EXE) + " calibrate --rig " + rig.string() + " " + options + " --out " +
+                      (dir_ / "out").string());
   }
   void ExpectRefused(const sherd::testing::CommandResult& r, const std::string& says) {
     EXPECT_EQ(r.status, 2) << r.output;
@@ -49,9 +51,26 @@ TEST_F(CalibrateCli, AReversedMotorIsNamed) {
 }
 
 TEST_F(CalibrateCli, ABoardNeverSeenIsNamed) {
-  const auto r = Calibrate("[sim.faults]\nboard_unseen = true\n");
+  const auto r = Calibrate("[sim.faults]\nboard_unseen = true\n", "--skip projector,turntable --held 6");
   ExpectRefused(r, "0 usable board views");
   EXPECT_NE(r.output.find("held_000: only 0 of the board's markers found"), std::string::npos) << r.output;
+}
+
+// A plain checkerboard, seen whole in every pose, calibrates the camera alone.
+TEST_F(CalibrateCli, ACheckerboardCalibratesTheCamera) {
+  const auto r = Calibrate("", "--board checkerboard --squares 9x6 --square-mm 18 --skip projector,turntable --held 6");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const Calibration est = ReadCalibration(dir_ / "out" / "calibration.json");
+  const Calibration truth = ReadCalibration(dir_ / "out" / "truth" / "calibration.json");
+  const auto& e = est.cameras.at(0).intrinsics;
+  const auto& t = truth.cameras.at(0).intrinsics;
+  EXPECT_LT(std::abs(e.fx / t.fx - 1), 0.002) << e.fx << " vs " << t.fx;
+  EXPECT_LT(std::abs(e.cx - t.cx), 2.0) << e.cx << " vs " << t.cx;
+  EXPECT_EQ(est.record["board"]["kind"], "checkerboard");
+}
+
+TEST_F(CalibrateCli, ABoardThatCannotBeIsRefused) {
+  ExpectRefused(Calibrate("", "--board checkerboard --squares 8x6"), "looks the same turned half round");
 }
 
 }  // namespace
