@@ -3,6 +3,7 @@
 // not timed), and its projector step, Moreno and Taubin's local homography about each board
 // corner, against the direct reading of the decoded projector coordinates at the corner.
 // Both against the truth the as-built virtual rig hides.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -53,25 +54,37 @@ struct Errors {
 
 // Against the true projector pixel of each corner.
 void Score(const BoardDetection& d, const BoardSpec& b, const Rigid3d& proj_from_board, const PinholeCamera& proj,
-           double* sq, long* n) {
+           double* sq, long* n, std::vector<double>* all) {
   for (std::size_t i = 0; i < d.ids.size(); ++i) {
     Eigen::Vector2d truth;
     if (!proj.Project(proj_from_board * b.Corner(d.ids[i]), &truth)) continue;
-    *sq += (Eigen::Vector2d(d.pixels[i].x, d.pixels[i].y) - truth).squaredNorm();
+    const Eigen::Vector2d e = Eigen::Vector2d(d.pixels[i].x, d.pixels[i].y) - truth;
+    *sq += e.squaredNorm();
+    all->push_back(e.norm());
+    if (getenv("SHERD_BENCH_VERBOSE") && e.norm() > 0.5)
+      std::printf("    corner %d at (%.1f, %.1f): off by (%.2f, %.2f)\n", d.ids[i], truth.x(), truth.y(), e.x(), e.y());
     ++*n;
   }
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+  return v[v.size() / 2];
 }
 
 }  // namespace
 
 int main() {
   const fs::path dir = fs::temp_directory_path() / "sherd_calibrate_bench";
-  fs::remove_all(dir);
   CalibrateOptions o;
   o.rig.sim["as_built_seed"] = 3;
   o.out = dir;
-  std::printf("capturing the board on the as-built virtual rig (seed 3; not timed) ...\n");
-  (void)CalibrateRig(o);
+  if (!getenv("SHERD_BENCH_KEEP") || !fs::exists(dir / "captures")) {
+    fs::remove_all(dir);
+    std::printf("capturing the board on the as-built virtual rig (seed 3; not timed) ...\n");
+    (void)CalibrateRig(o);
+  }
   const fs::path captures = dir / "captures";
   const double whole = bench::BestSeconds(3, [&] { (void)SolveRigCalibration(captures); });
 
@@ -96,18 +109,22 @@ int main() {
   });
   double sq_l = 0, sq_d = 0;
   long n_l = 0, n_d = 0;
+  std::vector<double> all_l, all_d;
   for (std::size_t i = 0; i < cams.size(); ++i) {
     const Rigid3d pfb = proj_from_camera * poses[i];
-    Score(local[i], o.board, pfb, world.rig.projector.intrinsics, &sq_l, &n_l);
-    Score(direct[i], o.board, pfb, world.rig.projector.intrinsics, &sq_d, &n_d);
+    Score(local[i], o.board, pfb, world.rig.projector.intrinsics, &sq_l, &n_l, &all_l);
+    Score(direct[i], o.board, pfb, world.rig.projector.intrinsics, &sq_d, &n_d, &all_d);
   }
   std::printf("\nwhole calibration from its captures (camera, projector, turntable): %.2f s\n", whole);
   std::printf("\nprojector corners over %zu held poses   time (ms)   corners   RMS to the truth (projector px)\n",
               cams.size());
-  std::printf("  local homography (Moreno-Taubin)     %9.1f   %7ld   %.4f\n", 1e3 * t_local, n_l, std::sqrt(sq_l / n_l));
-  std::printf("  direct decode at the corner          %9.1f   %7ld   %.4f\n", 1e3 * t_direct, n_d, std::sqrt(sq_d / n_d));
-  std::printf("  ratio (direct / local)               %9.2fx             %.2fx more error\n", t_direct / t_local,
-              std::sqrt(sq_d / n_d) / std::sqrt(sq_l / n_l));
-  fs::remove_all(dir);
+  std::printf("  local homography (Moreno-Taubin)     %9.1f   %7ld   %.4f (median %.4f)\n", 1e3 * t_local, n_l,
+              std::sqrt(sq_l / n_l), Median(all_l));
+  std::printf("  direct decode at the corner          %9.1f   %7ld   %.4f (median %.4f)\n", 1e3 * t_direct, n_d,
+              std::sqrt(sq_d / n_d), Median(all_d));
+  std::printf("  the direct reading's error / the homography's: %.2fx the RMS, %.2fx the median, on %.0f %% of the "
+              "corners\n",
+              std::sqrt(sq_d / n_d) / std::sqrt(sq_l / n_l), Median(all_d) / Median(all_l), 100.0 * n_d / n_l);
+  if (!getenv("SHERD_BENCH_KEEP")) fs::remove_all(dir);
   return 0;
 }

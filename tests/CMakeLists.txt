@@ -205,10 +205,12 @@ endif()
 sherd_test(capture_test device/capture_test.cc LIBS sherd_device LABELS "integration;virtual-rig;faults"
   EMULATED Capture.CommandLine)  # one whole capture on the virtual rig, through the command line
 sherd_test_needs(capture_test sherd-scan)
-# One calibration of an as-built virtual rig, scored by every case.
-sherd_test(calibrate_test device/calibrate_test.cc LIBS sherd_device LABELS "integration;virtual-rig" WHOLE)
+# One calibration of an as-built virtual rig, scored by every case: the longest program, so
+# labelled slow to start first (two minutes on two cores beside the others).
+sherd_test(calibrate_test device/calibrate_test.cc LIBS sherd_device LABELS "integration;virtual-rig;slow" WHOLE)
 sherd_test(board_steady_test device/board_steady_test.cc LIBS sherd_device LABELS unit)
-sherd_test(calibrate_cli_test device/calibrate_cli_test.cc LIBS sherd_device LABELS "integration;virtual-rig;faults")
+sherd_test(calibrate_cli_test device/calibrate_cli_test.cc LIBS sherd_device LABELS "integration;virtual-rig;faults"
+  SLOW CalibrateCli.ACheckerboardCalibratesTheCamera)
 sherd_test_needs(calibrate_cli_test sherd-scan)
 sherd_test(structured_light_test common/sl/structured_light_test.cc LIBS sherd_sim LABELS "integration;virtual-rig")
 sherd_test(rig_config_test device/rig_config_test.cc LIBS sherd_device LABELS unit)

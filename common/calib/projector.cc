@@ -61,6 +61,7 @@ cv::Mat FitLocal(std::vector<cv::Point2f> cam, std::vector<cv::Point2f> proj, co
 bool CarryCorner(const cv::Point2f& corner, int half, const cv::Mat& u, const cv::Mat& v,
                  const ProjectorCornerOptions& o, cv::Point2f* out) {
   std::vector<cv::Point2f> cam, proj;
+  int quadrant[4] = {};
   const int x0 = std::max(0, int(corner.x) - half), x1 = std::min(u.cols - 1, int(corner.x) + half);
   const int y0 = std::max(0, int(corner.y) - half), y1 = std::min(u.rows - 1, int(corner.y) + half);
   for (int y = y0; y <= y1; ++y)
@@ -69,9 +70,14 @@ bool CarryCorner(const cv::Point2f& corner, int half, const cv::Mat& u, const cv
       if (std::isfinite(pu) && std::isfinite(pv)) {
         cam.emplace_back(float(x), float(y));
         proj.emplace_back(pu, pv);
+        ++quadrant[(x > corner.x) + 2 * (y > corner.y)];
       }
     }
   if (int(cam.size()) < o.min_pixels) return false;
+  // Decoded all round the corner, or the homography would extrapolate to it (a corner at the
+  // edge of the projector's light, or beyond it).
+  for (int q : quadrant)
+    if (q < o.min_pixels / 8) return false;
   const cv::Mat H = FitLocal(std::move(cam), std::move(proj), o);
   if (H.empty()) return false;
   std::vector<cv::Point2f> one{corner}, carried;
