@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "common/base/error.h"
+#include "common/sim/glass_objects.h"
 
 namespace sherd {
 namespace {
@@ -399,7 +400,9 @@ TriangleMesh MakeBowl(const BowlOptions& o) {
 }
 
 std::vector<std::string> BuiltinObjectNames() {
-  return {"amphora", "sherd", "stone", "bowl", "sphere", "plane", "board"};
+  std::vector<std::string> names = {"amphora", "sherd", "stone", "bowl", "sphere", "plane", "board"};
+  for (const auto& g : GlassNames()) names.push_back(g);
+  return names;
 }
 
 double SignedVolume(const TriangleMesh& m) {

@@ -7,6 +7,7 @@
 #include "common/base/error.h"
 #include "common/io/obj.h"
 #include "common/sim/builtin_objects.h"
+#include "common/sim/glass_objects.h"
 
 namespace sherd {
 namespace {
@@ -54,11 +55,14 @@ ObjectScene MakeObjectScene(const std::string& spec, const ObjectSceneOptions& o
   const std::string prefix = "builtin:";
   if (spec.rfind(prefix, 0) == 0) {
     const std::string name = spec.substr(prefix.size());
-    if (name == "amphora" || name == "sherd" || name == "stone" || name == "bowl") {
-      TriangleMesh m = name == "amphora" ? MakeAmphora()
-                       : name == "sherd" ? MakeSherd()
-                       : name == "stone" ? MakeStone()
-                                         : MakeBowl();
+    const auto glasses = GlassNames();
+    const bool glass = std::find(glasses.begin(), glasses.end(), name) != glasses.end();
+    if (name == "amphora" || name == "sherd" || name == "stone" || name == "bowl" || glass) {
+      TriangleMesh m = glass               ? MakeGlass({.kind = ParseGlassKind(name)})
+                       : name == "amphora" ? MakeAmphora()
+                       : name == "sherd"   ? MakeSherd()
+                       : name == "stone"   ? MakeStone()
+                                           : MakeBowl();
       object.use_vertex_colors = true;
       out.scene.AddMesh(m, Rigid3d::Identity(), object);
       out.mesh = std::move(m);

@@ -32,12 +32,20 @@ Runner AddFracture(CLI::App& sub) {
   };
   auto a = std::make_shared<Args>();
   auto& fr = a->options;
-  sub.add_option("SOURCE", a->source, "closed mesh (PLY or OBJ) or builtin:amphora | builtin:sherd")->required();
+  sub.add_option("SOURCE", a->source, "closed mesh (PLY or OBJ), or builtin:amphora | sherd | stone | bowl, or a glass: builtin:wineglass | "
+                 "bottle | beaker | glassbowl")->required();
   sub.add_option("--out", a->out, "directory for fragment_NN.ply, truth.json and truth/original.ply")->required();
   sub.add_option("--pieces", fr.pieces, "number of fragments")->capture_default_str();
   sub.add_option("--seed", fr.seed, "random seed (cells, roughness, poses)")->capture_default_str();
-  sub.add_option("--voxel", fr.voxel_mm, "grid step, mm")->capture_default_str();
-  sub.add_option("--roughness", fr.roughness_mm, "amplitude of the breaks' roughness, mm")->capture_default_str();
+  auto* voxel = sub.add_option("--voxel", fr.voxel_mm, "grid step, mm (glass: a fifth of its wall unless given)")
+                    ->capture_default_str();
+  auto* rough = sub.add_option("--roughness", fr.roughness_mm,
+                               "amplitude of the breaks' roughness, mm (glass: 2 unless given)")
+                    ->capture_default_str();
+  auto* wave = sub.add_option("--wavelength", fr.wavelength_mm,
+                              "the roughness's largest scale, mm (glass: 24 unless given: cracks that meander, faces "
+                              "that are smooth)")
+                   ->capture_default_str();
   sub.add_option("--drop", fr.drop, "leave this many pieces out (missing pieces)")->capture_default_str();
   sub.add_option("--intruders", fr.intruders, "add this many pieces of another object")->capture_default_str();
   sub.add_option("--points", fr.points,
@@ -52,10 +60,13 @@ Runner AddFracture(CLI::App& sub) {
   sub.add_option("--scan-views", fr.scan_views, "--scan: views over one turn (0: the rig's plan)")
       ->capture_default_str();
   sub.add_option("--scanner", fr.scanner, "--scan: the sherd-scan program (default: beside sherd, or on PATH)");
-  return [a](const Context& ctx) {
+  return [a, rough, voxel, wave](const Context& ctx) {
     if (a->source.rfind("builtin:", 0) != 0 && !std::filesystem::exists(a->source))
       throw InputError(a->source + ": no such file");
     FractureOptions o = a->options;
+    if (rough->count() == 0 && IsGlass(a->source)) o.roughness_mm = kGlassRoughnessMm;
+    if (wave->count() == 0 && IsGlass(a->source)) o.wavelength_mm = kGlassWavelengthMm;
+    if (voxel->count() == 0 && IsGlass(a->source)) o.voxel_mm = GlassVoxel(a->source);
     o.quiet = ctx.quiet;
     const auto truth = WriteFractureSet(a->source, a->out, o);
     if (!ctx.quiet) PrintSummary(truth, a->out);

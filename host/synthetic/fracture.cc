@@ -17,6 +17,7 @@
 #include "common/io/obj.h"
 #include "common/io/ply.h"
 #include "common/sim/builtin_objects.h"
+#include "common/sim/glass_objects.h"
 #include "common/sim/mesh_distance.h"
 #include "common/sim/object_scene.h"
 #include "common/sim/scene.h"
@@ -316,11 +317,28 @@ namespace {
 TriangleMesh LoadSolid(const std::string& source) {
   if (source.rfind("builtin:", 0) != 0) return ReadMesh(source);
   ObjectScene scene = MakeObjectScene(source);
-  SHERD_CHECK_INPUT(scene.mesh.has_value(), source, ": not a mesh (only amphora and sherd can be fractured)");
+  SHERD_CHECK_INPUT(scene.mesh.has_value(), source, ": not a mesh (only the meshes among the built-ins can be fractured)");
   return std::move(*scene.mesh);
 }
 
+// Strays come from another object of the same kind: another glass for a glass.
+std::string IntruderSource(const std::string& source) {
+  if (IsGlass(source)) return source == "builtin:wineglass" ? "builtin:beaker" : "builtin:wineglass";
+  return source == "builtin:sherd" ? "builtin:amphora" : "builtin:sherd";
+}
+
 }  // namespace
+
+double GlassVoxel(const std::string& source) {
+  SHERD_CHECK_INPUT(IsGlass(source), source, " is not a built-in glass");
+  return std::min(0.5, GlassWall(ParseGlassKind(source.substr(std::string("builtin:").size()))) / 5);
+}
+
+bool IsGlass(const std::string& source) {
+  for (const auto& g : GlassNames())
+    if (source == "builtin:" + g) return true;
+  return false;
+}
 
 Rigid3d RandomPose(TriangleMesh* m, double shift, std::mt19937& rng) {
   std::normal_distribution<double> g(0, 1);
@@ -492,7 +510,7 @@ json WriteFractureSet(const std::string& source, const fs::path& dir, const Frac
     // Pieces of another object, broken the same way, that share no break with one another:
     // strays that fit nothing in the set (two that fit each other would rightly be
     // assembled, as a second object).
-    const std::string other = source == "builtin:sherd" ? "builtin:amphora" : "builtin:sherd";
+    const std::string other = IntruderSource(source);
     FractureOptions io = o;
     io.pieces = 3 * o.intruders + 1;
     io.seed = o.seed * 31u + 17u;

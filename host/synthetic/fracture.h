@@ -58,6 +58,18 @@ struct Fragment {
 // steps of the surface and clamped beyond.
 VoxelField SignedDistanceField(const TriangleMesh& solid, double step);
 
+// Glass breaks smooth (conchoidal faces, no grain) but its cracks meander: its built-ins
+// break with the noise's largest scale long and its finest ones faint -- 2 mm at 24 mm,
+// so 0.13 mm at 3 mm -- unless told otherwise. (Smoother still, the breaks of a vessel of
+// revolution run nearly along planes, and a shard bounded by near-meridians fits any
+// other such at a turn about the axis: no evidence of the break itself could say where.)
+constexpr double kGlassRoughnessMm = 2.0;
+constexpr double kGlassWavelengthMm = 24;
+bool IsGlass(const std::string& source);  // builtin:wineglass and the other glasses
+// A glass's grid step unless told otherwise: five steps across its wall (0.5 mm at most),
+// so that a break's strip is flat between sharp edges rather than rounded like a lip.
+double GlassVoxel(const std::string& source);
+
 // Throws InputError if the mesh is not closed enough to tell inside from outside.
 std::vector<Fragment> FractureMesh(const TriangleMesh& solid, const FractureOptions& options = {});
 
