@@ -258,6 +258,7 @@ if(SHERD_BUILD_HOST)
   sherd_test_needs(puzzle_test sherd)
   sherd_test(fragment_analysis_test host/splicing/fragment_analysis_test.cc LIBS sherd_synthetic LABELS unit
     SLOW FragmentAnalysis.FindsTheBreaksOfAVesselWall)  # the noisy clouds' case runs the same code
+  sherd_test(contour_test host/splicing/contour_test.cc LIBS sherd_synthetic LABELS unit)  # contours, LTSA, IoU, thin shells
   sherd_test(ppf_test host/splicing/ppf_test.cc LIBS sherd_splicing LABELS unit)
   sherd_test(break_edges_test host/splicing/break_edges_test.cc WHOLE LIBS sherd_synthetic LABELS unit)
   sherd_test(open_breaks_test host/splicing/open_breaks_test.cc WHOLE LIBS sherd_synthetic LABELS unit)

@@ -13,7 +13,8 @@ namespace sherd::cli {
 Runner AddSplice(CLI::App& sub) {
   struct Args {
     std::vector<std::string> fragments;
-    std::string out, kind = "ppf";
+    std::string out, kind = "auto", descriptor = "ppf";
+    std::vector<std::string> reject;
     SpliceOptions options;
   };
   auto a = std::make_shared<Args>();
@@ -34,9 +35,25 @@ Runner AddSplice(CLI::App& sub) {
           "--small-points", sp.small_points,
           "fewer sample points per fragment than this, on average: sample again at 0.8 x the spacing (0: never)")
       ->capture_default_str();
-  sub.add_option("--kind", a->kind, "match kind: ppf (point pair features) | fpfh | curvature (paper 000's principal curvatures)")
+  sub.add_option("--kind", a->kind,
+                 "what pairs are matched by: surface (the break faces) | contour (thin shards' break contours, paper "
+                 "001) | auto (the contours too when most pieces are thin shells)")
+      ->check(CLI::IsMember({"auto", "surface", "contour", "ppf", "fpfh", "curvature"}))
+      ->capture_default_str();
+  sub.add_option("--descriptor", a->descriptor,
+                 "surface descriptor: ppf (point pair features) | fpfh | curvature (paper 000's principal curvatures)")
       ->check(CLI::IsMember({"ppf", "fpfh", "curvature"}))
       ->capture_default_str();
+  sub.add_flag("--paper-contours", sp.paper_contours,
+               "with --kind contour: paper 001's own path (LTSA IoU retrieval and score, length search, plain "
+               "minimum spanning tree), to compare against");
+  sub.add_option("--reject", a->reject,
+                 "A:B -- never use the match of fragments A and B (names as in assembly.json); repeatable")
+      ->check([](const std::string& v) {
+        const auto c = v.find(':');
+        return c == std::string::npos || c == 0 || c + 1 == v.size() ? std::string("expected A:B, two fragment names")
+                                                                      : std::string();
+      });
   sub.add_option("--min-contact", sp.match.min_contact_share,
                      "a credible match touches over this share of the smaller fracture area")
       ->capture_default_str();
@@ -47,7 +64,14 @@ Runner AddSplice(CLI::App& sub) {
   sub.add_flag("!--no-report", sp.report, "do not write report.html");
   return [a](const Context& ctx) {
     SpliceOptions o = a->options;
-    o.match.kind = ParseMatchKind(a->kind);
+    // --kind ppf | fpfh | curvature: the descriptor's old flag, which meant the surface path.
+    const bool old = a->kind == "ppf" || a->kind == "fpfh" || a->kind == "curvature";
+    o.kind = old ? SpliceKind::kSurface : ParseSpliceKind(a->kind);
+    o.match.kind = ParseMatchKind(old ? a->kind : a->descriptor);
+    for (const auto& pair : a->reject) {
+      const auto c = pair.find(':');
+      o.reject.emplace_back(pair.substr(0, c), pair.substr(c + 1));
+    }
     const auto r = Splice(ExpandFragmentPaths(a->fragments), o);
     const auto doc = WriteSplice(r, a->out, o);
     if (!ctx.quiet) {

@@ -130,6 +130,12 @@ class Assembler {
   Assembly out_;
 };
 
+// Paper 001's multi-fragment matching (§3.6) as it stands: Kruskal's minimum spanning
+// tree over 1 - score of the credible matches scoring over tau, each tree's poses composed
+// from its first piece, nothing checked or refined (the paper's user aligns by hand). For
+// comparison with Assemble, which does all that.
+Assembly TreeAssembly(int fragments, const std::vector<PairMatch>& matches, double tau);
+
 // `matches` as MatchPair gives them (b_from_a maps a's file frame into b's), with `match`
 // the options they were made with: the second chance matches with them too, and their
 // contact tolerance and share decide which placed pieces meet.

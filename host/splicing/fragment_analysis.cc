@@ -390,6 +390,41 @@ double PlaneSpread(const PointCloud& sample, const std::vector<std::vector<std::
   return 1.4826 * double(d[d.size() / 2]);
 }
 
+// The labels and what follows from them: the noise on the breaks, the feature lines, the
+// fracture faces and areas.
+void ApplyLabels(AnalysedFragment* f, const std::vector<std::vector<std::uint32_t>>& nbs, std::vector<std::uint8_t> label) {
+  const std::size_t n = f->sample.size();
+  f->fracture = label;
+  f->noise_mm = PlaneSpread(f->sample, nbs, f->fracture);
+
+  f->feature_line.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (label[i])
+      for (auto j : nbs[i]) f->feature_line[i] |= !label[j];
+  // Fracture faces: connected fracture regions (flood fill over the neighbour lists),
+  // those of 20 points or more counted.
+  std::vector<int> region(n, -1);
+  f->fracture_faces = 0;
+  std::vector<std::uint32_t> stack;
+  for (std::size_t seed = 0; seed < n; ++seed) {
+    if (!label[seed] || region[seed] >= 0) continue;
+    int size = 0;
+    stack.assign(1, std::uint32_t(seed));
+    region[seed] = int(seed);
+    while (!stack.empty()) {
+      const std::uint32_t i = stack.back();
+      stack.pop_back();
+      ++size;
+      for (auto j : nbs[i])
+        if (label[j] && region[j] < 0) region[j] = int(seed), stack.push_back(j);
+    }
+    f->fracture_faces += size >= 20;
+  }
+  const double cell = f->spacing_mm * f->spacing_mm;
+  f->area_mm2 = double(n) * cell;
+  f->fracture_area_mm2 = double(std::accumulate(label.begin(), label.end(), 0L)) * cell;
+}
+
 }  // namespace
 
 void AnalyseFragment(AnalysedFragment* f, const AnalysisOptions& o) {
@@ -449,36 +484,20 @@ void AnalyseFragment(AnalysedFragment* f, const AnalysisOptions& o) {
   const double share = double(std::accumulate(label.begin(), label.end(), 0L)) / double(n);
   f->segmented = share >= o.min_fracture_share && share <= o.max_fracture_share;
   if (!f->segmented) std::fill(label.begin(), label.end(), std::uint8_t(1));
-  f->fracture = label;
-  f->noise_mm = PlaneSpread(f->sample, nbs, f->fracture);
-
-  f->feature_line.assign(n, 0);
-  for (std::size_t i = 0; i < n; ++i)
-    if (label[i])
-      for (auto j : nbs[i]) f->feature_line[i] |= !label[j];
-  // Fracture faces: connected fracture regions (flood fill over the neighbour lists),
-  // those of 20 points or more counted.
-  std::vector<int> region(n, -1);
-  f->fracture_faces = 0;
-  std::vector<std::uint32_t> stack;
-  for (std::size_t seed = 0; seed < n; ++seed) {
-    if (!label[seed] || region[seed] >= 0) continue;
-    int size = 0;
-    stack.assign(1, std::uint32_t(seed));
-    region[seed] = int(seed);
-    while (!stack.empty()) {
-      const std::uint32_t i = stack.back();
-      stack.pop_back();
-      ++size;
-      for (auto j : nbs[i])
-        if (label[j] && region[j] < 0) region[j] = int(seed), stack.push_back(j);
-    }
-    f->fracture_faces += size >= 20;
-  }
+  ApplyLabels(f, nbs, std::move(label));
   f->rim = FindRims(f->sample, index);
-  const double cell = o.spacing_mm * o.spacing_mm;
-  f->area_mm2 = double(n) * cell;
-  f->fracture_area_mm2 = double(std::accumulate(label.begin(), label.end(), 0L)) * cell;
+}
+
+void Relabel(AnalysedFragment* f, std::vector<std::uint8_t> label) {
+  SHERD_CHECK_INPUT(label.size() == f->sample.size(), "relabel: one label per sample point");
+  const KnnIndex index(f->sample.positions);
+  std::vector<std::vector<std::uint32_t>> nbs(f->sample.size());
+  tbb::parallel_for(std::size_t(0), f->sample.size(), [&](std::size_t i) {
+    std::vector<float> d2;
+    index.Knn(f->sample.positions[i], 12, &nbs[i], &d2);
+  });
+  f->segmented = true;
+  ApplyLabels(f, nbs, std::move(label));
 }
 
 }  // namespace sherd

@@ -94,6 +94,10 @@ AnalysedFragment ReadFragment(const std::filesystem::path& file);
 // Samples, orients, measures curvature and segments `f` in place.
 void AnalyseFragment(AnalysedFragment* f, const AnalysisOptions& options = {});
 
+// New fracture labels for an analysed fragment's sample (a segmentation of another kind,
+// host/thin_shell.h), and what follows from them: feature lines, faces, areas, noise.
+void Relabel(AnalysedFragment* f, std::vector<std::uint8_t> label);
+
 // How many points AnalyseFragment's sample of `f` would hold at `spacing_mm` (the same
 // sample, without the analysis).
 std::size_t SampleSize(const AnalysedFragment& f, double spacing_mm);

@@ -12,12 +12,24 @@
 #include "common/base/file_util.h"
 #include "common/io/ply.h"
 #include "common/sl/calibration.h"
+#include "host/registration/icp.h"
 #include "host/splicing/splice_report.h"
 
 namespace sherd {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
+
+const char* ToString(SpliceKind k) {
+  return k == SpliceKind::kAuto ? "auto" : k == SpliceKind::kSurface ? "surface" : "contour";
+}
+
+SpliceKind ParseSpliceKind(const std::string& s) {
+  if (s == "auto") return SpliceKind::kAuto;
+  if (s == "surface") return SpliceKind::kSurface;
+  if (s == "contour") return SpliceKind::kContour;
+  throw InputError("splice kind must be auto, surface or contour, not '" + s + "'");
+}
 
 void SpliceOptions::Check() const {
   SHERD_CHECK_INPUT(units == "auto" || units == "mm" || units == "input", "splice: units must be auto, mm or input, not ",
@@ -27,8 +39,15 @@ void SpliceOptions::Check() const {
   SHERD_CHECK_INPUT(small_points >= 0, "splice: small_points must be >= 0 (0: never sample finer)");
   SHERD_CHECK_INPUT(small_spacing > 0 && small_spacing <= 1, "splice: small_spacing must be in (0, 1]");
   SHERD_CHECK_INPUT(whole_retry_share >= 0 && whole_retry_share <= 1, "splice: whole_retry_share must be in [0, 1]");
+  SHERD_CHECK_INPUT(shell_samples >= 1 && shell_samples <= 10, "splice: shell_samples must be in [1, 10]");
+  SHERD_CHECK_INPUT(shell_share > 0 && shell_share <= 1, "splice: shell_share must be in (0, 1]");
+  SHERD_CHECK_INPUT(contour_poses >= 1, "splice: contour_poses must be >= 1");
+  SHERD_CHECK_INPUT(!paper_contours || kind == SpliceKind::kContour, "splice: the paper's contour path is --kind contour's");
   match.Check();
   assembly.Check();
+  shell.Check();
+  contour.Check();
+  contour_match.Check();
 }
 
 std::string DecideUnits(const std::vector<AnalysedFragment>& fragments, const std::string& units) {
@@ -120,6 +139,115 @@ void RetryWhole(SpliceResult* r, const SpliceOptions& o, const MatchOptions& mo)
   r->whole_retries = int(retry.size());
 }
 
+// Thin shells (SpliceKind): found, sampled finer where their walls need it, segmented as
+// shells, and their contours drawn. Returns whether the contours take part.
+bool PrepareShells(SpliceResult* r, const SpliceOptions& o, AnalysisOptions ao) {
+  if (o.kind == SpliceKind::kSurface) return false;
+  const std::size_t n = r->fragments.size();
+  // Asked for contours, any wall up to 16 spacings thick is a shell, sampled three across.
+  const bool asked = o.kind == SpliceKind::kContour;
+  std::vector<ShellEstimate> shell(n);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { shell[k] = EstimateShell(r->fragments[k], asked ? 16 : 4.5); });
+  r->shell_thickness.assign(n, 0);
+  for (std::size_t k = 0; k < n; ++k) r->shell_thickness[k] = IsThinShell(shell[k], o.shell_share) ? shell[k].thickness : 0;
+  std::vector<double> walls;
+  for (const auto& e : shell)
+    if (IsThinShell(e, o.shell_share)) walls.push_back(e.thickness);
+  if (o.kind == SpliceKind::kAuto && 2 * walls.size() <= n) return false;
+  if (walls.empty()) return false;
+  std::nth_element(walls.begin(), walls.begin() + long(walls.size() / 2), walls.end());
+  const double wall = walls[walls.size() / 2];
+  if (o.spacing_mm == 0 && (ao.spacing_mm > wall / o.shell_samples || asked)) {
+    ao.spacing_mm = wall / o.shell_samples;
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { AnalyseFragment(&r->fragments[k], ao); });
+  }
+  r->thin.assign(n, 0);
+  r->contours.assign(n, {});
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) {
+    if (!IsThinShell(shell[k], o.shell_share)) return;
+    r->thin[k] = 1;
+    SegmentThinShell(&r->fragments[k], shell[k].thickness, o.shell);
+    r->contours[k] = ExtractContours(r->fragments[k], o.contour);
+  });
+  return true;
+}
+
+// SpliceKind::kContour: a pair's match is its best contour pose, credible when the
+// contours run together over a segment's length or more and the walls are alike there.
+PairMatch ContourMatch(const SpliceResult& r, int a, int b, const SpliceOptions& o) {
+  PairMatch m;
+  m.a = a, m.b = b;
+  ContourMatchOptions co = o.contour_match;
+  if (o.paper_contours)
+    co.retrieval = ContourRetrieval::kIoU, co.score = ContourScore::kIoU, co.length_search = true;
+  const auto found = MatchContours(r.contours[std::size_t(a)], r.contours[std::size_t(b)], co, 1);
+  if (found.empty()) return m;
+  const ContourPairMatch& c = found.front();
+  const auto& fa = r.fragments[std::size_t(a)];
+  const auto& fb = r.fragments[std::size_t(b)];
+  m.b_from_a = c.b_from_a;
+  m.score = c.score;
+  if (!o.paper_contours) {
+    // Beyond the paper's ICP of the contours: the break strips' own surfaces, point to plane.
+    const double s = std::max(fa.spacing_mm, fb.spacing_mm);
+    IcpOptions icp;
+    icp.kernel_scale_mm = s;
+    icp.max_correspondence_mm = 1.5 * s;
+    icp.max_iterations = 30;
+    icp.max_normal_angle_deg = 60;
+    icp.convergence_mm = 1e-4 * s;
+    const auto& feat_b = r.features[std::size_t(b)];
+    const IcpResult fit =
+        AlignPointToPlane(r.features[std::size_t(a)].fracture(), feat_b.fracture(), *feat_b.fracture_index, m.b_from_a, icp);
+    if (fit.ok()) m.b_from_a = fit.target_from_source;
+  }
+  m.contact = MeasureContact(fa, r.features[std::size_t(a)], fb, r.features[std::size_t(b)], m.b_from_a,
+                             o.match.contact * std::max(fa.spacing_mm, fb.spacing_mm));
+  if (o.paper_contours) {
+    m.credible = c.iou > co.tau;
+    return m;
+  }
+  m.credible = c.overlap >= o.contour_match.segment * fa.spacing_mm && c.thickness_ratio >= 0.7 &&
+               m.contact.penetration_mm2 <= o.match.max_penetration_share * std::max(m.contact.contact_mm2, 1e-9);
+  return m;
+}
+
+// SpliceOptions::reject: the pairs a person turned down are never used.
+void Reject(SpliceResult* r, const SpliceOptions& o) {
+  auto index = [&](const std::string& name) {
+    for (std::size_t k = 0; k < r->fragments.size(); ++k)
+      if (r->fragments[k].name == name) return int(k);
+    throw InputError("splice --reject: no fragment named '" + name + "'");
+  };
+  for (const auto& [x, y] : o.reject) {
+    const int a = index(x), b = index(y);
+    for (PairMatch& m : r->matches)
+      if ((m.a == a && m.b == b) || (m.a == b && m.b == a)) m.credible = false, m.rejected = true;
+  }
+}
+
+// Auto with contours: the contours' poses (and the break edges') judged first; the
+// descriptors' too only where those gave nothing credible (a shard's solid stem, say).
+PairMatch MatchOne(const SpliceResult& r, int a, int b, const SpliceOptions& o, const MatchOptions& mo) {
+  if (o.kind == SpliceKind::kContour && r.contours_used) return ContourMatch(r, a, b, o);
+  const auto& fa = r.fragments[std::size_t(a)];
+  const auto& fb = r.fragments[std::size_t(b)];
+  std::vector<Rigid3d> proposals;
+  if (r.contours_used)
+    for (const auto& c : MatchContours(r.contours[std::size_t(a)], r.contours[std::size_t(b)], o.contour_match,
+                                       o.contour_poses))
+      proposals.push_back(c.b_from_a);
+  PairMatch m;
+  if (!proposals.empty()) {
+    MatchOptions first = mo;
+    first.descriptors = false;
+    m = MatchPair(fa, r.features[std::size_t(a)], fb, r.features[std::size_t(b)], first, proposals);
+  }
+  if (!m.credible) m = MatchPair(fa, r.features[std::size_t(a)], fb, r.features[std::size_t(b)], mo, proposals);
+  m.a = a, m.b = b;
+  return m;
+}
+
 }  // namespace
 
 SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) {
@@ -147,6 +275,8 @@ SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) 
       ao.spacing_mm *= o.small_spacing;
   }
   tbb::parallel_for(std::size_t(0), files.size(), [&](std::size_t k) { AnalyseFragment(&r.fragments[k], ao); });
+  r.kind = o.kind;
+  r.contours_used = PrepareShells(&r, o, ao);
   MatchOptions mo = o.match;
   mo.ppf_coarsening = r.ppf_coarsening = PpfCoarsening(r.fragments, mo);
   r.features.resize(files.size());
@@ -159,19 +289,17 @@ SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) 
   for (int a = 0; a < int(files.size()); ++a)
     for (int b = a + 1; b < int(files.size()); ++b) pairs.emplace_back(a, b);
   r.matches.resize(pairs.size());
-  tbb::parallel_for(std::size_t(0), pairs.size(), [&](std::size_t k) {
-    const auto [a, b] = pairs[k];
-    PairMatch m = MatchPair(r.fragments[std::size_t(a)], r.features[std::size_t(a)], r.fragments[std::size_t(b)],
-                            r.features[std::size_t(b)], mo);
-    m.a = a, m.b = b;
-    r.matches[k] = m;
-  });
-  RetryWhole(&r, o, mo);
+  tbb::parallel_for(std::size_t(0), pairs.size(),
+                    [&](std::size_t k) { r.matches[k] = MatchOne(r, pairs[k].first, pairs[k].second, o, mo); });
+  if (!(o.kind == SpliceKind::kContour && r.contours_used)) RetryWhole(&r, o, mo);
+  Reject(&r, o);
   r.baseline = KMeansRetrievalScores(r.fragments);
   r.seconds_matching = seconds(t0);
 
   t0 = Clock::now();
-  r.assembly = Assemble(r.fragments, r.features, r.matches, o.assembly, mo);
+  r.assembly = o.paper_contours && r.contours_used
+                   ? TreeAssembly(int(r.fragments.size()), r.matches, o.contour_match.tau)
+                   : Assemble(r.fragments, r.features, r.matches, o.assembly, mo);
   r.seconds_assembly = seconds(t0);
   return r;
 }
@@ -203,7 +331,10 @@ json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions
                          {"noise_mm", f.noise_mm},
                          {"fracture_share", FractureShare(f)},
                          {"fracture_faces", f.fracture_faces},
-                         {"segmented", f.segmented}});
+                         {"segmented", f.segmented},
+                         {"thin_shell", !r.thin.empty() && r.thin[i]},
+                         {"shell_thickness", r.shell_thickness.empty() ? 0.0 : r.shell_thickness[i]},
+                         {"contours", r.contours.empty() ? 0 : r.contours[i].size()}});
     if (!placed) excluded.push_back(f.name);
   }
   json baseline = json::array();
@@ -218,6 +349,7 @@ json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions
                                               {"score", m.score},
                                               {"kind", ToString(m.kind)},
                                               {"credible", m.credible},
+                                              {"rejected", m.rejected},
                                               {"use", ToString(as.edge_use[e])},
                                               {"b_from_a", TransformToJson(m.b_from_a)}}));
   }
@@ -243,6 +375,8 @@ json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions
       {"units", r.units},
       {"spacing_mm", r.fragments.front().spacing_mm},
       {"components", as.components},
+      {"kind", ToString(r.kind)},
+      {"contours_used", r.contours_used},
       {"ppf_coarsening", r.ppf_coarsening},
       {"whole_retries", r.whole_retries},
       {"contacts_refined", as.contacts},

@@ -10,12 +10,24 @@
 #include <vector>
 
 #include "host/splicing/assembly.h"
+#include "host/splicing/contour.h"
+#include "host/splicing/contour_match.h"
 #include "host/splicing/fragment_analysis.h"
 #include "host/splicing/splice_match.h"
+#include "host/splicing/thin_shell.h"
 
 namespace sherd {
 
+// How pairs are matched: by their break surfaces; by the break contours of thin shards
+// (paper 001: glass, thin-walled ceramics), whose poses are then judged by the surfaces
+// as any other; or by the contours alone. Auto takes the contours too when most pieces are
+// thin shells (host/thin_shell.h).
+enum class SpliceKind { kAuto, kSurface, kContour };
+const char* ToString(SpliceKind k);
+SpliceKind ParseSpliceKind(const std::string& s);
+
 struct SpliceOptions {
+  SpliceKind kind = SpliceKind::kAuto;
   // What the coordinates are: "mm"; "input" -- any other units, or none (unit-normalised
   // datasets, metres) -- where the spacing follows the data's size, about
   // points_per_fragment sample points per fragment, and every tolerance the spacing; or
@@ -42,7 +54,21 @@ struct SpliceOptions {
   // credible match is tried again with the whole of each fragment whose fracture share is
   // under this taken for break. 0: never.
   double whole_retry_share = 0.05;
+  // Thin shells are sampled at least this many points across the wall (when the spacing is
+  // automatic): the break strip must be some samples wide for its mid-line to be found.
+  double shell_samples = 3;
+  double shell_share = 0.6;      // IsThinShell's share
   AnalysisOptions analysis;      // its spacing is set from the above
+  ShellSegmentOptions shell;
+  ContourOptions contour;
+  ContourMatchOptions contour_match;
+  int contour_poses = 4;         // contour poses proposed per pair
+  // SpliceKind::kContour as paper 001 has it, to compare against: segments retrieved and
+  // scored by the IoU of their LTSA embeddings, lengthened by the length search, and the
+  // minimum spanning tree over 1 - IoU as the assembly (TreeAssembly).
+  bool paper_contours = false;
+  // Pairs a person has rejected (names, either order): matched, but never used.
+  std::vector<std::pair<std::string, std::string>> reject;
   MatchOptions match;
   AssemblyOptions assembly;
   bool report = true;            // write report.html (with its pictures)
@@ -53,6 +79,11 @@ struct SpliceResult {
   std::string units;               // "mm" or "input": what the options' "auto" was taken for
   std::vector<AnalysedFragment> fragments;
   std::vector<FragmentFeatures> features;
+  SpliceKind kind = SpliceKind::kAuto;             // as asked
+  bool contours_used = false;                      // the break contours took part
+  std::vector<char> thin;                          // per fragment: a thin shell, segmented as one
+  std::vector<double> shell_thickness;             // per fragment (0: no other skin found)
+  std::vector<std::vector<BreakContour>> contours;  // per fragment (empty unless used)
   std::vector<PairMatch> matches;  // every pair, a < b
   double ppf_coarsening = 1;       // MatchOptions::ppf_coarsening, as set for the set
   int whole_retries = 0;           // pairs tried again with a whole fragment as break (SpliceOptions)

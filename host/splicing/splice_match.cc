@@ -447,14 +447,16 @@ struct Candidate {
 }  // namespace
 
 PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const AnalysedFragment& b,
-                    const FragmentFeatures& fb, const MatchOptions& o) {
+                    const FragmentFeatures& fb, const MatchOptions& o, const std::vector<Rigid3d>& proposals) {
   o.Check();
   PairMatch m;
   m.kind = o.kind;
   if (fa.keys.size() < 10 || fb.keys.size() < 10) return m;
   const double s = std::max(a.spacing_mm, b.spacing_mm);
   std::vector<Hypothesis> best;
-  if (o.kind == MatchKind::kPpf) {
+  if (!o.descriptors) {
+    // The caller's proposals (and the edges') only.
+  } else if (o.kind == MatchKind::kPpf) {
     // Both ways round (A as the model in B, and B in A): the votes depend on which side's
     // points are the references, and a break one way misses is often found the other.
     for (const auto& v : fa.ppf->Match(fb.ppf_scene())) best.push_back({long(v.votes), v.scene_from_model});
@@ -466,6 +468,7 @@ PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const
   }
   if (o.use_edges)
     for (const auto& p : MatchBreakEdges(fa.edges, fb.edges, s, o.edges)) best.push_back({p.support, p.b_from_a});
+  for (const auto& t : proposals) best.push_back({0, t});
   if (best.empty()) return m;
 
   // Each pose: ICP of A's fracture keys onto B's fracture points, and a quick score of how

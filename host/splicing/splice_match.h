@@ -69,6 +69,7 @@ struct MatchOptions {
   // scan, where its wall was not seen) over at least this share of the contact:
   // two breaks of one vessel can fit each other, but then its walls do not carry on.
   double min_continuity_share = 0.15;
+  bool descriptors = true;      // poses from the descriptors (off: the edges' and the given proposals' only)
   BreakEdgeOptions edges;       // poses from the break edges too (host/break_edges.h)
   bool use_edges = true;
   double continuity_weight = 0.5;  // choosing among poses: each mm^2 of wall carrying on across the break
@@ -140,6 +141,7 @@ struct PairMatch {
   double score = 0;       // contact minus twice the penetration, mm^2
   long correspondences = 0, inliers = 0;
   bool credible = false;
+  bool rejected = false;  // by a person (SpliceOptions::reject): not credible whatever it scores
   MatchKind kind = MatchKind::kPpf;
 };
 
@@ -151,8 +153,9 @@ struct PairMatch {
 std::vector<double> KMeansRetrievalScores(const std::vector<AnalysedFragment>& fragments, int words = 16);
 
 // Never throws for want of a match: a pair with nothing in common comes back with
-// score 0 and credible false.
+// score 0 and credible false. `proposals` (b_from_a) join the descriptors' poses: the
+// break contours' (host/contour_match.h), say.
 PairMatch MatchPair(const AnalysedFragment& a, const FragmentFeatures& fa, const AnalysedFragment& b,
-                    const FragmentFeatures& fb, const MatchOptions& options);
+                    const FragmentFeatures& fb, const MatchOptions& options, const std::vector<Rigid3d>& proposals = {});
 
 }  // namespace sherd
