@@ -7,6 +7,7 @@
 // Then real sets, with the defaults: Breaking Bad's wine-glass and bottle pairs in their own
 // units, the cake of Huang et al. (eight real pieces moved apart by `sherd puzzle`), and
 // twelve and twenty real-sized pieces that match nothing (one piece each of as many breaks).
+// Then a 10-shard glass bottle by each path (paper 001).
 // `splice_bench --growth` prints instead how the time grows with the pieces (4 to 40) and
 // the points per piece. Not a test: the tests check correctness, this prints figures.
 #include <array>
@@ -182,11 +183,49 @@ void Growth(const fs::path& root) {
   std::printf("\n(times in seconds from reading the files to the assembly; time ~ pieces^b fitted on the logarithms)\n");
 }
 
+// Paper 001's glass: a 10-shard bottle (its glassware 4, a jug in 10 shards) by the
+// default path, the contours alone and the paper's own contour path, with the stages'
+// times, against the paper's "around one hour to estimate the matches" per object.
+void Glass(const fs::path& root) {
+  FractureOptions fo;
+  fo.pieces = 10;
+  fo.seed = 4;
+  fo.roughness_mm = kGlassRoughnessMm, fo.wavelength_mm = kGlassWavelengthMm;
+  fo.voxel_mm = GlassVoxel("builtin:bottle");
+  const fs::path set = root / "glass10";
+  WriteFractureSet("builtin:bottle", set, fo);
+  std::printf("\n%-22s %8s %8s %8s %8s %7s %9s %9s %10s\n", "10-shard bottle", "analyse", "match", "assemble", "total",
+              "placed", "part acc", "rot RMSE", "vs paper");
+  const std::pair<const char*, SpliceKind> paths[] = {
+      {"auto (default)", SpliceKind::kAuto}, {"contour", SpliceKind::kContour}, {"paper 001's path", SpliceKind::kContour},
+      {"surface", SpliceKind::kSurface}};
+  for (const auto& [label, kind] : paths) {
+    SpliceOptions o;
+    o.kind = kind;
+    o.paper_contours = std::string(label) == "paper 001's path";
+    o.report = false;
+    const auto t0 = std::chrono::steady_clock::now();
+    const SpliceResult r = Splice(ExpandFragmentPaths({set.string()}), o);
+    const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    WriteSplice(r, set / "out", o);
+    const auto e = EvaluateAssembly(set / "out" / "assembly.json", set / "truth.json");
+    std::printf("%-22s %8.2f %8.2f %8.2f %8.2f %4d/10 %9.3f %8.3f° %9.0fx\n", label, r.seconds_analysis,
+                r.seconds_matching, r.seconds_assembly, total, e.placed, e.part_accuracy, e.rotation_rmse_deg,
+                3600 / total);
+  }
+  std::printf("times in seconds on this machine; paper 001 (§5.1): about an hour per object to find the matches\n");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const fs::path root = fs::temp_directory_path() / "sherd_splice_bench";
   fs::remove_all(root);
+  if (argc > 1 && std::string(argv[1]) == "--glass") {
+    Glass(root);
+    fs::remove_all(root);
+    return 0;
+  }
   if (argc > 1 && std::string(argv[1]) == "--growth") {
     Growth(root);
     fs::remove_all(root);
@@ -224,6 +263,7 @@ int main(int argc, char** argv) {
   std::printf("points: per piece, on average; times in seconds on this machine; paper 000 Table 3: 39.3 s (4 pieces, "
               "141 k points), 98.8 s (5, 419 k), 75.9 s (7, 302 k); its mean splicing error 1.72 mm\n");
   RealSets(root);
+  Glass(root);
   fs::remove_all(root);
   return 0;
 }

@@ -268,6 +268,7 @@ if(SHERD_BUILD_HOST)
     # the four pieces run the same code; open_breaks_test the second chance that intruders take
     SLOW Splice.ReassemblesTheAmphoraInSevenPieces Splice.LeavesOutPiecesOfAnotherObject)
   sherd_test_needs(splice_test sherd)
+  sherd_test(splice_glass_test host/splicing/splice_glass_test.cc WHOLE LIBS sherd_synthetic LABELS integration)
   # The host's cases that scan on the virtual rig need the rig's program.
   if(SHERD_BUILD_DEVICE)
     sherd_test(decode_test host/cli/decode_test.cc WHOLE LIBS sherd_cli LABELS "integration;cli;virtual-rig")

@@ -173,6 +173,34 @@ std::optional<PoseGraphEdge> Assembler::ContactEdge(int a, int b, int i, int j) 
   return edge;
 }
 
+namespace {
+
+// The contacts that reach the fixed node 0: a piece whose contacts all lead elsewhere
+// would float free in the pose graph (nothing fixes its frame), so those are left out and
+// such pieces keep their poses.
+std::vector<PoseGraphEdge> Anchored(const std::vector<PoseGraphEdge>& edges, std::size_t nodes) {
+  std::vector<char> reached(nodes, 0);
+  reached[0] = 1;
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (const auto& e : edges)
+      if (reached[std::size_t(e.i)] != reached[std::size_t(e.j)]) reached[std::size_t(e.i)] = reached[std::size_t(e.j)] = 1, grew = true;
+  }
+  std::vector<PoseGraphEdge> out;
+  for (const auto& e : edges)
+    if (reached[std::size_t(e.i)] && reached[std::size_t(e.j)]) out.push_back(e);
+  return out;
+}
+
+// Whether a refinement moved every piece's origin by no more than `bound` (and stayed finite).
+bool Kept(const std::vector<Rigid3d>& before, const std::vector<Rigid3d>& after, double bound) {
+  for (std::size_t i = 0; i < before.size(); ++i)
+    if (!after[i].matrix().allFinite() || (after[i].translation() - before[i].translation()).norm() > bound) return false;
+  return true;
+}
+
+}  // namespace
+
 // Simultaneous refinement: every touching pair of a group (not only the tree's edges)
 // gives an ICP contact; a pose graph balances them all.
 std::pair<PoseGraphReport, int> Assembler::Refine(const std::vector<int>& mem) {
@@ -186,10 +214,13 @@ std::pair<PoseGraphReport, int> Assembler::Refine(const std::vector<int>& mem) {
       for (std::size_t j = 0; j < mem.size(); ++j)
         if (i != j)
           if (auto edge = ContactEdge(mem[i], mem[j], int(i), int(j))) edges.push_back(*edge);
+    edges = Anchored(edges, mem.size());
     if (edges.empty()) break;
     PoseGraphOptions pg;
     pg.fixed_node = 0;
+    const std::vector<Rigid3d> before = nodes;
     report = OptimisePoseGraph(&nodes, edges, pg);
+    if (!Kept(before, nodes, 2 * s_ * double(mem.size()) + 10 * s_)) break;  // it ran away: keep the tree's poses
     for (std::size_t i = 0; i < mem.size(); ++i) poses()[std::size_t(mem[i])] = nodes[i];
     if (round + 1 == o_.refine_rounds) contacts = int(edges.size());
   }

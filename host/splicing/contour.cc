@@ -239,7 +239,8 @@ void Sides(const AnalysedFragment& f, const KnnIndex& intact_index, const std::v
       towards += f.sample.positions[intact[j]].cast<double>() - p;
     }
     Vector3d axis = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(nn).eigenvectors().col(2);
-    axis = (axis - axis.dot(t) * t).normalized();
+    axis -= axis.dot(t) * t;
+    axis = axis.norm() > 1e-6 ? axis.normalized() : t.unitOrthogonal();
     Vector3d in = towards - towards.dot(t) * t - towards.dot(axis) * axis;
     // The skins: the outer tenths of the wall's points along the axis (a break face's
     // points that escaped the labels lie between them).

@@ -157,7 +157,7 @@ Rigid3d Fit(const Flat& a, const Flat& b, const Pairs& p, const Rigid3d& t) {
   }
   Rigid3d step = Rigid3d::Identity();
   step.matrix() = Eigen::umeyama(src, dst, false);
-  return step * t;
+  return step.matrix().allFinite() ? step * t : t;
 }
 
 double MedianOf(std::vector<double> v) {
@@ -185,6 +185,7 @@ ContourPairMatch Pose(const std::vector<BreakContour>& ca, const std::vector<Bre
   }
   Rigid3d start = Rigid3d::Identity();
   start.matrix() = Eigen::umeyama(src, dst, false);
+  if (!start.matrix().allFinite()) return {};
   ContourPairMatch m = RefineAndMeasure(fa, fb, bi, start, o, true);
   m.iou = c.iou, m.segment_points = c.a.count;
   m.score = o.score == ContourScore::kIoU ? m.iou : m.overlap;
@@ -250,7 +251,8 @@ std::vector<Bulges> Profile(const BreakContour& c) {
   for (int i = 0; i < n; ++i) {
     auto at = [&](int j) { return c.points[std::size_t(c.closed ? Wrap(j, n) : std::clamp(j, 0, n - 1))]; };
     const Vector3d t = (at(i + 1) - at(i - 1)).normalized(), in = c.inward[std::size_t(i)];
-    const Vector3d ax = t.cross(in).normalized();
+    const Vector3d cross = t.cross(in);
+    const Vector3d ax = cross.norm() > 1e-9 ? Vector3d(cross.normalized()) : Vector3d::Zero();
     for (int s = 0; s < 3; ++s) {
       const int k = kScales[s];
       const Vector3d d = c.points[std::size_t(i)] - 0.5 * (at(i - k) + at(i + k));
@@ -351,6 +353,7 @@ std::vector<ContourPairMatch> MatchContours(const std::vector<BreakContour>& ca,
   centre /= double(std::max<std::size_t>(1, fa.points.size()));
   std::vector<ContourPairMatch> out;
   for (const auto& m : found) {
+    if (m.overlap <= 0 || !m.b_from_a.matrix().allFinite()) continue;
     bool seen = false;
     for (const auto& x : out) seen = seen || SamePose(x.b_from_a, m.b_from_a, centre, 3 * M_PI / 180, 2 * fa.step);
     if (!seen) out.push_back(m);

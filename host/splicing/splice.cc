@@ -41,6 +41,7 @@ void SpliceOptions::Check() const {
   SHERD_CHECK_INPUT(whole_retry_share >= 0 && whole_retry_share <= 1, "splice: whole_retry_share must be in [0, 1]");
   SHERD_CHECK_INPUT(shell_samples >= 1 && shell_samples <= 10, "splice: shell_samples must be in [1, 10]");
   SHERD_CHECK_INPUT(shell_share > 0 && shell_share <= 1, "splice: shell_share must be in (0, 1]");
+  SHERD_CHECK_INPUT(min_wall_ratio >= 0 && min_wall_ratio <= 1, "splice: min_wall_ratio must be in [0, 1]");
   SHERD_CHECK_INPUT(contour_poses >= 1, "splice: contour_poses must be >= 1");
   SHERD_CHECK_INPUT(!paper_contours || kind == SpliceKind::kContour, "splice: the paper's contour path is --kind contour's");
   match.Check();
@@ -163,52 +164,33 @@ bool PrepareShells(SpliceResult* r, const SpliceOptions& o, AnalysisOptions ao) 
   }
   r->thin.assign(n, 0);
   r->contours.assign(n, {});
+  r->wall.assign(n, {});
   tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) {
     if (!IsThinShell(shell[k], o.shell_share)) return;
     r->thin[k] = 1;
+    r->wall[k] = WallThickness(r->fragments[k], asked ? 16 : 4.5);
     SegmentThinShell(&r->fragments[k], shell[k].thickness, o.shell);
     r->contours[k] = ExtractContours(r->fragments[k], o.contour);
   });
   return true;
 }
 
-// SpliceKind::kContour: a pair's match is its best contour pose, credible when the
-// contours run together over a segment's length or more and the walls are alike there.
-PairMatch ContourMatch(const SpliceResult& r, int a, int b, const SpliceOptions& o) {
+// SpliceOptions::paper_contours: the best contour pose by the paper's score, credible
+// over tau.
+PairMatch PaperContourMatch(const SpliceResult& r, int a, int b, const SpliceOptions& o) {
   PairMatch m;
   m.a = a, m.b = b;
   ContourMatchOptions co = o.contour_match;
-  if (o.paper_contours)
-    co.retrieval = ContourRetrieval::kIoU, co.score = ContourScore::kIoU, co.length_search = true;
+  co.retrieval = ContourRetrieval::kIoU, co.score = ContourScore::kIoU, co.length_search = true;
   const auto found = MatchContours(r.contours[std::size_t(a)], r.contours[std::size_t(b)], co, 1);
   if (found.empty()) return m;
-  const ContourPairMatch& c = found.front();
+  m.b_from_a = found.front().b_from_a;
+  m.score = found.front().iou;
+  m.credible = m.score > co.tau;
   const auto& fa = r.fragments[std::size_t(a)];
   const auto& fb = r.fragments[std::size_t(b)];
-  m.b_from_a = c.b_from_a;
-  m.score = c.score;
-  if (!o.paper_contours) {
-    // Beyond the paper's ICP of the contours: the break strips' own surfaces, point to plane.
-    const double s = std::max(fa.spacing_mm, fb.spacing_mm);
-    IcpOptions icp;
-    icp.kernel_scale_mm = s;
-    icp.max_correspondence_mm = 1.5 * s;
-    icp.max_iterations = 30;
-    icp.max_normal_angle_deg = 60;
-    icp.convergence_mm = 1e-4 * s;
-    const auto& feat_b = r.features[std::size_t(b)];
-    const IcpResult fit =
-        AlignPointToPlane(r.features[std::size_t(a)].fracture(), feat_b.fracture(), *feat_b.fracture_index, m.b_from_a, icp);
-    if (fit.ok()) m.b_from_a = fit.target_from_source;
-  }
   m.contact = MeasureContact(fa, r.features[std::size_t(a)], fb, r.features[std::size_t(b)], m.b_from_a,
                              o.match.contact * std::max(fa.spacing_mm, fb.spacing_mm));
-  if (o.paper_contours) {
-    m.credible = c.iou > co.tau;
-    return m;
-  }
-  m.credible = c.overlap >= o.contour_match.segment * fa.spacing_mm && c.thickness_ratio >= 0.7 &&
-               m.contact.penetration_mm2 <= o.match.max_penetration_share * std::max(m.contact.contact_mm2, 1e-9);
   return m;
 }
 
@@ -226,10 +208,11 @@ void Reject(SpliceResult* r, const SpliceOptions& o) {
   }
 }
 
-// Auto with contours: the contours' poses (and the break edges') judged first; the
-// descriptors' too only where those gave nothing credible (a shard's solid stem, say).
+// With contours, their poses (and the break edges') are judged first, as any pose is (by
+// how the surfaces then meet); auto tries the descriptors' too where those gave nothing
+// credible (a shard's solid stem, say), contour does not.
 PairMatch MatchOne(const SpliceResult& r, int a, int b, const SpliceOptions& o, const MatchOptions& mo) {
-  if (o.kind == SpliceKind::kContour && r.contours_used) return ContourMatch(r, a, b, o);
+  if (o.paper_contours && r.contours_used) return PaperContourMatch(r, a, b, o);
   const auto& fa = r.fragments[std::size_t(a)];
   const auto& fb = r.fragments[std::size_t(b)];
   std::vector<Rigid3d> proposals;
@@ -243,8 +226,13 @@ PairMatch MatchOne(const SpliceResult& r, int a, int b, const SpliceOptions& o, 
     first.descriptors = false;
     m = MatchPair(fa, r.features[std::size_t(a)], fb, r.features[std::size_t(b)], first, proposals);
   }
-  if (!m.credible) m = MatchPair(fa, r.features[std::size_t(a)], fb, r.features[std::size_t(b)], mo, proposals);
+  const bool contours_only = o.kind == SpliceKind::kContour && r.contours_used;
+  if (!m.credible && !contours_only)
+    m = MatchPair(fa, r.features[std::size_t(a)], fb, r.features[std::size_t(b)], mo, proposals);
   m.a = a, m.b = b;
+  if (m.credible && r.contours_used && r.thin[std::size_t(a)] && r.thin[std::size_t(b)] &&
+      WallRatio(fa, r.wall[std::size_t(a)], fb, r.wall[std::size_t(b)], m.b_from_a) < o.min_wall_ratio)
+    m.credible = false;
   return m;
 }
 

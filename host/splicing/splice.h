@@ -18,10 +18,10 @@
 
 namespace sherd {
 
-// How pairs are matched: by their break surfaces; by the break contours of thin shards
-// (paper 001: glass, thin-walled ceramics), whose poses are then judged by the surfaces
-// as any other; or by the contours alone. Auto takes the contours too when most pieces are
-// thin shells (host/thin_shell.h).
+// How pairs are matched: by their break surfaces' descriptors; by the break contours of
+// thin shards (paper 001: glass, thin-walled ceramics), whose poses are judged by how the
+// surfaces then meet as any pose is; or auto: the contours' poses first when most pieces
+// are thin shells (host/thin_shell.h), the descriptors' too where those find nothing.
 enum class SpliceKind { kAuto, kSurface, kContour };
 const char* ToString(SpliceKind k);
 SpliceKind ParseSpliceKind(const std::string& s);
@@ -58,6 +58,9 @@ struct SpliceOptions {
   // automatic): the break strip must be some samples wide for its mid-line to be found.
   double shell_samples = 3;
   double shell_share = 0.6;      // IsThinShell's share
+  // Two thin shells meet credibly only where their walls are alike (WallRatio): a wall
+  // carries on across its break. A shard of another glass is thinner or thicker.
+  double min_wall_ratio = 0.7;
   AnalysisOptions analysis;      // its spacing is set from the above
   ShellSegmentOptions shell;
   ContourOptions contour;
@@ -83,6 +86,7 @@ struct SpliceResult {
   bool contours_used = false;                      // the break contours took part
   std::vector<char> thin;                          // per fragment: a thin shell, segmented as one
   std::vector<double> shell_thickness;             // per fragment (0: no other skin found)
+  std::vector<std::vector<float>> wall;            // per thin fragment, per sample point (WallThickness)
   std::vector<std::vector<BreakContour>> contours;  // per fragment (empty unless used)
   std::vector<PairMatch> matches;  // every pair, a < b
   double ppf_coarsening = 1;       // MatchOptions::ppf_coarsening, as set for the set

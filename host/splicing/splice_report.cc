@@ -74,7 +74,13 @@ namespace {
 
 std::string Escape(const std::string& s) {
   std::string o;
-  for (char c : s) o += c == '<' ? "&lt;" : c == '>' ? "&gt;" : c == '&' ? "&amp;" : std::string(1, c);
+  for (char c : s)
+    o += c == '<'    ? "&lt;"
+         : c == '>'  ? "&gt;"
+         : c == '&'  ? "&amp;"
+         : c == '\'' ? "&#39;"
+         : c == '"'  ? "&quot;"
+                     : std::string(1, c);
   return o;
 }
 
@@ -135,6 +141,39 @@ std::string MatchGraphSvg(const SpliceResult& r) {
   }
   s << "</svg>\n";
   return s.str();
+}
+
+}  // namespace
+
+namespace {
+
+// The review a person makes (paper 001's user in the loop): the matches the assembly
+// rests on, most confident first, each to be confirmed or rejected; the rejected make a
+// `sherd splice --reject` command that solves again without them.
+void Review(const SpliceResult& r, const fs::path& out, std::ostringstream& h) {
+  std::vector<std::size_t> used;
+  for (std::size_t e = 0; e < r.matches.size(); ++e)
+    if (r.assembly.edge_use[e] == EdgeUse::kTree || r.assembly.edge_use[e] == EdgeUse::kLoop) used.push_back(e);
+  std::sort(used.begin(), used.end(), [&](std::size_t x, std::size_t y) { return r.matches[x].score > r.matches[y].score; });
+  h << "<h2>Review</h2>\n<p>The matches the assembly rests on, most confident first. Untick a match that is "
+       "wrong and run the command below it: the set is solved again without it.</p>\n<table id='review'><tr><th>keep</th>"
+       "<th>a</th><th>b</th><th>use</th><th>score</th><th>contact (mm&sup2;)</th><th>RMS</th></tr>\n";
+  for (std::size_t e : used) {
+    const PairMatch& m = r.matches[e];
+    const std::string a = Escape(r.fragments[std::size_t(m.a)].name), b = Escape(r.fragments[std::size_t(m.b)].name);
+    h << "<tr><td><input type='checkbox' checked data-pair='" << a << ":" << b << "' onchange='rejects()'></td><td>" << a
+      << "</td><td>" << b << "</td><td>" << ToString(r.assembly.edge_use[e]) << "</td><td>" << m.score << "</td><td>"
+      << m.contact.contact_mm2 << "</td><td>" << m.contact.rms_mm << "</td></tr>\n";
+  }
+  std::ostringstream rejected, files;
+  for (const PairMatch& m : r.matches)
+    if (m.rejected) rejected << " --reject " << r.fragments[std::size_t(m.a)].name << ':' << r.fragments[std::size_t(m.b)].name;
+  for (const auto& f : r.fragments) files << ' ' << f.file.string();
+  h << "</table>\n<pre id='command' data-base='sherd splice" << Escape(files.str()) << " --kind " << ToString(r.kind)
+    << " --out " << Escape(out.string()) << Escape(rejected.str()) << "'></pre>\n"
+    << "<script>function rejects(){const c=document.getElementById('command');let s=c.dataset.base;"
+       "for(const b of document.querySelectorAll('#review input'))if(!b.checked)s+=' --reject '+b.dataset.pair;"
+       "c.textContent=s;}rejects();</script>\n";
 }
 
 }  // namespace
@@ -213,6 +252,8 @@ void WriteSpliceReport(const SpliceResult& r, const fs::path& out) {
     }
     h << "</ul>\n";
   }
+
+  Review(r, out, h);
 
   h << "<h2>Fragments</h2>\n<table><tr><th>fragment</th><th>placed</th><th>component</th><th>sample points</th>"
        "<th>fracture share</th><th>fracture faces</th></tr>\n";

@@ -59,6 +59,52 @@ ShellEstimate EstimateShell(const AnalysedFragment& f, double reach) {
   return {Median(found), double(found.size()) / double(depth.size())};
 }
 
+std::vector<float> WallThickness(const AnalysedFragment& f, double reach) {
+  const PointCloud& c = f.sample;
+  std::vector<float> out(c.size(), 0);
+  if (!c.HasNormals()) return out;
+  const KnnIndex index(c.positions);
+  tbb::parallel_for(std::size_t(0), c.size(),
+                    [&](std::size_t i) { out[i] = float(DepthBehind(c, index, i, reach * f.spacing_mm, f.spacing_mm)); });
+  return out;
+}
+
+namespace {
+
+// The median wall of `from`'s points that the pose lays near `to`'s break.
+double WallNear(const AnalysedFragment& from, const std::vector<float>& wall, const KnnIndex& to_break,
+                const Rigid3d& to_from_from, double reach) {
+  std::vector<double> near;
+  for (std::size_t i = 0; i < from.sample.size(); ++i) {
+    if (wall[i] <= 0) continue;
+    std::uint32_t j;
+    float d2;
+    if (to_break.NearestWithin((to_from_from * from.sample.positions[i].cast<double>()).cast<float>(),
+                               float(reach * reach), &j, &d2))
+      near.push_back(wall[i]);
+  }
+  return Median(near);
+}
+
+std::vector<Eigen::Vector3f> BreakPoints(const AnalysedFragment& f) {
+  std::vector<Eigen::Vector3f> out;
+  for (std::size_t i = 0; i < f.sample.size(); ++i)
+    if (f.fracture[i]) out.push_back(f.sample.positions[i]);
+  return out;
+}
+
+}  // namespace
+
+double WallRatio(const AnalysedFragment& a, const std::vector<float>& wall_a, const AnalysedFragment& b,
+                 const std::vector<float>& wall_b, const Rigid3d& b_from_a) {
+  const auto break_a = BreakPoints(a), break_b = BreakPoints(b);
+  if (break_a.empty() || break_b.empty()) return 0;
+  const KnnIndex ia(break_a), ib(break_b);
+  const double reach = 4 * std::max(a.spacing_mm, b.spacing_mm);
+  const double ta = WallNear(a, wall_a, ib, b_from_a, reach), tb = WallNear(b, wall_b, ia, b_from_a.inverse(), reach);
+  return std::max(ta, tb) > 0 ? std::min(ta, tb) / std::max(ta, tb) : 0;
+}
+
 bool IsThinShell(const ShellEstimate& e, double min_share) { return e.thickness > 0 && e.share >= min_share; }
 
 namespace {

@@ -40,6 +40,11 @@ inline nlohmann::json SpliceAndEvaluate(const Case& c, const std::filesystem::pa
     fo.scan = c.scan;
     fo.scan_views = c.scan_views;
     fo.scanner = SHERD_SCAN_EXE;
+    if (IsGlass(c.source)) {  // as `sherd fracture` breaks glass
+      fo.roughness_mm = kGlassRoughnessMm;
+      fo.wavelength_mm = kGlassWavelengthMm;
+      fo.voxel_mm = GlassVoxel(c.source);
+    }
     WriteFractureSet(c.source, dir / "set", fo);
   }
   const SpliceResult r = Splice(ExpandFragmentPaths({(dir / "set").string()}), options);
