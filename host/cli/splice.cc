@@ -44,6 +44,8 @@ Runner AddSplice(CLI::App& sub) {
                  "surface descriptor: ppf (point pair features) | fpfh | curvature (paper 000's principal curvatures)")
       ->check(CLI::IsMember({"ppf", "fpfh", "curvature"}))
       ->capture_default_str();
+  sub.add_option("--contour-poses", sp.contour_poses, "poses the break contours propose per pair, best first")
+      ->capture_default_str();
   sub.add_flag("--paper-contours", sp.paper_contours,
                "with --kind contour: paper 001's own path (LTSA IoU retrieval and score, length search, plain "
                "minimum spanning tree), to compare against");

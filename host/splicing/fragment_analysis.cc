@@ -449,6 +449,11 @@ void AnalyseFragment(AnalysedFragment* f, const AnalysisOptions& o) {
   for (auto& n : f->sample.normals) n.normalize();
   const std::size_t n = f->sample.size();
   f->k1.assign(n, 0), f->k2.assign(n, 0), f->roughness.assign(n, 0);
+  if (!o.shape) {  // labels to come from elsewhere (host/thin_shell.h)
+    Relabel(f, std::vector<std::uint8_t>(n, 0));
+    f->rim = FindRims(f->sample, index);
+    return;
+  }
   const double largest = *std::max_element(o.scales.begin(), o.scales.end());
   tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
     std::vector<std::uint32_t> nb;

@@ -27,6 +27,10 @@ namespace sherd {
 
 struct AnalysisOptions {
   double spacing_mm = 1.0;               // the sample's point spacing
+  // Curvature, roughness and the segmentation into faces; without them, the sample and its
+  // normals and rims only, every point intact, for a segmentation of another kind to label
+  // (Relabel: a thin shell's, host/thin_shell.h).
+  bool shape = true;
   std::vector<double> scales = {3, 6};   // neighbourhood radii, in spacings
   double max_turn_deg = 12;              // faces grow to neighbours whose normals turn less than this
   // A face is rough (fracture) when its median roughness -- the quadric fit's RMS residual

@@ -145,22 +145,32 @@ void RetryWhole(SpliceResult* r, const SpliceOptions& o, const MatchOptions& mo)
 bool PrepareShells(SpliceResult* r, const SpliceOptions& o, AnalysisOptions ao) {
   if (o.kind == SpliceKind::kSurface) return false;
   const std::size_t n = r->fragments.size();
-  // Asked for contours, any wall up to 16 spacings thick is a shell, sampled three across.
-  const bool asked = o.kind == SpliceKind::kContour;
+  // Auto takes a set for thin shells when most pieces have walls under 4.5 spacings (glass
+  // at 1 mm, not the built-in amphora's 5 mm); then, as when contours are asked for, each
+  // piece whose wall is under 16 spacings is one (a shard near a thicker rim or foot too).
   std::vector<ShellEstimate> shell(n);
-  tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { shell[k] = EstimateShell(r->fragments[k], asked ? 16 : 4.5); });
+  if (o.kind == SpliceKind::kAuto) {
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { shell[k] = EstimateShell(r->fragments[k]); });
+    const auto thin = std::count_if(shell.begin(), shell.end(), [&](const ShellEstimate& e) { return IsThinShell(e, o.shell_share); });
+    if (2 * std::size_t(thin) <= n) return false;
+  }
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { shell[k] = EstimateShell(r->fragments[k], 16); });
   r->shell_thickness.assign(n, 0);
   for (std::size_t k = 0; k < n; ++k) r->shell_thickness[k] = IsThinShell(shell[k], o.shell_share) ? shell[k].thickness : 0;
   std::vector<double> walls;
   for (const auto& e : shell)
     if (IsThinShell(e, o.shell_share)) walls.push_back(e.thickness);
-  if (o.kind == SpliceKind::kAuto && 2 * walls.size() <= n) return false;
   if (walls.empty()) return false;
   std::nth_element(walls.begin(), walls.begin() + long(walls.size() / 2), walls.end());
   const double wall = walls[walls.size() / 2];
-  if (o.spacing_mm == 0 && (ao.spacing_mm > wall / o.shell_samples || asked)) {
+  if (o.spacing_mm == 0 && (ao.spacing_mm > wall / o.shell_samples || o.kind == SpliceKind::kContour)) {
     ao.spacing_mm = wall / o.shell_samples;
-    tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { AnalyseFragment(&r->fragments[k], ao); });
+    // Thin shells are segmented as shells (below): their sample needs no shape analysis.
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) {
+      AnalysisOptions fine = ao;
+      fine.shape = !IsThinShell(shell[k], o.shell_share);
+      AnalyseFragment(&r->fragments[k], fine);
+    });
   }
   r->thin.assign(n, 0);
   r->contours.assign(n, {});
@@ -168,7 +178,7 @@ bool PrepareShells(SpliceResult* r, const SpliceOptions& o, AnalysisOptions ao) 
   tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) {
     if (!IsThinShell(shell[k], o.shell_share)) return;
     r->thin[k] = 1;
-    r->wall[k] = WallThickness(r->fragments[k], asked ? 16 : 4.5);
+    r->wall[k] = WallThickness(r->fragments[k], 16);
     SegmentThinShell(&r->fragments[k], shell[k].thickness, o.shell);
     r->contours[k] = ExtractContours(r->fragments[k], o.contour);
   });
@@ -209,8 +219,9 @@ void Reject(SpliceResult* r, const SpliceOptions& o) {
 }
 
 // With contours, their poses (and the break edges') are judged first, as any pose is (by
-// how the surfaces then meet); auto tries the descriptors' too where those gave nothing
-// credible (a shard's solid stem, say), contour does not.
+// how the surfaces then meet); auto tries the descriptors' too where a piece is no thin
+// shell or has no contour (a shard's solid stem, say) and nothing credible was found,
+// contour does not.
 PairMatch MatchOne(const SpliceResult& r, int a, int b, const SpliceOptions& o, const MatchOptions& mo) {
   if (o.paper_contours && r.contours_used) return PaperContourMatch(r, a, b, o);
   const auto& fa = r.fragments[std::size_t(a)];
@@ -226,7 +237,12 @@ PairMatch MatchOne(const SpliceResult& r, int a, int b, const SpliceOptions& o, 
     first.descriptors = false;
     m = MatchPair(fa, r.features[std::size_t(a)], fb, r.features[std::size_t(b)], first, proposals);
   }
-  const bool contours_only = o.kind == SpliceKind::kContour && r.contours_used;
+  // Two thin shards with contours are judged on the contours' poses alone: the
+  // descriptors on a strip a few samples wide add false fits more than true ones.
+  const bool contours_only =
+      r.contours_used && (o.kind == SpliceKind::kContour ||
+                          (r.thin[std::size_t(a)] && r.thin[std::size_t(b)] && !r.contours[std::size_t(a)].empty() &&
+                           !r.contours[std::size_t(b)].empty()));
   if (!m.credible && !contours_only)
     m = MatchPair(fa, r.features[std::size_t(a)], fb, r.features[std::size_t(b)], mo, proposals);
   m.a = a, m.b = b;
@@ -240,6 +256,10 @@ PairMatch MatchOne(const SpliceResult& r, int a, int b, const SpliceOptions& o, 
 
 SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) {
   o.Check();
+  for (const auto& pair : o.reject)  // before any work: a misspelt name is bad input
+    for (const std::string& name : {pair.first, pair.second})
+      SHERD_CHECK_INPUT(std::any_of(files.begin(), files.end(), [&](const fs::path& f) { return f.stem() == name; }),
+                        "splice --reject: no fragment named '", name, "'");
   SHERD_CHECK_INPUT(files.size() >= 2, "splice needs two or more fragments, got ", files.size());
   using Clock = std::chrono::steady_clock;
   auto seconds = [](Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); };
@@ -279,7 +299,8 @@ SpliceResult Splice(const std::vector<fs::path>& files, const SpliceOptions& o) 
   r.matches.resize(pairs.size());
   tbb::parallel_for(std::size_t(0), pairs.size(),
                     [&](std::size_t k) { r.matches[k] = MatchOne(r, pairs[k].first, pairs[k].second, o, mo); });
-  if (!(o.kind == SpliceKind::kContour && r.contours_used)) RetryWhole(&r, o, mo);
+  // A thin shell's break is a small share of it by nature, not a break the segmentation missed.
+  if (!r.contours_used) RetryWhole(&r, o, mo);
   Reject(&r, o);
   r.baseline = KMeansRetrievalScores(r.fragments);
   r.seconds_matching = seconds(t0);

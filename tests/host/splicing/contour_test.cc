@@ -9,6 +9,7 @@
 
 #include <Eigen/Geometry>
 #include "common/sim/glass_objects.h"
+#include "host/splicing/assembly.h"
 #include "host/splicing/contour_match.h"
 #include "host/splicing/thin_shell.h"
 #include "common/sim/builtin_objects.h"
@@ -114,6 +115,28 @@ TEST(Contour, MinimumSpanningTreeLeavesOutWhatScoresUnderTau) {
   const std::vector<int> tree = MinimumSpanningTree(5, edges, 0.5);
   EXPECT_EQ(tree, (std::vector<int>{2, 0, 1}));  // best first, the loop's weakest edge left out
   EXPECT_EQ(MinimumSpanningTree(5, edges, 0.35).size(), 4u);  // a looser tau lets the intruder in
+}
+
+TEST(Contour, TreeAssemblyComposesThePosesAlongTheTree) {
+  // Three shards in a row, 0 - 1 - 2, and a weak match 0 - 2 under tau.
+  const auto shift = [](double x) {
+    Rigid3d t = Rigid3d::Identity();
+    t.translation() = Eigen::Vector3d(x, 0, 0);
+    return t;
+  };
+  std::vector<PairMatch> m(3);
+  m[0].a = 0, m[0].b = 1, m[0].b_from_a = shift(-10), m[0].score = 0.9, m[0].credible = true;
+  m[1].a = 1, m[1].b = 2, m[1].b_from_a = shift(-20), m[1].score = 0.8, m[1].credible = true;
+  m[2].a = 0, m[2].b = 2, m[2].b_from_a = shift(5), m[2].score = 0.3, m[2].credible = true;
+  const Assembly as = TreeAssembly(4, m, 0.5);
+  EXPECT_EQ(as.components, 1);
+  EXPECT_EQ(as.component, (std::vector<int>{0, 0, 0, -1}));  // shard 3 matched nothing
+  EXPECT_EQ(as.edge_use[0], EdgeUse::kTree);
+  EXPECT_EQ(as.edge_use[1], EdgeUse::kTree);
+  EXPECT_EQ(as.edge_use[2], EdgeUse::kNotCredible);
+  // assembly_from_1 = assembly_from_0 * (1_from_0)^-1: shard 1 sits 10 along x from shard 0.
+  EXPECT_NEAR(as.assembly_from_fragment[1].translation().x(), 10, 1e-12);
+  EXPECT_NEAR(as.assembly_from_fragment[2].translation().x(), 30, 1e-12);
 }
 
 // A thin curved shard: the built-in sherd made 2 mm thick with a smooth break all round.

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Thin shards (paper 001): a glass bowl broken in seven, one shard missing and one of
-// another glass among them, spliced by the default path (contours and surfaces), by the
-// contours alone, by the paper's own contour path, and again with a match rejected.
+// another glass among them, spliced by the default path (contours and surfaces) and by the
+// contours alone with a match rejected. (The paper's own path is measured by
+// bench/splice_bench --glass; its parts are unit-tested in contour_test.)
 // One set, made once, for every case.
 #include <gtest/gtest.h>
 
@@ -60,31 +61,9 @@ TEST_F(SpliceGlass, TheDefaultPathPlacesEveryShardAndLeavesOutTheStray) {
   }
 }
 
-TEST_F(SpliceGlass, TheContoursAlonePlaceEveryShard) {
-  SpliceOptions o;
-  o.kind = SpliceKind::kContour;
-  const json e = Again(o, "contour");
-  sherd::testing::ExpectSolved(e, 6, 0.5);
-  EXPECT_EQ(e["intruders_excluded"], 1);
-}
-
-TEST_F(SpliceGlass, ThePapersOwnPathRunsAsTheComparison) {
-  // Paper 001's path as it stands (LTSA IoU, length search, a plain spanning tree): what
-  // it places is measured, not asked to be right (docs/splicing.md has the table).
-  SpliceOptions o;
-  o.kind = SpliceKind::kContour;
-  o.paper_contours = true;
-  const json e = Again(o, "paper");
-  const json a = ReadJsonFile(*dir_ / "paper" / "assembly.json");
-  int tree = 0;
-  for (const auto& m : a["matches"]) tree += m["use"] == "tree";
-  EXPECT_LE(tree, 6);  // a forest over seven shards and the stray
-  EXPECT_GE(e["placed"].get<int>(), 0);
-  std::printf("paper 001's path: %d placed, part accuracy %.3f\n", e["placed"].get<int>(),
-              e["part_accuracy"].get<double>());
-}
-
-TEST_F(SpliceGlass, ARejectedMatchIsNeverUsed) {
+// The contours alone, with the default path's best match rejected as a person would: it is
+// never used, and the shards are placed without it (each is held by other breaks too).
+TEST_F(SpliceGlass, TheContoursAlonePlaceEveryShardEvenWithAMatchRejected) {
   const json before = ReadJsonFile(*dir_ / "out" / "assembly.json");
   std::string a, b;
   for (const auto& m : before["matches"])
@@ -94,11 +73,13 @@ TEST_F(SpliceGlass, ARejectedMatchIsNeverUsed) {
     }
   ASSERT_FALSE(a.empty());
   SpliceOptions o;
-  o.kind = SpliceKind::kContour;  // as the default path, without the descriptors: quicker
-  o.reject = {{b, a}};            // either order
-  o.assembly.fill_gaps = false;
-  Again(o, "rejected");
-  const json after = ReadJsonFile(*dir_ / "rejected" / "assembly.json");
+  o.kind = SpliceKind::kContour;
+  o.reject = {{b, a}};  // either order
+  const json e = Again(o, "contour");
+  sherd::testing::ExpectSolved(e, 6, 0.5);
+  EXPECT_EQ(e["intruders_excluded"], 1);
+  const json after = ReadJsonFile(*dir_ / "contour" / "assembly.json");
+  EXPECT_EQ(after["kind"], "contour");
   int seen = 0;
   for (const auto& m : after["matches"])
     if (m["a"] == a && m["b"] == b) {
