@@ -204,12 +204,13 @@ PairMatch PaperContourMatch(const SpliceResult& r, int a, int b, const SpliceOpt
   return m;
 }
 
-// SpliceOptions::reject: the pairs a person turned down are never used.
+// SpliceOptions::reject: the pairs a person turned down are never used (Splice has
+// checked their names against the files').
 void Reject(SpliceResult* r, const SpliceOptions& o) {
   auto index = [&](const std::string& name) {
-    for (std::size_t k = 0; k < r->fragments.size(); ++k)
-      if (r->fragments[k].name == name) return int(k);
-    throw InputError("splice --reject: no fragment named '" + name + "'");
+    int k = 0;
+    while (r->fragments[std::size_t(k)].name != name) ++k;
+    return k;
   };
   for (const auto& [x, y] : o.reject) {
     const int a = index(x), b = index(y);
@@ -246,8 +247,11 @@ PairMatch MatchOne(const SpliceResult& r, int a, int b, const SpliceOptions& o, 
   if (!m.credible && !contours_only)
     m = MatchPair(fa, r.features[std::size_t(a)], fb, r.features[std::size_t(b)], mo, proposals);
   m.a = a, m.b = b;
+  const auto& ia = r.features[std::size_t(a)].fracture_index;
+  const auto& ib = r.features[std::size_t(b)].fracture_index;
   if (m.credible && r.contours_used && r.thin[std::size_t(a)] && r.thin[std::size_t(b)] &&
-      WallRatio(fa, r.wall[std::size_t(a)], fb, r.wall[std::size_t(b)], m.b_from_a) < o.min_wall_ratio)
+      (!ia || !ib ||
+       WallRatio(fa, r.wall[std::size_t(a)], *ia, fb, r.wall[std::size_t(b)], *ib, m.b_from_a) < o.min_wall_ratio))
     m.credible = false;
   return m;
 }

@@ -86,20 +86,13 @@ double WallNear(const AnalysedFragment& from, const std::vector<float>& wall, co
   return Median(near);
 }
 
-std::vector<Eigen::Vector3f> BreakPoints(const AnalysedFragment& f) {
-  std::vector<Eigen::Vector3f> out;
-  for (std::size_t i = 0; i < f.sample.size(); ++i)
-    if (f.fracture[i]) out.push_back(f.sample.positions[i]);
-  return out;
-}
 
 }  // namespace
 
-double WallRatio(const AnalysedFragment& a, const std::vector<float>& wall_a, const AnalysedFragment& b,
-                 const std::vector<float>& wall_b, const Rigid3d& b_from_a) {
-  const auto break_a = BreakPoints(a), break_b = BreakPoints(b);
-  if (break_a.empty() || break_b.empty()) return 0;
-  const KnnIndex ia(break_a), ib(break_b);
+double WallRatio(const AnalysedFragment& a, const std::vector<float>& wall_a, const KnnIndex& ia,
+                 const AnalysedFragment& b, const std::vector<float>& wall_b, const KnnIndex& ib,
+                 const Rigid3d& b_from_a) {
+  if (ia.size() == 0 || ib.size() == 0) return 0;
   const double reach = 4 * std::max(a.spacing_mm, b.spacing_mm);
   const double ta = WallNear(a, wall_a, ib, b_from_a, reach), tb = WallNear(b, wall_b, ia, b_from_a.inverse(), reach);
   return std::max(ta, tb) > 0 ? std::min(ta, tb) / std::max(ta, tb) : 0;

@@ -8,6 +8,7 @@
 // (the wall's normal there): the shell's edge, seen along that axis. A rim is an edge too:
 // its lip is labelled with the breaks, and the contours' matching sorts it out.
 
+#include "common/geometry/knn.h"
 #include "common/geometry/transform.h"
 #include "host/splicing/fragment_analysis.h"
 
@@ -28,10 +29,12 @@ ShellEstimate EstimateShell(const AnalysedFragment& fragment, double reach = 4.5
 std::vector<float> WallThickness(const AnalysedFragment& fragment, double reach = 4.5);
 
 // The walls where two thin shells meet at a pose (b_from_a): the median thickness of each
-// one's points near the other's break, the smaller over the larger (0 when either has none).
-// A wall carries on across its break, so a true pair's are alike.
-double WallRatio(const AnalysedFragment& a, const std::vector<float>& wall_a, const AnalysedFragment& b,
-                 const std::vector<float>& wall_b, const Rigid3d& b_from_a);
+// one's points near the other's break (`break_a`, `break_b`: indices over each one's break
+// points, FragmentFeatures::fracture_index), the smaller over the larger (0 when either has
+// none). A wall carries on across its break, so a true pair's are alike.
+double WallRatio(const AnalysedFragment& a, const std::vector<float>& wall_a, const KnnIndex& break_a,
+                 const AnalysedFragment& b, const std::vector<float>& wall_b, const KnnIndex& break_b,
+                 const Rigid3d& b_from_a);
 
 // A fragment is a thin shell when most of its points see the other skin.
 bool IsThinShell(const ShellEstimate& e, double min_share = 0.6);
