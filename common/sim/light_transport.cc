@@ -72,7 +72,7 @@ struct BlurLadder {
   }
 };
 
-float MaxOf(const std::vector<float>& v) { return v.empty() ? 0.f : *std::max_element(v.begin(), v.end()); }
+float MaxOf(const SampleBuffer& v) { return v.empty() ? 0.f : *std::max_element(v.begin(), v.end()); }
 float MaxOf(const cv::Mat& m) {
   double hi = 0;
   if (!m.empty()) cv::minMaxLoc(m, nullptr, &hi);

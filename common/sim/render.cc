@@ -94,6 +94,27 @@ Calibration VirtualRigModel::TrueCalibration() const {
   return c;
 }
 
+namespace {
+
+struct Sample {
+  bool hit = false, lit = false;
+  double u = 0, v = 0, albedo = 0, lit_weight = 0, specular = 0, projector_blur = 0, subsurface_blur = 0;
+  Hit h;
+};
+
+// Every field of sample k, zero where the projector does not light it.
+void WriteSample(ViewTrace& tr, std::size_t k, const Sample& s) {
+  tr.albedo[k] = float(s.albedo);
+  tr.u[k] = s.lit ? float(s.u) : 0.f;
+  tr.v[k] = s.lit ? float(s.v) : 0.f;
+  tr.lit[k] = s.lit ? float(s.lit_weight) : 0.f;
+  if (!tr.specular.empty()) tr.specular[k] = s.lit ? float(s.specular) : 0.f;
+  if (!tr.projector_blur.empty()) tr.projector_blur[k] = s.lit ? float(s.projector_blur) : 0.f;
+  if (!tr.subsurface_blur.empty()) tr.subsurface_blur[k] = s.lit ? float(s.subsurface_blur) : 0.f;
+}
+
+}  // namespace
+
 ViewTrace TraceView(const Scene& scene, const VirtualRigModel& rig, const Rigid3d& camera_from_object) {
   rig.Check();
   const int W = rig.camera.width, H = rig.camera.height, n = rig.sensor.supersampling, S = n * n;
@@ -102,13 +123,15 @@ ViewTrace TraceView(const Scene& scene, const VirtualRigModel& rig, const Rigid3
   tr.height = H;
   tr.samples = S;
   const std::size_t count = std::size_t(W) * H * S;
-  tr.u.assign(count, 0.f);
-  tr.v.assign(count, 0.f);
-  tr.albedo.assign(count, 0.f);
-  tr.lit.assign(count, 0.f);
-  if (rig.light.specular > 0) tr.specular.assign(count, 0.f);
-  if (rig.light.projector_aperture_mm > 0) tr.projector_blur.assign(count, 0.f);
-  if (rig.light.subsurface_mm > 0) tr.subsurface_blur.assign(count, 0.f);
+  // Every sample is written below (zero where nothing lit it), so the buffers start as
+  // they are: their pages are first touched by the threads that trace them.
+  tr.u.resize(count);
+  tr.v.resize(count);
+  tr.albedo.resize(count);
+  tr.lit.resize(count);
+  if (rig.light.specular > 0) tr.specular.resize(count);
+  if (rig.light.projector_aperture_mm > 0) tr.projector_blur.resize(count);
+  if (rig.light.subsurface_mm > 0) tr.subsurface_blur.resize(count);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   tr.points = cv::Mat(H, W, CV_64FC3, cv::Scalar::all(nan));
   tr.normals = cv::Mat(H, W, CV_32FC3, cv::Scalar::all(0));
@@ -121,11 +144,6 @@ ViewTrace TraceView(const Scene& scene, const VirtualRigModel& rig, const Rigid3
   const Eigen::Vector3d projector_center = object_from_camera * rig.camera_from_projector.translation();
   const PinholeCamera& proj = rig.projector.intrinsics;
 
-  struct Sample {
-    bool hit = false, lit = false;
-    double u = 0, v = 0, albedo = 0, lit_weight = 0, specular = 0, projector_blur = 0, subsurface_blur = 0;
-    Hit h;
-  };
   const LightTransport& light = rig.light;
   const double projector_focus = ProjectorFocusMm(rig);
   // One camera ray through the undistorted point `xy`, with its projector lookup and shadow test.
@@ -175,6 +193,7 @@ ViewTrace TraceView(const Scene& scene, const VirtualRigModel& rig, const Rigid3
       Eigen::Vector2d centre;
       if (!(near.allFinite() ? cam.UndistortFrom(distorted, near, &centre) : cam.Undistort(distorted, &centre))) {
         near.setConstant(nan);
+        for (int k = 0; k < S; ++k) WriteSample(tr, base + std::size_t(k), Sample{});
         continue;
       }
       near = centre;
@@ -185,16 +204,7 @@ ViewTrace TraceView(const Scene& scene, const VirtualRigModel& rig, const Rigid3
         for (int sx = 0; sx < n; ++sx) {
           const Eigen::Vector2d offset(((sx + 0.5) / n - 0.5) / cam.fx, ((sy + 0.5) / n - 0.5) / cam.fy);
           const Sample s = trace(n == 1 ? centre : Eigen::Vector2d(centre + to_xy * offset));
-          const std::size_t k = base + std::size_t(sy) * n + sx;
-          tr.albedo[k] = float(s.albedo);
-          if (s.lit) {
-            tr.u[k] = float(s.u);
-            tr.v[k] = float(s.v);
-            tr.lit[k] = float(s.lit_weight);
-            if (!tr.specular.empty()) tr.specular[k] = float(s.specular);
-            if (!tr.projector_blur.empty()) tr.projector_blur[k] = float(s.projector_blur);
-            if (!tr.subsurface_blur.empty()) tr.subsurface_blur[k] = float(s.subsurface_blur);
-          }
+          WriteSample(tr, base + std::size_t(sy) * n + sx, s);
           if (n == 1) only = s;
         }
       // Truth: the pixel centre's ray, which one ray per pixel has just traced.
@@ -219,7 +229,7 @@ ViewTrace CollapseSamples(ViewTrace tr) {
   const int S = tr.samples;
   if (S == 1) return tr;
   const std::size_t pixels = std::size_t(tr.width) * std::size_t(tr.height);
-  std::vector<float> u(pixels, 0.f), v(pixels, 0.f), albedo(pixels, 0.f), lit(pixels, 0.f);
+  SampleBuffer u(pixels), v(pixels), albedo(pixels), lit(pixels);
   tbb::parallel_for(std::size_t(0), pixels, [&](std::size_t i) {
     double a = 0, al = 0, alu = 0, alv = 0;
     for (int s = 0; s < S; ++s) {
@@ -231,10 +241,10 @@ ViewTrace CollapseSamples(ViewTrace tr) {
       alv += w * tr.v[k];
     }
     albedo[i] = float(a / S);
-    if (al <= 0) return;
-    lit[i] = float(al / a);  // albedo * lit, averaged, is al / S
-    u[i] = float(alu / al);
-    v[i] = float(alv / al);
+    const bool any = al > 0;
+    lit[i] = any ? float(al / a) : 0.f;  // albedo * lit, averaged, is al / S
+    u[i] = any ? float(alu / al) : 0.f;
+    v[i] = any ? float(alv / al) : 0.f;
   });
   tr.u = std::move(u);
   tr.v = std::move(v);

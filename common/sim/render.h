@@ -12,6 +12,8 @@
 
 #include <cstdint>
 #include <opencv2/core.hpp>
+#include <memory>
+#include <utility>
 #include <vector>
 
 #include "common/geometry/transform.h"
@@ -73,11 +75,31 @@ struct VirtualRigModel {
 };
 
 // Geometry of one view, traced once; the truth is from each pixel's centre ray.
+// Per-sample storage that TraceView writes whole: its floats are not zeroed first. A
+// supersampled view holds 10^7 samples a field, and zeroing them in one thread before the
+// parallel trace wrote them again was a fifth of a virtual calibration's time.
+template <typename T>
+struct UninitialisedAllocator : std::allocator<T> {
+  template <typename U>
+  struct rebind {
+    using other = UninitialisedAllocator<U>;
+  };
+  template <typename U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+using SampleBuffer = std::vector<float, UninitialisedAllocator<float>>;
+
 struct ViewTrace {
   int width = 0, height = 0, samples = 1;   // samples per pixel
-  std::vector<float> u, v;        // projector pixel coordinates per sample
-  std::vector<float> albedo;      // 0 where the ray hit nothing
-  std::vector<float> lit;         // gain * cos(theta) where the projector lights the sample, else 0
+  SampleBuffer u, v;        // projector pixel coordinates per sample
+  SampleBuffer albedo;      // 0 where the ray hit nothing
+  SampleBuffer lit;         // gain * cos(theta) where the projector lights the sample, else 0
   cv::Mat points;    // CV_64FC3, camera frame, NaN where nothing was hit
   cv::Mat normals;   // CV_32FC3, camera frame, facing the camera
   cv::Mat labels;    // CV_8U, SurfaceLabel
@@ -86,7 +108,7 @@ struct ViewTrace {
   // With rig.light: per sample, the specular reflectance toward the camera, the projector's
   // blur at the sample's depth and the subsurface kernel there (sigmas, projector px); per
   // pixel, the camera's blur (sigma, camera px); the one-bounce transport.
-  std::vector<float> specular, projector_blur, subsurface_blur;
+  SampleBuffer specular, projector_blur, subsurface_blur;
   cv::Mat camera_blur;
   Bounce bounce;
 };
