@@ -30,6 +30,9 @@ function(sherd_test_optimisation name)
   target_compile_options(${name} PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O1>
                                          $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds -Wno-stringop-overflow>)
 endfunction()
+# Linked into every test program as an object, so that its initialiser runs.
+add_library(sherd_test_heap OBJECT heap.cc)
+target_link_libraries(sherd_test_heap PRIVATE sherd_base sherd_warnings)
 add_library(sherd_test_pch OBJECT precompiled.cc)
 target_link_libraries(sherd_test_pch PRIVATE sherd_io GTest::gtest sherd_warnings)
 sherd_test_definitions(sherd_test_pch)
@@ -72,10 +75,10 @@ function(sherd_test name source)
       return()
     endif()
   endforeach()
-  add_executable(${name} ${source})
+  add_executable(${name} ${source} $<TARGET_OBJECTS:sherd_test_heap>)
   sherd_test_optimisation(${name})
   # Tests may call OpenCV themselves (a peer to compare with, a calibration to check against).
-  target_link_libraries(${name} PRIVATE ${T_LIBS} ${OpenCV_LIBS} GTest::gtest GTest::gtest_main sherd_warnings)
+  target_link_libraries(${name} PRIVATE ${T_LIBS} sherd_base ${OpenCV_LIBS} GTest::gtest GTest::gtest_main sherd_warnings)
   sherd_test_definitions(${name})
   target_precompile_headers(${name} REUSE_FROM sherd_test_pch)
   # Longest first when ctest runs in parallel: a clean checkout has no timings of its own
@@ -155,7 +158,7 @@ sherd_test(dlpc350_protocol_test drivers/dlpc350_protocol_test.cc LIBS sherd_dri
 # Tests against real kernel subsystems: built here, run inside the test kernel by the
 # `kernel_subsystems` test below (tests/kernel/run.sh), not on the host directly.
 function(sherd_guest_test name source)
-  add_executable(${name} ${source})
+  add_executable(${name} ${source} $<TARGET_OBJECTS:sherd_test_heap>)
   sherd_test_optimisation(${name})
   target_link_libraries(${name} PRIVATE sherd_drivers GTest::gtest GTest::gtest_main sherd_warnings ${ARGN})
   list(APPEND SHERD_GUEST_TESTS $<TARGET_FILE:${name}>)

@@ -7,11 +7,13 @@
 #include <exception>
 
 #include "common/base/error.h"
+#include "common/base/memory.h"
 
 namespace sherd {
 
 template <typename Run>
 int GuardedMain(const char* program, Run&& run) {
+  KeepLargeBlocks();
   try {
     return run();
   } catch (const InputError& e) {
