@@ -205,6 +205,28 @@ TriangleMesh MakeAmphora(const AmphoraOptions& o) {
   return m;
 }
 
+std::vector<Crease> AmphoraCreases(const AmphoraOptions& o) {
+  auto at = [&](double theta, double z, double r) { return Eigen::Vector3d(r * std::cos(theta), r * std::sin(theta), z); };
+  std::vector<Crease> out;
+  for (int k = 0; k < 32; ++k) {
+    const double theta = kPi * k / 16;
+    Crease c;
+    for (double z = 24; z <= 42 + 1e-9; z += 0.5) c.points.push_back(at(theta, z, Profile(z) + Relief(theta, z, o.relief_mm)));
+    out.push_back(std::move(c));
+  }
+  auto ring = [&](double z, double r, bool valley) {
+    Crease c;
+    c.valley = valley;
+    const int n = int(std::ceil(2 * kPi * r / 0.5));
+    for (int i = 0; i < n; ++i) c.points.push_back(at(2 * kPi * i / n, z, r));
+    out.push_back(std::move(c));
+  };
+  ring(100, Profile(100) + Relief(0, 100, o.relief_mm), true);
+  ring(150, Profile(150), false);
+  ring(150, Profile(150) - o.wall_mm, false);
+  return out;
+}
+
 namespace {
 
 // Smooth 1-D periodic noise: a sum of sines with seeded phases and 1/f amplitudes.

@@ -25,6 +25,18 @@ struct AmphoraOptions {
 // of `wall_mm`: ~1.1 M triangles at the default resolution.
 TriangleMesh MakeAmphora(const AmphoraOptions& options = {});
 
+// A crease the generator puts on the amphora, as a polyline on its surface about 0.5 mm a
+// step: the truth feature lines are scored against.
+struct Crease {
+  bool valley = true;  // concave (false: a convex edge, a ridge)
+  std::vector<Eigen::Vector3d> points;
+};
+
+// The fluting's 32 valleys (where |sin 16 theta| is zero, over the flutes' full depth, z
+// 24..42), the incised groove's bottom (z = 100) and the lip's outer and inner edges
+// (ridges, z = 150).
+std::vector<Crease> AmphoraCreases(const AmphoraOptions& options = {});
+
 struct SherdOptions {
   std::uint64_t seed = 7;
   double size_mm = 70;       // across
