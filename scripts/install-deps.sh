@@ -12,6 +12,7 @@ PACKAGES=(
   libopencv-dev libopencv-contrib-dev
   nlohmann-json3-dev libcli11-dev libtoml11-dev
   libcgal-dev                                  # the host's CGAL mesher (header-only, GPL-3+)
+  libcairo2-dev                                # the host's drawings: SVG, PDF and PNG (sherd draw, sherd profile)
   libgtest-dev libgmock-dev libbenchmark-dev
   libgpiod-dev                                 # the GPIO turntable (libgpiod 1.6)
   libdrm-dev                                   # the KMS projector
