@@ -272,6 +272,9 @@ if(SHERD_BUILD_HOST)
     SLOW Splice.ReassemblesTheAmphoraInSevenPieces Splice.LeavesOutPiecesOfAnotherObject)
   sherd_test_needs(splice_test sherd)
   sherd_test(splice_glass_test host/splicing/splice_glass_test.cc WHOLE LIBS sherd_synthetic LABELS integration)
+  # WHOLE: one amphora, sampled once, drawn and profiled by every case.
+  sherd_test(drawing_test host/drawing/drawing_test.cc WHOLE LIBS sherd_drawing sherd_synthetic LABELS "integration;cli")
+  sherd_test_needs(drawing_test sherd)
   # The host's cases that scan on the virtual rig need the rig's program.
   if(SHERD_BUILD_DEVICE)
     sherd_test(decode_test host/cli/decode_test.cc WHOLE LIBS sherd_cli LABELS "integration;cli;virtual-rig")

@@ -35,5 +35,7 @@ Runner AddFracture(CLI::App& sub);
 Runner AddPuzzle(CLI::App& sub);
 Runner AddSplice(CLI::App& sub);
 Runner AddEvaluate(CLI::App& sub);
+Runner AddDraw(CLI::App& sub);
+Runner AddProfile(CLI::App& sub);
 
 }  // namespace sherd::cli

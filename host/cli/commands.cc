@@ -16,6 +16,8 @@ const std::vector<Command>& Commands() {
       {"puzzle", "move pieces stored assembled apart into a puzzle with its truth (Breaking Bad's layout)", AddPuzzle},
       {"splice", "reassemble the fragments of a broken object", AddSplice},
       {"evaluate", "compare an assembly with the truth of a fracture set", AddEvaluate},
+      {"draw", "draw a model's feature lines in orthographic views (SVG, PDF, PNG)", AddDraw},
+      {"profile", "a vessel's or a sherd's profile: its axis, walls, thickness and rim diameter", AddProfile},
   };
   return table;
 }
