@@ -12,7 +12,7 @@ for p in python3-open3d libpcl-dev; do
   fi
 done
 cmake --preset release -DSHERD_BUILD_BENCH=ON >/dev/null
-cmake --build --preset release --target render_bench ply_bench decode_bench sequence_bench denoise_bench scan_bench register_bench multiway_bench mesh_bench splice_bench calibrate_bench
+cmake --build --preset release --target render_bench ply_bench decode_bench sequence_bench denoise_bench scan_bench register_bench multiway_bench mesh_bench splice_bench calibrate_bench draw_bench
 ./build/release/bench/render_bench
 ./build/release/bench/ply_bench
 ./build/release/bench/decode_bench
@@ -24,3 +24,4 @@ cmake --build --preset release --target render_bench ply_bench decode_bench sequ
 ./build/release/bench/mesh_bench
 ./build/release/bench/splice_bench
 ./build/release/bench/calibrate_bench
+./build/release/bench/draw_bench
