@@ -13,6 +13,7 @@
 #include "common/io/ply.h"
 #include "common/sl/calibration.h"
 #include "host/registration/icp.h"
+#include "host/splicing/gluing.h"
 #include "host/splicing/splice_report.h"
 
 namespace sherd {
@@ -326,6 +327,21 @@ json ContactJson(const Contact& c, json j) {
   return j;
 }
 
+// The reassembly guide's gluing order (host/splicing/gluing.h), by name.
+json GluingJson(const SpliceResult& r) {
+  json plans = json::array();
+  for (const GluingPlan& p : PlanGluing(r)) {
+    json steps = json::array();
+    for (const GluingStep& s : p.steps) {
+      json onto = json::array();
+      for (const int g : s.onto) onto.push_back(r.fragments[std::size_t(g)].name);
+      steps.push_back({{"fragment", r.fragments[std::size_t(s.fragment)].name}, {"onto", onto}, {"contact_mm2", s.contact_mm2}});
+    }
+    plans.push_back({{"component", p.component}, {"steps", steps}});
+  }
+  return plans;
+}
+
 }  // namespace
 
 json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions& o) {
@@ -400,6 +416,7 @@ json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions
       {"excluded", excluded},
       {"gap_fills", gap_fills},
       {"group_joins", group_joins},
+      {"gluing", GluingJson(r)},
       {"retrieval_baseline", baseline}};
   WriteFileAtomically(out / "assembly.json", doc.dump(2) + "\n");
 

@@ -9,6 +9,7 @@
 #include "common/base/error.h"
 #include "common/base/file_util.h"
 #include "common/io/image_io.h"
+#include "host/splicing/gluing.h"
 #include "host/splicing/splice.h"
 
 namespace sherd {
@@ -178,6 +179,44 @@ void Review(const SpliceResult& r, const fs::path& out, std::ostringstream& h) {
 
 }  // namespace
 
+// The reassembly guide: per component, the gluing order, each step pictured from outside
+// its joint -- the pieces glued so far in grey, the one to glue in its colour.
+void Guide(const SpliceResult& r, const fs::path& pictures, std::ostringstream& h) {
+  const std::vector<GluingPlan> plans = PlanGluing(r);
+  h << "<h2>Reassembly guide</h2>\n<p>A gluing order: the two pieces that hold best first, then at each step the "
+       "piece with the most contact onto those already glued. Each picture looks at the step's joint from outside; "
+       "the pieces glued so far are grey.</p>\n";
+  const Rgb grey{205, 205, 205};
+  for (const GluingPlan& plan : plans) {
+    if (plan.steps.size() < 2) continue;
+    h << "<h3>Component " << plan.component << "</h3>\n<div>";
+    std::vector<const PointCloud*> clouds;
+    std::vector<Rigid3d> poses;
+    std::vector<Rgb> colours;
+    for (std::size_t s = 0; s < plan.steps.size(); ++s) {
+      const GluingStep& step = plan.steps[s];
+      const AnalysedFragment& f = r.fragments[std::size_t(step.fragment)];
+      for (auto& c : colours) c = grey;
+      clouds.push_back(&f.sample), poses.push_back(r.assembly.assembly_from_fragment[std::size_t(step.fragment)]);
+      colours.push_back(FragmentColour(step.fragment));
+      h << "<div class='step'><b>" << s + 1 << ".</b> ";
+      if (s == 0) {
+        h << "Start from " << Escape(f.name) << ".</div>";
+        continue;
+      }
+      h << "Glue " << Escape(f.name) << " onto";
+      for (const int g : step.onto) h << " " << Escape(r.fragments[std::size_t(g)].name);
+      h << " (contact " << std::lround(step.contact_mm2) << (r.units == "mm" ? " mm&sup2;" : "") << ")<br>";
+      const Eigen::Vector3d up = std::abs(step.outside.z()) > 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
+      const Rigid3d view_from_world = LookAt(step.joint + 1000 * step.outside, step.joint, up).inverse();
+      const std::string file = "guide" + std::to_string(plan.component) + "_step" + std::to_string(s + 1) + ".png";
+      WriteImage(pictures / file, RenderSplats(clouds, poses, colours, view_from_world, 360, 300));
+      h << "<img src='report/" << file << "' width='360' height='300'></div>";
+    }
+    h << "</div>\n";
+  }
+}
+
 void WriteSpliceReport(const SpliceResult& r, const fs::path& out) {
   const fs::path pictures = out / "report";
   fs::create_directories(pictures);
@@ -186,7 +225,9 @@ void WriteSpliceReport(const SpliceResult& r, const fs::path& out) {
   h << "<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>sherd splice</title><style>"
        "body{font-family:sans-serif;margin:2em;max-width:1100px}table{border-collapse:collapse}"
        "td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}img{margin:4px;border:1px solid #ddd}"
-       ".sw{display:inline-block;width:1em;height:1em;vertical-align:middle}</style></head><body>\n";
+       ".sw{display:inline-block;width:1em;height:1em;vertical-align:middle}"
+       ".step{display:inline-block;vertical-align:top;width:370px;margin:4px}"
+       "@media print{body{margin:0}.step{page-break-inside:avoid}h2{page-break-before:always}}</style></head><body>\n";
   int placed = 0;
   for (int c : as.component) placed += c >= 0;
   h << "<h1>Splice: " << placed << " of " << r.fragments.size() << " fragments placed in " << as.components
@@ -223,6 +264,8 @@ void WriteSpliceReport(const SpliceResult& r, const fs::path& out) {
     }
     h << "\n";
   }
+
+  Guide(r, pictures, h);
 
   h << "<h2>Match graph</h2>\n<p>Green: spanning-tree edges; blue dashed: loops that agree; grey dashed: credible "
        "matches rejected (collision or disagreement); amber dotted: a piece placed against a group's open breaks, "

@@ -38,6 +38,29 @@ TEST(Splice, ReassemblesTheAmphoraInFourPieces) {
   EXPECT_NE(text.find("<svg"), std::string::npos);
   EXPECT_NE(text.find("report/component0_view0.png"), std::string::npos);
   EXPECT_TRUE(fs::exists(dir / "out" / "report" / "component0_view0.png"));
+  // The reassembly guide: every piece glued once, each onto pieces glued before it that are
+  // its true neighbours, with a picture per joint.
+  const json truth = ReadJsonFile(dir / "set" / "truth.json");
+  std::map<std::string, std::set<std::string>> neighbours;
+  for (const auto& f : truth["fragments"])
+    for (const auto& n : f["neighbours"]) neighbours[f["name"].get<std::string>()].insert(n.get<std::string>());
+  ASSERT_EQ(a["gluing"].size(), 1u);
+  const json steps = a["gluing"][0]["steps"];
+  ASSERT_EQ(steps.size(), 4u);
+  std::set<std::string> glued;
+  for (std::size_t s = 0; s < steps.size(); ++s) {
+    const std::string name = steps[s]["fragment"];
+    EXPECT_TRUE(glued.insert(name).second) << name << " glued twice";
+    if (s == 0) continue;
+    EXPECT_FALSE(steps[s]["onto"].empty()) << name;
+    EXPECT_GT(steps[s]["contact_mm2"].get<double>(), 0) << name;
+    for (const auto& o : steps[s]["onto"]) {
+      EXPECT_TRUE(glued.count(o.get<std::string>())) << name << " onto " << o << ", not yet glued";
+      EXPECT_TRUE(neighbours[name].count(o.get<std::string>())) << name << " onto " << o << ": no true neighbour";
+    }
+  }
+  EXPECT_TRUE(fs::exists(dir / "out" / "report" / "guide0_step4.png"));
+  EXPECT_NE(text.find("Reassembly guide"), std::string::npos);
   fs::remove_all(dir);
 }
 
