@@ -127,6 +127,12 @@ endfunction()
 # The layering of docs/architecture.md: no file includes a header of a layer above its own.
 add_test(NAME layers COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)
 set_tests_properties(layers PROPERTIES LABELS unit)
+# The README's main command (scripts/demo.sh) runs the programs where a release build puts them.
+if(TARGET sherd AND TARGET sherd-scan AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME demo_programs COMMAND ${CMAKE_COMMAND} -DSCRIPT=${PROJECT_SOURCE_DIR}/scripts/demo.sh
+           -DBINARY_DIR=${CMAKE_BINARY_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_demo.cmake)
+  set_tests_properties(demo_programs PROPERTIES LABELS unit)
+endif()
 
 sherd_test(json_util_test common/base/json_util_test.cc LIBS sherd_base LABELS unit)
 sherd_test(transform_test common/geometry/transform_test.cc LIBS sherd_geometry LABELS unit)

@@ -68,6 +68,9 @@ Runner AddDraw(CLI::App& sub) {
   sub.add_option("--min-turn", a->o.lines.min_turn_deg, "weakest crease drawn: its turn over the fit's radius (deg)")
       ->capture_default_str();
   sub.add_option("--radius", a->o.lines.radius, "curvature fit radius, in sample spacings")->capture_default_str();
+  sub.add_option("--min-length", a->o.lines.min_length, "shortest line drawn, in sample spacings")->capture_default_str();
+  sub.add_option("--min-contour", a->o.view.min_size, "smallest hole and shortest contour drawn, in sample spacings")
+      ->capture_default_str();
   AddModelOptions(sub, &a->o.model, &a->no_breaks);
   return [a](const Context& ctx) {
     DrawOptions o = a->o;
@@ -118,7 +121,9 @@ Runner AddProfile(CLI::App& sub) {
     WriteWithPreview(p.drawing, a->out, ctx);
     if (!ctx.quiet) {
       std::cerr << "wrote " << json.string() << "\n";
-      if (p.profile.rim) std::cerr << "rim diameter " << p.profile.rim->diameter_mm << " +- " << p.profile.rim->uncertainty_mm << " mm, ";
+      if (p.profile.rim)
+        std::cerr << "rim diameter " << p.profile.rim->diameter_mm << " +- " << p.profile.rim->uncertainty_mm << " "
+                  << p.drawing.units << ", ";
       std::cerr << "axis +- " << p.profile.axis_uncertainty_deg << " deg\n";
     }
     return 0;

@@ -1,11 +1,13 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "host/drawing/draw.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 
 #include "common/base/error.h"
+#include "host/splicing/splice.h"
 
 namespace sherd {
 namespace {
@@ -101,6 +103,18 @@ std::vector<std::uint8_t> Transfer(const AnalysedFragment& coarse, const PointCl
   return label;
 }
 
+// "mm", or "units" for data not taken for millimetres (splice's rule: unit-normalised data).
+std::string Units(const AnalysedFragment& m) {
+  return DecideUnits({m}, "auto") == "mm" ? "mm" : "units";
+}
+
+Eigen::Vector3d LongestAxis(const PointCloud& s) {
+  const Eigen::Vector3d c = Centroid(s.positions);
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : s.positions) cov += (p.cast<double>() - c) * (p.cast<double>() - c).transpose();
+  return Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(2);
+}
+
 }  // namespace
 
 void ModelOptions::Check() const {
@@ -161,12 +175,15 @@ DrawnModel DrawModel(const fs::path& file, const DrawOptions& o) {
   ProfileOptions po;
   po.iterations = 15;
   d.axis = FitAxis(d.model.sample, Intact(d.model), po);
-  Eigen::Vector3d up = Eigen::Vector3d::Zero();
-  if (OfRevolution(d.axis, d.model.sample)) up = d.axis.axis.direction.z() < 0 ? -d.axis.axis.direction : d.axis.axis.direction;
+  // Up: the rotation axis of a body of revolution, else the longest principal axis; either
+  // way turned to the file's +z, which is up for a scan (the turntable's axis).
+  Eigen::Vector3d up = OfRevolution(d.axis, d.model.sample) ? d.axis.axis.direction : LongestAxis(d.model.sample);
+  if (up.z() < 0) up = -up;
   std::vector<FeatureLine> all = d.features.lines;
   all.insert(all.end(), d.breaks.begin(), d.breaks.end());
   d.drawing.title = Cat(file.stem().string(), ": feature lines");
   d.drawing.scale = o.scale;
+  d.drawing.units = Units(d.model);
   for (const ViewFrame& v : ChooseViews(d.model.sample, up, Outward(d.model)))
     if (std::find(o.views.begin(), o.views.end(), v.name) != o.views.end())
       d.drawing.panels.push_back(DrawView(d.model.sample, d.model.spacing_mm, all, d.model.fracture, v, o.view));
@@ -198,7 +215,8 @@ ProfiledModel ProfileModel(const fs::path& file, const ModelOptions& mo, const P
   p.profile = MeasureProfile(p.model.sample, Intact(p.model), p.model.spacing_mm, Eigen::Vector3d::UnitZ(), po);
   if (p.profile.fit.ok) {
     p.drawing.title = Cat(file.stem().string(), ": profile");
-    p.drawing.panels.push_back(ProfilePanel(p.profile));
+    p.drawing.units = Units(p.model);
+    p.drawing.panels.push_back(ProfilePanel(p.profile, p.drawing.units));
   }
   return p;
 }

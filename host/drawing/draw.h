@@ -66,6 +66,6 @@ ProfiledModel ProfileModel(const std::filesystem::path& file, const ModelOptions
 
 // The archaeologist's profile drawing: the axis, the wall's section filled black on the
 // right, the outside's outline on the left, the rim's diameter.
-Panel ProfilePanel(const VesselProfile& profile);
+Panel ProfilePanel(const VesselProfile& profile, const std::string& units = "mm");
 
 }  // namespace sherd

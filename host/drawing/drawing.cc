@@ -104,11 +104,14 @@ void DrawPanel(cairo_t* cr, const Panel& p, const Eigen::Vector2d& origin, doubl
 
 // A bar of a round length near a quarter of the first panel's width, in alternating blocks.
 void DrawScaleBar(cairo_t* cr, const Layout& l, const Drawing& d) {
-  const double span = d.panels.empty() ? 50 : std::max(1.0, (d.panels[0].max.x() - d.panels[0].min.x()) / 3);
-  const double steps[] = {1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000};
-  double length = steps[0];
-  for (const double s : steps)
-    if (s <= span) length = s;
+  const double span = d.panels.empty() ? 50 : (d.panels[0].max.x() - d.panels[0].min.x()) / 3;
+  // The longest 1, 2 or 5 times a power of ten within the span.
+  double length = std::pow(10.0, std::floor(std::log10(std::max(span, 1e-9))));
+  for (const double f : {5.0, 2.0})
+    if (f * length <= span) {
+      length *= f;
+      break;
+    }
   const double x0 = kMargin, y0 = l.height - 12, w = length * l.scale, h = 1.5;
   cairo_set_dash(cr, nullptr, 0, 0);
   cairo_set_line_width(cr, 0.2);
@@ -122,7 +125,8 @@ void DrawScaleBar(cairo_t* cr, const Layout& l, const Drawing& d) {
   cairo_set_font_size(cr, kTextMm * 0.85);
   cairo_move_to(cr, x0, y0 + h + 4);
   cairo_show_text(cr, "0");
-  const std::string end = Cat(length, " mm"), ratio = Cat("scale ", ScaleText(l.scale));
+  const std::string end = Cat(length, " ", d.units);
+  const std::string ratio = d.units == "mm" ? Cat("scale ", ScaleText(l.scale)) : Cat("lengths in ", d.units);
   cairo_move_to(cr, x0 + w - 2, y0 + h + 4);
   cairo_show_text(cr, end.c_str());
   cairo_move_to(cr, x0 + w + 12, y0 + h);
@@ -165,7 +169,7 @@ void Panel::Fit() {
   for (const auto& s : strokes)
     for (const auto& q : s.points) add(q);
   for (const auto& q : stipple) add(q);
-  for (const auto& l : labels) add(l.at), add(l.at + Eigen::Vector2d(0, 1));
+  for (const auto& l : labels) add(l.at);  // the text itself runs into the margins
   if (!any) min = Eigen::Vector2d::Zero(), max = Eigen::Vector2d::Constant(1);
 }
 
@@ -176,12 +180,15 @@ std::string ScaleText(double scale) {
 
 double DrawingScale(const Drawing& d) {
   if (d.scale > 0) return d.scale;
-  const double candidates[] = {5, 2, 1, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01};
-  for (const double s : candidates) {
-    const Layout l = Arrange(d, s);
-    if (l.width <= kPageW && l.height <= kPageH) return s;
-  }
-  return candidates[std::size(candidates) - 1];
+  // 5, 2, 1, 0.5, 0.2, 0.1 ... times powers of ten; millimetres are drawn at 5:1 at most.
+  const double top = d.units == "mm" ? 5 : 1e6;
+  for (double decade = top; decade >= 1e-6; decade /= 10)
+    for (const double f : {1.0, 0.4, 0.2}) {
+      const double s = decade * f;
+      const Layout l = Arrange(d, s);
+      if (l.width <= kPageW && l.height <= kPageH) return s;
+    }
+  return 1e-6;
 }
 
 void WriteDrawing(const Drawing& d, const std::filesystem::path& out) {

@@ -45,7 +45,10 @@ struct Panel {
 struct Drawing {
   std::string title;
   std::vector<Panel> panels;  // laid out left to right
-  double scale = 0;           // paper mm per object mm; 0: the largest of 5, 2, 1, 1/2, 1/5, 1/10 ... that fits A4 landscape
+  double scale = 0;           // paper mm per object unit; 0: the largest of ... 5, 2, 1, 1/2, 1/5 ... that fits A4 landscape
+  // The object's units: "mm", or another name when the data are not in millimetres (then the
+  // scale bar is in them and no ratio is printed).
+  std::string units = "mm";
 };
 
 // The drawing's scale as a draughtsman writes it: "1:2", "2:1", "1:1".

@@ -51,7 +51,7 @@ struct FeatureLineOptions {
   double radius = 3;          // the quadric fits'
   double context = 8;         // the surroundings whose median curvature is the base
   double link = 2.5;          // line points this close are joined
-  double min_length = 10;     // shorter lines are dropped
+  double min_length = 14;     // shorter lines are dropped (a scan's noise leaves short ones)
   double min_turn_deg = 6;    // the weakest crease drawn: this turn over the fit's radius
   double noise_factor = 3;    // or this many times the strength the surface's noise gives
   bool ridges = true, valleys = true;

@@ -207,7 +207,7 @@ VesselProfile MeasureProfile(const PointCloud& pts, const std::vector<std::uint8
   p.spacing_mm = spacing;
   p.fit = FitAxis(pts, intact, o);
   if (!p.fit.ok) return p;
-  const double window = std::max(0.75, 1.5 * spacing), bin = o.bin_mm > 0 ? o.bin_mm : std::max(0.5, 2 * spacing);
+  const double window = 1.5 * spacing, bin = o.bin_mm > 0 ? o.bin_mm : 2 * spacing;
   // Orientation: towards the one intact end (the rim), else along `up`.
   Cylindrical c = ToCylindrical(pts, p.fit.axis);
   std::vector<std::uint8_t> all(pts.size(), 1);
@@ -232,7 +232,7 @@ VesselProfile MeasureProfile(const PointCloud& pts, const std::vector<std::uint8
   if (!p.outer.empty()) {
     std::vector<double> radius;
     for (const auto& q : p.outer) radius.push_back(q.r);
-    if (p.roundness_mm > std::max(0.5, 0.02 * Median(radius))) {
+    if (p.roundness_mm > std::max(spacing, 0.02 * Median(radius))) {
       p.fit.ok = false;
       p.fit.why = Cat("the walls are not round about the best axis: their radii spread ", p.roundness_mm,
                       " mm about the profile, ", 100 * p.roundness_mm / Median(radius), " % of the radius");

@@ -10,11 +10,14 @@
 namespace sherd {
 namespace {
 
-std::string Diameter(const char* what, const VesselEnd& e) {
+// "rim \u00d8 52.0 \u00b1 0.1 mm", with as many decimals as a millimetre's tenth needs in the
+// model's units (`tenth`).
+std::string Diameter(const char* what, const VesselEnd& e, const std::string& units, double tenth) {
+  const int digits = std::clamp(int(std::ceil(-std::log10(tenth))), 0, 8);
   std::ostringstream s;
-  s << what << " \u00d8 " << std::fixed << std::setprecision(1) << e.diameter_mm;
-  if (e.uncertainty_mm >= 0.005) s << " \u00b1 " << std::setprecision(e.uncertainty_mm < 0.1 ? 2 : 1) << e.uncertainty_mm;
-  s << " mm";
+  s << what << " \u00d8 " << std::fixed << std::setprecision(digits) << e.diameter_mm;
+  if (e.uncertainty_mm >= 0.05 * tenth) s << " \u00b1 " << std::setprecision(digits + 1) << e.uncertainty_mm;
+  s << " " << units;
   return s.str();
 }
 
@@ -30,11 +33,14 @@ nlohmann::json Curve(const std::vector<ProfilePoint>& c) {
 
 }  // namespace
 
-Panel ProfilePanel(const VesselProfile& p) {
+Panel ProfilePanel(const VesselProfile& p, const std::string& units) {
   Panel panel;
   panel.title = "profile";
-  const double z0 = p.bottom.z, z1 = p.top.z;
-  panel.strokes.push_back({StrokeStyle::kAxis, {{0, z0 - 5}, {0, z1 + 5}}, false});
+  const double z0 = p.bottom.z, z1 = p.top.z, height = std::max(z1 - z0, 1e-9);
+  // Sizes of the drawing's furniture, a share of the profile's height (any units); the
+  // precision of the figures: a tenth of a millimetre, or a thousandth of the height.
+  const double line = 0.08 * height, tenth = units == "mm" ? 0.1 : 1e-3 * height;
+  panel.strokes.push_back({StrokeStyle::kAxis, {{0, z0 - line}, {0, z1 + line}}, false});
   // The section: the outer wall up, the inner wall down (a sherd's breaks close it straight).
   Stroke section{StrokeStyle::kSection, {}, true};
   for (const auto& q : p.outer) section.points.emplace_back(q.r, q.z);
@@ -52,16 +58,14 @@ Panel ProfilePanel(const VesselProfile& p) {
     panel.strokes.push_back({StrokeStyle::kOutline, {{-r, e->z}, {0, e->z}}, false});
     panel.strokes.push_back({StrokeStyle::kDimension, {{0, e->z}, {r, e->z}}, false});
   }
-  // Text lines a twentieth of the height apart (the panel is drawn at any scale).
-  const double line = std::max(4.0, 0.05 * (z1 - z0));
-  std::ostringstream max;
-  max << "max \u00d8 " << std::fixed << std::setprecision(1) << p.max_diameter_mm << " mm";
-  panel.labels.push_back({{0, z1 + line * (p.rim ? 2.2 : 1.2)}, max.str(), true});
-  if (p.rim) panel.labels.push_back({{0, z1 + 1.2 * line}, Diameter("rim", *p.rim), true});
-  if (p.bottom.intact) panel.labels.push_back({{0, z0 - 1.6 * line}, Diameter("base", p.bottom), true});
+  VesselEnd widest;
+  widest.diameter_mm = p.max_diameter_mm;
+  panel.labels.push_back({{0, z1 + line * (p.rim ? 2.2 : 1.2)}, Diameter("max", widest, units, tenth), true});
+  if (p.rim) panel.labels.push_back({{0, z1 + 1.2 * line}, Diameter("rim", *p.rim, units, tenth), true});
+  if (p.bottom.intact) panel.labels.push_back({{0, z0 - 1.6 * line}, Diameter("base", p.bottom, units, tenth), true});
   panel.Fit();
   // Room for the labels' width, which Fit does not know.
-  const double half = std::max({panel.max.x(), -panel.min.x(), 30.0});
+  const double half = std::max({panel.max.x(), -panel.min.x(), 0.2 * height});
   panel.min.x() = -half, panel.max.x() = half;
   return panel;
 }

@@ -70,13 +70,13 @@ DepthMap Splat(const PointCloud& s, double spacing, const ViewFrame& v, double r
   return m;
 }
 
-std::vector<Stroke> Outline(const DepthMap& m, double spacing) {
+std::vector<Stroke> Outline(const DepthMap& m, double spacing, double min_size) {
   cv::Mat mask = m.depth > -INFINITY;
   cv::morphologyEx(mask, mask, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {3, 3}));
   std::vector<std::vector<cv::Point>> contours;
   cv::findContours(mask, contours, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);
   std::vector<Stroke> out;
-  const double min_area = std::pow(4 * spacing / m.px, 2);
+  const double min_area = std::pow(min_size * spacing / m.px, 2);
   for (const auto& c : contours) {
     if (std::abs(cv::contourArea(c)) < min_area) continue;
     std::vector<cv::Point> simple;
@@ -89,7 +89,7 @@ std::vector<Stroke> Outline(const DepthMap& m, double spacing) {
 }
 
 // Pixels nearer than a neighbour by more than `jump`: the near side of an occluding contour.
-std::vector<Stroke> Contours(const DepthMap& m, double spacing, double jump) {
+std::vector<Stroke> Contours(const DepthMap& m, double spacing, double jump, double min_size) {
   std::vector<Eigen::Vector3f> pts;
   for (int r = 0; r < m.depth.rows; ++r)
     for (int c = 0; c < m.depth.cols; ++c) {
@@ -106,7 +106,7 @@ std::vector<Stroke> Contours(const DepthMap& m, double spacing, double jump) {
       if (edge) pts.push_back(Eigen::Vector3f(float(c), float(r), 0));
     }
   std::vector<Stroke> out;
-  for (const auto& line : LinkPoints(pts, 1.5, 4 * spacing / m.px)) {
+  for (const auto& line : LinkPoints(pts, 1.5, min_size * spacing / m.px)) {
     Stroke s{StrokeStyle::kContour, {}, false};
     for (std::size_t k = 0; k < line.size(); k += 2) s.points.push_back(m.Centre(int(line[k].x()), int(line[k].y())));
     s.points.push_back(m.Centre(int(line.back().x()), int(line.back().y())));
@@ -183,8 +183,8 @@ Panel DrawView(const PointCloud& s, double spacing, const std::vector<FeatureLin
   if (s.empty()) return p;
   const DepthMap m = Splat(s, spacing, v, o.splat * spacing);
   const double tol = o.hidden_tol * spacing;
-  p.strokes = Outline(m, spacing);
-  for (auto& c : Contours(m, spacing, o.jump * spacing)) p.strokes.push_back(std::move(c));
+  p.strokes = Outline(m, spacing, o.min_size);
+  for (auto& c : Contours(m, spacing, o.jump * spacing, o.min_size)) p.strokes.push_back(std::move(c));
   for (const auto& line : lines) VisibleRuns(m, line, v, tol, &p.strokes);
   if (!fracture.empty()) p.stipple = Stipple(s, fracture, m, v, o.stipple * spacing, tol);
   p.Fit();

@@ -33,6 +33,9 @@ struct ViewOptions {
   double hidden_tol = 2.0;  // a line point this far behind the surface (spacings) still shows
   double jump = 4.0;        // a depth step larger than this (spacings) is an occluding contour
   double stipple = 3.0;     // one dot of a break's surface per cell this wide (spacings)
+  // Holes in the coverage narrower than this and contours shorter (spacings) are left out: a
+  // scan's gaps between points and its stray points, not the object's shape.
+  double min_size = 12.0;
 };
 
 // One view's panel: outline, contours, the visible parts of `lines`, the visible break

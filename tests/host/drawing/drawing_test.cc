@@ -13,6 +13,7 @@
 #include <random>
 
 #include "common/base/error.h"
+#include "common/base/json_util.h"
 #include "common/io/ply.h"
 #include "common/sim/builtin_objects.h"
 #include "host/synthetic/fracture.h"
@@ -32,6 +33,12 @@ fs::path Scratch() {
   }();
   return dir;
 }
+
+// The scratch folder goes when the program ends.
+struct RemoveScratch : ::testing::Environment {
+  void TearDown() override { fs::remove_all(Scratch()); }
+};
+[[maybe_unused]] const auto* const kRemoveScratch = ::testing::AddGlobalTestEnvironment(new RemoveScratch);
 
 AmphoraOptions Amphora() {
   AmphoraOptions o;
@@ -243,6 +250,34 @@ TEST(Profile, ThePiecesAxesAndRimsUnderRandomPoses) {
   ASSERT_TRUE(p.profile.fit.ok) << p.profile.fit.why;
   ExpectAxis(p.profile, original_from_assembly.linear(), "assembled");
   ExpectRim(p.profile, original_from_assembly.linear(), "assembled");
+}
+
+// Real data: Breaking Bad's DrinkBottle broken in two (unit-normalised, no normals). Each
+// piece's axis, fitted on its own, mapped by the true obj1_from_obj2 (T^-1: the README),
+// is the other's: the same line, and the bottle's widest diameter is the same.
+TEST(Profile, TheRealBottlesTwoPiecesShareOneAxis) {
+  const fs::path data = fs::path(SHERD_DATA) / "drinkbottle_fractured_62";
+  ASSERT_TRUE(fs::exists(data / "solution.json")) << data << ": the real test data is missing (SHERD_DATA_DIR)";
+  ModelOptions m;  // its own spacing: the file's units
+  const ProfiledModel a = ProfileModel(data / "obj1_challenge.ply", m), b = ProfileModel(data / "obj2_challenge.ply", m);
+  ASSERT_TRUE(a.profile.fit.ok && b.profile.fit.ok) << a.profile.fit.why << b.profile.fit.why;
+  const nlohmann::json solution = ReadJsonFile(data / "solution.json");
+  Eigen::Matrix4d t;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) t(i, j) = solution["T"][std::size_t(i)][std::size_t(j)].get<double>();
+  const Rigid3d obj1_from_obj2 = Rigid3d(t).inverse();
+  const Axis& a1 = a.profile.fit.axis;
+  const Eigen::Vector3d d2 = obj1_from_obj2.linear() * b.profile.fit.axis.direction;
+  const Eigen::Vector3d p2 = obj1_from_obj2 * b.profile.fit.axis.point;
+  const double angle = AxisAngleDeg(a1.direction, d2);
+  const Eigen::Vector3d off = p2 - a1.point;
+  const double apart = (off - off.dot(a1.direction) * a1.direction).norm();
+  const double radius = a.profile.max_diameter_mm / 2;
+  std::printf("  DrinkBottle: axes %.3f deg apart, lines %.5f apart (%.2f %% of the radius); widest %.4f and %.4f\n",
+              angle, apart, 100 * apart / radius, a.profile.max_diameter_mm, b.profile.max_diameter_mm);
+  EXPECT_LT(angle, 0.5);
+  EXPECT_LT(apart, 0.01 * radius);
+  EXPECT_NEAR(a.profile.max_diameter_mm / b.profile.max_diameter_mm, 1, 0.03);
 }
 
 TEST(Profile, AStoneIsNoBodyOfRevolution) {
