@@ -59,6 +59,32 @@ TEST(Splice, ReassemblesTheAmphoraInFourPieces) {
       EXPECT_TRUE(neighbours[name].count(o.get<std::string>())) << name << " onto " << o << ": no true neighbour";
     }
   }
+  // Prim's order: each step glues the piece holding most onto the glued ones (the contacts of
+  // the tree's and loops' matches: this set needs no gap fill or group join).
+  ASSERT_TRUE(a["gap_fills"].empty() && a["group_joins"].empty());
+  std::map<std::pair<std::string, std::string>, double> contact;
+  for (const auto& m : a["matches"])
+    if (m["use"] == "tree" || m["use"] == "loop") {
+      contact[{m["a"], m["b"]}] += m["contact_mm2"].get<double>();
+      contact[{m["b"], m["a"]}] += m["contact_mm2"].get<double>();
+    }
+  std::set<std::string> before;
+  for (std::size_t s = 0; s < steps.size(); ++s) {
+    auto hold = [&](const std::string& x) {
+      double h = 0;
+      for (const auto& g : before) h += contact.count({x, g}) ? contact.at({x, g}) : 0;
+      return h;
+    };
+    const std::string name = steps[s]["fragment"];
+    if (s > 0) {
+      EXPECT_NEAR(steps[s]["contact_mm2"].get<double>(), hold(name), 1e-6) << name;
+      for (const auto& f : a["fragments"]) {
+        if (before.count(f["name"]) || f["name"] == name) continue;
+        EXPECT_GE(hold(name), hold(f["name"])) << name << " before " << f["name"];
+      }
+    }
+    before.insert(name);
+  }
   EXPECT_TRUE(fs::exists(dir / "out" / "report" / "guide0_step4.png"));
   EXPECT_NE(text.find("Reassembly guide"), std::string::npos);
   fs::remove_all(dir);
