@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "host/drawing/draw.h"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -108,13 +107,6 @@ std::string Units(const AnalysedFragment& m) {
   return DecideUnits({m}, "auto") == "mm" ? "mm" : "units";
 }
 
-Eigen::Vector3d LongestAxis(const PointCloud& s) {
-  const Eigen::Vector3d c = Centroid(s.positions);
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const auto& p : s.positions) cov += (p.cast<double>() - c) * (p.cast<double>() - c).transpose();
-  return Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(2);
-}
-
 }  // namespace
 
 void ModelOptions::Check() const {
@@ -175,10 +167,8 @@ DrawnModel DrawModel(const fs::path& file, const DrawOptions& o) {
   ProfileOptions po;
   po.iterations = 15;
   d.axis = FitAxis(d.model.sample, Intact(d.model), po);
-  // Up: the rotation axis of a body of revolution, else the longest principal axis; either
-  // way turned to the file's +z, which is up for a scan (the turntable's axis).
-  Eigen::Vector3d up = OfRevolution(d.axis, d.model.sample) ? d.axis.axis.direction : LongestAxis(d.model.sample);
-  if (up.z() < 0) up = -up;
+  // Up: the rotation axis of a body of revolution, else (zero) the views' own choice.
+  const Eigen::Vector3d up = OfRevolution(d.axis, d.model.sample) ? d.axis.axis.direction : Eigen::Vector3d::Zero();
   std::vector<FeatureLine> all = d.features.lines;
   all.insert(all.end(), d.breaks.begin(), d.breaks.end());
   d.drawing.title = Cat(file.stem().string(), ": feature lines");

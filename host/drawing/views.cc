@@ -163,6 +163,7 @@ std::vector<ViewFrame> ChooseViews(const PointCloud& s, const Eigen::Vector3d& u
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(Covariance(s));
   const Eigen::Matrix3d e = eig.eigenvectors();  // columns by increasing variance
   Eigen::Vector3d up = up_in.norm() > 0 ? Eigen::Vector3d(up_in.normalized()) : Eigen::Vector3d(e.col(2));
+  if (up.z() < 0) up = -up;  // the file's +z is up for a scan (the turntable's axis)
   Eigen::Vector3d towards = outward.norm() > 0 ? Across(outward, up) : Eigen::Vector3d::Zero();
   if (towards.isZero()) {
     // The plane across `up`: its least spread direction faces the viewer, so the widest

@@ -24,7 +24,7 @@ struct ViewFrame {
 };
 
 // Front, side (from the right) and top views. `up`: the object's axis when it has one (zero:
-// none); `outward`: the mean outward normal of its intact surface, which a fragment's front
+// none: the longest principal axis), either way turned to the file's +z; `outward`: the mean outward normal of its intact surface, which a fragment's front
 // view faces (zero: none).
 std::vector<ViewFrame> ChooseViews(const PointCloud& sample, const Eigen::Vector3d& up, const Eigen::Vector3d& outward);
 
