@@ -328,9 +328,9 @@ json ContactJson(const Contact& c, json j) {
 }
 
 // The reassembly guide's gluing order (host/splicing/gluing.h), by name.
-json GluingJson(const SpliceResult& r) {
+json GluingJson(const SpliceResult& r, const std::vector<GluingPlan>& gluing) {
   json plans = json::array();
-  for (const GluingPlan& p : PlanGluing(r)) {
+  for (const GluingPlan& p : gluing) {
     json steps = json::array();
     for (const GluingStep& s : p.steps) {
       json onto = json::array();
@@ -346,6 +346,7 @@ json GluingJson(const SpliceResult& r) {
 
 json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions& o) {
   fs::create_directories(out);
+  const std::vector<GluingPlan> gluing = PlanGluing(r);  // for assembly.json and the report
   const Assembly& as = r.assembly;
   json fragments = json::array(), matches = json::array(), excluded = json::array();
   for (std::size_t i = 0; i < r.fragments.size(); ++i) {
@@ -416,7 +417,7 @@ json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions
       {"excluded", excluded},
       {"gap_fills", gap_fills},
       {"group_joins", group_joins},
-      {"gluing", GluingJson(r)},
+      {"gluing", GluingJson(r, gluing)},
       {"retrieval_baseline", baseline}};
   WriteFileAtomically(out / "assembly.json", doc.dump(2) + "\n");
 
@@ -449,7 +450,7 @@ json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions
     WritePly(out / "assembled.ply", mesh);
   else
     WritePly(out / "assembled.ply", cloud);
-  if (o.report) WriteSpliceReport(r, out);
+  if (o.report) WriteSpliceReport(r, gluing, out);
   return doc;
 }
 

@@ -181,8 +181,8 @@ void Review(const SpliceResult& r, const fs::path& out, std::ostringstream& h) {
 
 // The reassembly guide: per component, the gluing order, each step pictured from outside
 // its joint -- the pieces glued so far in grey, the one to glue in its colour.
-void Guide(const SpliceResult& r, const fs::path& pictures, std::ostringstream& h) {
-  const std::vector<GluingPlan> plans = PlanGluing(r);
+void Guide(const SpliceResult& r, const std::vector<GluingPlan>& plans, const fs::path& pictures,
+           std::ostringstream& h) {
   h << "<h2>Reassembly guide</h2>\n<p>A gluing order: the two pieces that hold best first, then at each step the "
        "piece with the most contact onto those already glued. Each picture looks at the step's joint from outside; "
        "the pieces glued so far are grey.</p>\n";
@@ -217,7 +217,7 @@ void Guide(const SpliceResult& r, const fs::path& pictures, std::ostringstream& 
   }
 }
 
-void WriteSpliceReport(const SpliceResult& r, const fs::path& out) {
+void WriteSpliceReport(const SpliceResult& r, const std::vector<GluingPlan>& gluing, const fs::path& out) {
   const fs::path pictures = out / "report";
   fs::create_directories(pictures);
   const Assembly& as = r.assembly;
@@ -265,7 +265,7 @@ void WriteSpliceReport(const SpliceResult& r, const fs::path& out) {
     h << "\n";
   }
 
-  Guide(r, pictures, h);
+  Guide(r, gluing, pictures, h);
 
   h << "<h2>Match graph</h2>\n<p>Green: spanning-tree edges; blue dashed: loops that agree; grey dashed: credible "
        "matches rejected (collision or disagreement); amber dotted: a piece placed against a group's open breaks, "

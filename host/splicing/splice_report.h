@@ -15,6 +15,7 @@
 namespace sherd {
 
 struct SpliceResult;
+struct GluingPlan;
 
 // The colour fragment k has in assembled.ply and the report.
 Rgb FragmentColour(int k);
@@ -24,7 +25,9 @@ Rgb FragmentColour(int k);
 cv::Mat RenderSplats(const std::vector<const PointCloud*>& clouds, const std::vector<Rigid3d>& world_from_cloud,
                      const std::vector<Rgb>& colours, const Rigid3d& view_from_world, int width, int height);
 
-// Writes out/report.html and its pictures under out/report/.
-void WriteSpliceReport(const SpliceResult& result, const std::filesystem::path& out);
+// Writes out/report.html and its pictures under out/report/; `gluing` is the result's
+// PlanGluing (host/splicing/gluing.h), the reassembly guide.
+void WriteSpliceReport(const SpliceResult& result, const std::vector<GluingPlan>& gluing,
+                       const std::filesystem::path& out);
 
 }  // namespace sherd
