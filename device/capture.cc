@@ -137,6 +137,8 @@ SessionFile CaptureView(const CaptureOptions& o) {
                          : json{{"format", "sherd-patterns/1"}, {"kind", "png-sequence"}, {"width", pinfo.width},
                                 {"height", pinfo.height}, {"bits", bits}, {"source_files", names}, {"frames", files}};
     manifest["capture"] = frame_log;
+    manifest["exposure_us"] = o.rig.camera.exposure_us;
+    manifest["gain"] = o.rig.camera.gain;
     WriteFileAtomically(o.out / "raw" / "000" / "patterns.json", manifest.dump(2) + "\n");
   }
 
@@ -147,7 +149,7 @@ SessionFile CaptureView(const CaptureOptions& o) {
   if (save_raw) view.extra["raw"] = "raw/000";
   if (ours) {
     ViewResult r;
-    ProcessView(seq, frames, bits, Triangulator(cal), o.processing, &r);
+    ProcessView(seq, frames, bits, Triangulator(cal), ProcessingFor(o.processing, *rig), &r);
     WriteViewCloud(o.out / "views" / "000.ply", r.map.cloud);
     view.file = "views/000.ply";
     view.points = long(r.map.cloud.size());

@@ -125,4 +125,10 @@ json WriteRigFiles(const Rig& rig, const fs::path& out, json* ground_truth) {
           {"config", rig.config.source}};
 }
 
+ViewOptions ProcessingFor(ViewOptions o, const Rig& rig) {
+  o.triangulate.exposure_ratio =
+      ExposureRatio(rig.calibration.cameras[0].radiometry, rig.config.camera.exposure_us, rig.config.camera.gain);
+  return o;
+}
+
 }  // namespace sherd

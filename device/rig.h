@@ -10,6 +10,7 @@
 #include <string>
 
 #include "common/sl/calibration.h"
+#include "common/sl/view_pipeline.h"
 #include "device/rig_config.h"
 #include "drivers/devices.h"
 #include "drivers/sim/sim_rig.h"
@@ -40,5 +41,9 @@ void CreateSessionDir(const std::filesystem::path& out, const std::string& hint)
 // Writes calibration.json (and, on the virtual rig, truth/object.ply); returns the
 // session's "rig" block and fills the start of "ground_truth" (null on real hardware).
 nlohmann::json WriteRigFiles(const Rig& rig, const std::filesystem::path& out, nlohmann::json* ground_truth);
+
+// The processing options for this rig's captures: the colours' exposure is the camera's
+// against the one the calibration's white level was measured at.
+ViewOptions ProcessingFor(ViewOptions options, const Rig& rig);
 
 }  // namespace sherd

@@ -230,6 +230,7 @@ class ScanRun {
         config_(rig.config),
         set_(ProjectedSequence::FromManifest(session.patterns, "session patterns")),
         tri_(rig.calibration),
+        processing_(ProcessingFor(o.processing, rig)),
         turntable_from_camera_(rig.calibration.cameras[0].camera_from_turntable.inverse()),
         n_(session.plan ? session.plan->views : 0),
         start_deg_(session.plan ? session.plan->start_deg : 0),
@@ -304,7 +305,7 @@ class ScanRun {
 
   ProcessedView Process(const CapturedView& v) {
     const auto t_start = std::chrono::steady_clock::now();
-    ProcessView(set_, v.frames, rig_.bits, tri_, o_.processing, &result_);  // buffers kept from the last view
+    ProcessView(set_, v.frames, rig_.bits, tri_, processing_, &result_);  // buffers kept from the last view
     const PointCloud& decoded = result_.map.cloud;  // stays, its buffers reused by the next view
     PointCloud cloud = config_.crop_above_platter_mm >= 0 ? Select(decoded, AbovePlatter(decoded)) : decoded;
     if (!config_.denoise.empty()) cloud = Select(cloud, DenoiseKeep(cloud, config_.denoise));
@@ -436,6 +437,7 @@ class ScanRun {
   const RigConfig& config_;
   const ProjectedSequence set_;
   const Triangulator tri_;
+  const ViewOptions processing_;
   const Rigid3d turntable_from_camera_;
   const int n_;
   const double start_deg_;

@@ -44,7 +44,7 @@ std::vector<Source> TraceSources(const Scene& scene, const VirtualRigModel& rig,
     Source& s = sources[std::size_t(i)];
     s.point = h.point;
     s.normal = h.normal.dot(ray.direction) > 0 ? -h.normal : h.normal;
-    s.flux = h.albedo * rig.projector.gain * omega * h.t * h.t;
+    s.flux = h.albedo * rig.projector.GainAt(h.t) * omega * h.t * h.t;
     s.min_r2 = omega * h.t * h.t;
   });
   return sources;

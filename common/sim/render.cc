@@ -21,6 +21,7 @@ void ProjectorOptics::Check() const {
   SHERD_CHECK_INPUT(gamma > 0 && gamma < 10, "projector gamma must be in (0, 10)");
   SHERD_CHECK_INPUT(black_level >= 0 && black_level < 1, "projector black level must be in [0, 1)");
   SHERD_CHECK_INPUT(defocus_px >= 0 && defocus_px < 50, "projector defocus must be in [0, 50) px");
+  SHERD_CHECK_INPUT(falloff_mm >= 0 && std::isfinite(falloff_mm), "projector falloff_mm must be >= 0");
 }
 
 void CameraSensor::Check() const {
@@ -89,6 +90,11 @@ Calibration VirtualRigModel::TrueCalibration() const {
   cam.intrinsics = camera;
   cam.camera_from_projector = camera_from_projector;
   cam.camera_from_turntable = camera_from_turntable;
+  // White - black of a white surface facing the projector, in 8-bit levels; the sensor's
+  // gamma is taken as 1 (a structured-light camera runs linear).
+  cam.radiometry.white_level = 255 * sensor.exposure * projector.gain * (1 - projector.black_level);
+  cam.radiometry.falloff = projector.falloff_mm > 0 ? 2 : 0;
+  if (projector.falloff_mm > 0) cam.radiometry.reference_mm = projector.falloff_mm;
   c.cameras.push_back(cam);
   c.projector = projector.intrinsics;
   return c;
@@ -171,10 +177,11 @@ ViewTrace TraceView(const Scene& scene, const VirtualRigModel& rig, const Rigid3
     s.lit = true;
     s.u = uv.x();
     s.v = uv.y();
-    s.lit_weight = rig.projector.gain * cos_theta;
+    const double gain = rig.projector.GainAt(dist);
+    s.lit_weight = gain * cos_theta;
     if (light.specular > 0) {
       const Eigen::Vector3d half = (l - ray.direction).normalized();
-      s.specular = light.specular * rig.projector.gain * std::pow(std::max(0.0, s.h.normal.dot(half)), light.shininess);
+      s.specular = light.specular * gain * std::pow(std::max(0.0, s.h.normal.dot(half)), light.shininess);
     }
     if (light.projector_aperture_mm > 0)
       s.projector_blur = DefocusSigmaPx(light.projector_aperture_mm, proj.fx, projector_focus, p_proj.z());

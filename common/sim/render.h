@@ -30,6 +30,12 @@ struct ProjectorOptics {
   double gamma = 1.0;        // emitted = value^gamma; 2.2 for an uncorrected display
   double black_level = 0.0;  // light leaking through a black pixel, fraction of white
   double defocus_px = 0.0;   // Gaussian sigma of the lens blur, projector pixels
+  // A real projector's light falls off as 1/d^2 (a pixel's cone spreads over d^2); > 0
+  // switches that on, with `gain` holding at this distance. 0: the kind projector, whose
+  // light is the same at every distance.
+  double falloff_mm = 0.0;
+  // gain at distance d from the projector's centre.
+  double GainAt(double d_mm) const { return falloff_mm > 0 ? gain * (falloff_mm / d_mm) * (falloff_mm / d_mm) : gain; }
   void Check() const;
 };
 

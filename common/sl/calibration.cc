@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "common/sl/calibration.h"
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
@@ -45,11 +46,40 @@ json PutIntrinsics(const PinholeCamera& c) {
           {"distortion", c.distortion}};
 }
 
+Radiometry GetRadiometry(const json& j, const std::string& where) {
+  Radiometry r;
+  SHERD_CHECK_INPUT(j.is_object(), where, ": 'radiometry' must be an object");
+  r.white_level = Get<double>(j, "white_level", where);
+  r.reference_mm = j.value("reference_mm", r.reference_mm);
+  r.falloff = j.value("falloff", r.falloff);
+  r.exposure_us = j.value("exposure_us", r.exposure_us);
+  r.gain = j.value("gain", r.gain);
+  try {
+    r.Check();
+  } catch (const InputError& e) {
+    throw InputError(Cat(where, ": ", e.what()));
+  }
+  return r;
+}
+
+json PutRadiometry(const Radiometry& r) {
+  return {{"white_level", r.white_level}, {"reference_mm", r.reference_mm}, {"falloff", r.falloff},
+          {"exposure_us", r.exposure_us}, {"gain", r.gain}};
+}
+
 }  // namespace
+
+void Radiometry::Check() const {
+  SHERD_CHECK_INPUT(std::isfinite(white_level) && white_level >= 0, "radiometry: white_level must be >= 0");
+  SHERD_CHECK_INPUT(std::isfinite(reference_mm) && reference_mm > 0, "radiometry: reference_mm must be positive");
+  SHERD_CHECK_INPUT(std::isfinite(falloff) && falloff >= 0 && falloff <= 4, "radiometry: falloff must be in [0, 4]");
+  SHERD_CHECK_INPUT(std::isfinite(exposure_us) && exposure_us > 0 && std::isfinite(gain) && gain > 0,
+                    "radiometry: exposure_us and gain must be positive");
+}
 
 void Calibration::Check() const {
   SHERD_CHECK_INPUT(!cameras.empty(), "calibration has no cameras");
-  for (const auto& c : cameras) c.intrinsics.Check();
+  for (const auto& c : cameras) c.intrinsics.Check(), c.radiometry.Check();
   projector.Check();
   SHERD_CHECK_INPUT(steps_per_turn > 0, "turntable steps_per_turn must be positive");
   SHERD_CHECK_INPUT(direction == 1 || direction == -1, "turntable direction must be +1 or -1");
@@ -80,6 +110,7 @@ Calibration ParseCalibration(const std::string& text, const std::string& name) {
     c.name = cams[i].value("name", Cat("cam", i));
     c.intrinsics = GetIntrinsics(cams[i], where);
     c.reprojection_rms_px = cams[i].value("reprojection_rms_px", 0.0);
+    if (cams[i].contains("radiometry")) c.radiometry = GetRadiometry(cams[i]["radiometry"], where + ".radiometry");
     c.camera_from_projector = TransformFromJson(cfp[i], Cat(name, ": projector.camera_from_projector[", i, "]"));
     c.camera_from_turntable = TransformFromJson(cft[i], Cat(name, ": turntable.camera_from_turntable[", i, "]"));
     cal.cameras.push_back(c);
@@ -107,6 +138,7 @@ std::string SerializeCalibration(const Calibration& cal) {
     json jc = PutIntrinsics(c.intrinsics);
     jc["name"] = c.name;
     jc["reprojection_rms_px"] = c.reprojection_rms_px;
+    if (c.radiometry.Known()) jc["radiometry"] = PutRadiometry(c.radiometry);
     cams.push_back(jc);
     cfp.push_back(TransformToJson(c.camera_from_projector));
     cft.push_back(TransformToJson(c.camera_from_turntable));

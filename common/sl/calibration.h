@@ -4,7 +4,7 @@
 // Layout (every transform 16 numbers, row-major):
 //   { "format": "sherd-calibration/1", "units": "mm",
 //     "cameras":  [{"name", "width", "height", "K": [9], "distortion": [...],
-//                   "reprojection_rms_px"}],
+//                   "reprojection_rms_px", "radiometry": {...} (optional)}],
 //     "projector": {"width", "height", "K": [9], "distortion": [...],
 //                   "camera_from_projector": [[16] per camera]},
 //     "turntable": {"camera_from_turntable": [[16] per camera], "steps_per_turn",
@@ -22,10 +22,27 @@
 
 namespace sherd {
 
+// What a pixel's white - black level means: the projector's light reflected by the surface.
+// A Lambertian surface of albedo a, at distance d from the projector and turned theta from
+// it, gives   white - black = white_level * a * cos(theta) * (reference_mm / d)^falloff
+// 8-bit grey levels at the camera's exposure_us x gain; a capture at other settings scales
+// by theirs. falloff is 2 for a projector (a pixel's light spreads over d^2); the virtual
+// rig's kind projector has 0. white_level 0: not measured -- colours are then relative
+// (white_level taken as 255) and only their ratios mean anything.
+struct Radiometry {
+  double white_level = 0;
+  double reference_mm = 400;
+  double falloff = 2;
+  double exposure_us = 16000, gain = 1;
+  bool Known() const { return white_level > 0; }
+  void Check() const;
+};
+
 struct CameraCalibration {
   std::string name = "cam0";
   PinholeCamera intrinsics;
   double reprojection_rms_px = 0;
+  Radiometry radiometry;
   Rigid3d camera_from_projector = Rigid3d::Identity();
   Rigid3d camera_from_turntable = Rigid3d::Identity();
 };

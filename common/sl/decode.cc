@@ -394,6 +394,7 @@ void Decode(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits,
   d.u.create(size, CV_32F);
   d.v.create(size, CV_32F);
   d.modulation.create(size, CV_32F);
+  d.contrast.create(size, CV_32F);
   d.sigma_px.create(size, CV_32F);
   d.flags.create(size, CV_8U);
   const float nan = std::numeric_limits<float>::quiet_NaN();
@@ -404,7 +405,8 @@ void Decode(const PatternSet& set, const std::vector<cv::Mat>& frames, int bits,
     for (int y = range.begin(); y < range.end(); ++y) {
       LoadFrameRow(frames[white], y, wv.data());
       LoadFrameRow(frames[black], y, kv.data());
-      for (int x = 0; x < size.width; ++x) contrast[x] = wv[x] - kv[x];
+      float* con = d.contrast.ptr<float>(y);
+      for (int x = 0; x < size.width; ++x) contrast[x] = wv[x] - kv[x], con[x] = float(contrast[x] / scale);
       std::uint8_t* flags = d.flags.ptr<std::uint8_t>(y);
       float* u = d.u.ptr<float>(y);
       float* v = d.v.ptr<float>(y);

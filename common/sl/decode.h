@@ -50,6 +50,10 @@ struct DecodedView {
   cv::Mat v;           // CV_32F projector row, NaN where not decoded or not captured
   bool rows = false;   // the sequence had row codes: v holds rows (triangulation checks them)
   cv::Mat modulation;  // CV_32F amplitude of the column sinusoid, 8-bit grey levels
+  // CV_32F the light the projector adds, 8-bit grey levels: white - black (with no white and
+  // black frames, twice a sinusoid's amplitude or a code bit against its inverse); albedo x
+  // the light's shading, ambient light cancelled.
+  cv::Mat contrast;
   cv::Mat sigma_px;    // CV_32F predicted column error (1 sigma), projector pixels
   cv::Mat flags;       // CV_8U DecodeFlag bits, 0 where decoded
   long Valid() const;

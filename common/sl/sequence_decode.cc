@@ -178,6 +178,29 @@ Levels PixelLevels(const Context& c, const float* I) {
   return lv;
 }
 
+// The light the projector adds, for the colours: white - black; else the code bits against
+// their inverses, the mean of those at least half the largest (coarse bits' stripes are wide,
+// so no blur dims them, where a fine period's sinusoid loses amplitude to the lenses and the
+// pixels; the largest alone would be biased up by the noise); else the coarsest sinusoid's,
+// or a single-ended code's strongest, swing.
+float ColourContrast(const Context& c, const float* I, const Levels& lv, float modulation) {
+  if (c.plan.white >= 0 && c.plan.black >= 0) return lv.contrast;
+  float diffs[64];
+  int n = 0;
+  float best = 0;
+  for (const AxisPlan* a : {&c.plan.column, &c.plan.row})
+    for (const auto& [frame, inverse] : a->bits)
+      if (frame >= 0 && inverse >= 0 && n < 64) best = std::max(best, diffs[n++] = std::abs(I[frame] - I[inverse]));
+  if (best > 0) {
+    float sum = 0;
+    int m = 0;
+    for (int k = 0; k < n; ++k)
+      if (diffs[k] >= 0.5f * best) sum += diffs[k], ++m;
+    return sum / float(m);
+  }
+  return std::isnan(lv.contrast) ? 2 * modulation : lv.contrast;
+}
+
 struct Outputs {
   DecodedView* view = nullptr;
   cv::Mat column_cells, row_cells, threshold;  // for the stripe-edge pass
@@ -204,6 +227,7 @@ void DecodePixel(const Context& c, const float* I, int x, int y, Outputs* out) {
   if (!out->column_cells.empty()) out->column_cells.at<int>(y, x) = flags ? -1 : cells[0];
   if (!out->row_cells.empty()) out->row_cells.at<int>(y, x) = flags ? -1 : cells[1];
   v.modulation.at<float>(y, x) = modulation / c.scale;
+  v.contrast.at<float>(y, x) = ColourContrast(c, I, lv, modulation) / c.scale;
   v.sigma_px.at<float>(y, x) = sigma;
   v.flags.at<std::uint8_t>(y, x) = flags;
 }
@@ -257,6 +281,7 @@ DecodedView DecodeSequence(const Sequence& s, const SequencePlan& plan, const st
   DecodedView v;
   v.width = W, v.height = H, v.rows = plan.row.present, v.noise = c.sigma / c.scale;
   v.u.create(H, W, CV_32F), v.v.create(H, W, CV_32F), v.modulation.create(H, W, CV_32F);
+  v.contrast.create(H, W, CV_32F);
   v.sigma_px.create(H, W, CV_32F), v.flags.create(H, W, CV_8U);
   v.v.setTo(kNaN);
   Outputs out;

@@ -3,6 +3,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -13,6 +14,8 @@ namespace sherd {
 void TriangulateOptions::Check() const {
   SHERD_CHECK_INPUT(jump_floor_mm > 0 && jump_slope > 0, "jump thresholds must be positive");
   SHERD_CHECK_INPUT(epipolar_tolerance_px > 0, "epipolar tolerance must be positive");
+  SHERD_CHECK_INPUT(exposure_ratio > 0 && std::isfinite(exposure_ratio), "exposure ratio must be positive");
+  SHERD_CHECK_INPUT(min_incidence_cos > 0 && min_incidence_cos <= 1, "min_incidence_cos must be in (0, 1]");
 }
 
 Triangulator::Triangulator(const Calibration& cal, int camera) : cal_(cal), camera_(camera) {
@@ -39,6 +42,17 @@ Triangulator::Triangulator(const Calibration& cal, int camera) : cal_(cal), came
     }
   });
   centre_in_projector_ = to_projector * cal.cameras[camera].camera_from_projector.translation();
+  projector_centre_ = cal.cameras[camera].camera_from_projector.translation().cast<float>();
+}
+
+double ExposureRatio(const Radiometry& r, double exposure_us, double gain) {
+  return exposure_us * gain / (r.exposure_us * r.gain);
+}
+
+double AlbedoFromContrast(const Radiometry& r, double exposure_ratio, double contrast, double distance_mm,
+                          double cos_incidence) {
+  const double white = (r.Known() ? r.white_level : 255.0) * exposure_ratio;
+  return contrast / (white * cos_incidence * std::pow(r.reference_mm / distance_mm, r.falloff));
 }
 
 bool Triangulator::DepthForColumn(int x, int y, double u, double* t_out) const {
@@ -83,6 +97,25 @@ PointMap Triangulator::Triangulate(const DecodedView& dec, const TriangulateOpti
   Triangulate(dec, o, &pm);
   return pm;
 }
+
+namespace {
+
+Rgb Grey(double albedo) {
+  const auto g = std::uint8_t(std::lround(std::clamp(albedo * 255, 0.0, 255.0)));
+  return {g, g, g};
+}
+
+// Lambert's law undone: the light reaching p from the projector's centre at the angle the
+// normal makes with it (the normal faces the camera, and the lit side faces the projector).
+double PointAlbedo(const Radiometry& r, const TriangulateOptions& o, float contrast, const Eigen::Vector3f& p,
+                   const Eigen::Vector3f& n, const Eigen::Vector3f& projector) {
+  const Eigen::Vector3f to_light = projector - p;
+  const float d = to_light.norm();
+  const double cos_incidence = std::max(double(n.dot(to_light)) / d, o.min_incidence_cos);
+  return AlbedoFromContrast(r, o.exposure_ratio, contrast, d, cos_incidence);
+}
+
+}  // namespace
 
 void Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions& o, PointMap* out) const {
   o.Check();
@@ -154,7 +187,9 @@ void Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions&
   pm.cloud.positions.resize(count);
   pm.cloud.quality.resize(count);
   pm.cloud.normals.resize(o.normals ? count : 0);
-  pm.cloud.colors.clear();
+  const bool colours = o.normals && o.colours;
+  pm.cloud.colors.resize(colours ? count : 0);
+  const Radiometry& rad = radiometry();
   tbb::parallel_for(0, c.height, [&](int y) {
     int i = row_start[y];
     const std::uint8_t* k = keep.ptr<std::uint8_t>(y);
@@ -163,6 +198,7 @@ void Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions&
     const float* t = depth.ptr<float>(y);
     const cv::Vec3f* r = rays_.ptr<cv::Vec3f>(y);
     const float* mod = dec.modulation.ptr<float>(y);
+    const float* con = dec.contrast.empty() ? nullptr : dec.contrast.ptr<float>(y);
     int* idx = pm.index.ptr<int>(y);
     auto point = [&](int x, int yy) {
       const cv::Vec3f q = rays_.ptr<cv::Vec3f>(yy)[x] * depth.ptr<float>(yy)[x];
@@ -191,6 +227,7 @@ void Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions&
           const float len = n.norm();
           pm.cloud.normals[i] = len > 0 ? Eigen::Vector3f(n / len) : Eigen::Vector3f(-p.normalized());
         }
+        if (colours) pm.cloud.colors[i] = Grey(PointAlbedo(rad, o, con ? con[x] : 0.f, p, pm.cloud.normals[i], projector_centre_));
       }
       ++i;
     }

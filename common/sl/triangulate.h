@@ -24,11 +24,27 @@ struct TriangulateOptions {
   double jump_slope = 6.0;
   double epipolar_tolerance_px = 2.0;  // with rows: |decoded row - predicted row|
   bool normals = true;
+  // Each point's colour (with normals): its albedo, the decoded contrast undone of the
+  // projector's shading by the calibration's radiometry (calibration.h), as grey 0..255.
+  bool colours = true;
+  // The capture's exposure time x gain over the radiometry's (a longer exposure is brighter).
+  double exposure_ratio = 1;
+  // Below this cosine of the light's incidence the shading is too uncertain to undo: the
+  // point keeps the colour it would have at this angle.
+  double min_incidence_cos = 0.15;
   void Check() const;
 };
 
+// The capture's exposure x gain against the calibration's radiometry.
+double ExposureRatio(const Radiometry& radiometry, double exposure_us, double gain);
+
+// A point's albedo (0..1) from its contrast (8-bit levels), its distance to the projector
+// and the cosine of the light's incidence: the radiometry's model inverted.
+double AlbedoFromContrast(const Radiometry& radiometry, double exposure_ratio, double contrast, double distance_mm,
+                          double cos_incidence);
+
 struct PointMap {
-  PointCloud cloud;  // the valid points (camera frame), row-major order, with normals and quality
+  PointCloud cloud;  // the valid points (camera frame), row-major order, with normals, quality, colours
   cv::Mat index;     // CV_32S, each pixel's point in cloud, or -1
   cv::Mat depth, keep;  // scratch, kept so the next view reuses the memory
 };
@@ -42,6 +58,7 @@ class Triangulator {
   void Triangulate(const DecodedView& decoded, const TriangulateOptions& options, PointMap* out) const;
   // Depth along the pixel's unit ray for projector column u; false if the ray misses.
   bool DepthForColumn(int x, int y, double u, double* t) const;
+  const Radiometry& radiometry() const { return cal_.cameras[std::size_t(camera_)].radiometry; }
 
  private:
   Calibration cal_;
@@ -49,6 +66,7 @@ class Triangulator {
   cv::Mat rays_;            // CV_32FC3 unit rays
   cv::Mat projector_rays_;  // CV_32FC3: each ray in the projector's axes (R^T d)
   Eigen::Vector3d centre_in_projector_;  // R^T o: the camera-to-projector offset in the projector's axes
+  Eigen::Vector3f projector_centre_;     // in the camera frame, for the light's shading
 };
 
 }  // namespace sherd

@@ -6,6 +6,7 @@
 #include "common/io/image_io.h"
 #include "common/io/ply.h"
 
+#include <algorithm>
 #include <opencv2/imgproc.hpp>
 
 namespace sherd {
@@ -42,13 +43,21 @@ nlohmann::json ReadManifest(const fs::path& path) {
   }
 }
 
-// Colour frames become grey (OpenCV's BGR order, ITU-R BT.601 weights), keeping the depth.
-cv::Mat ReadFrame(const fs::path& file) {
+// Where a white or black frame's colour is kept, if its file has colour.
+cv::Mat* KeepColour(FrameKind kind, RawView* raw) {
+  return kind == FrameKind::kWhite ? &raw->white_colour : kind == FrameKind::kBlack ? &raw->black_colour : nullptr;
+}
+
+// Colour frames become grey (OpenCV's BGR order, ITU-R BT.601 weights), keeping the depth;
+// `colour`, if given, keeps the frame's BGR.
+cv::Mat ReadFrame(const fs::path& file, cv::Mat* colour = nullptr) {
   cv::Mat img = ReadImage(file);
   SHERD_CHECK_INPUT(img.depth() == CV_8U || img.depth() == CV_16U, file.string(), ": a frame must be 8 or 16 bit");
   if (img.channels() == 3 || img.channels() == 4) {
     cv::Mat grey;
     cv::cvtColor(img, grey, img.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
+    if (colour && img.channels() == 4) cv::cvtColor(img, *colour, cv::COLOR_BGRA2BGR);
+    else if (colour) *colour = img;
     return grey;
   }
   SHERD_CHECK_INPUT(img.channels() == 1, file.string(), ": has ", img.channels(), " channels");
@@ -80,7 +89,7 @@ RawView ReadRawView(const fs::path& dir, const fs::path& manifest) {
   for (std::size_t k = 0; k < raw.sequence.size(); ++k) {
     const std::string& name = raw.sequence.sequence.frames[k].file;
     SHERD_CHECK_INPUT(!name.empty(), where, ": frame ", k, " names no file");
-    cv::Mat img = ReadFrame(dir / name);
+    cv::Mat img = ReadFrame(dir / name, KeepColour(raw.sequence.sequence.frames[k].kind, &raw));
     if (!raw.frames.empty())
       SHERD_CHECK_INPUT(img.size() == raw.frames[0].size() && img.depth() == raw.frames[0].depth(),
                         (dir / name).string(), ": is ", img.cols, "x", img.rows, img.depth() == CV_8U ? " 8" : " 16",
@@ -93,6 +102,11 @@ RawView ReadRawView(const fs::path& dir, const fs::path& manifest) {
   raw.bits = m.contains("bits") ? m["bits"].get<int>() : depth_bits;
   SHERD_CHECK_INPUT(raw.bits >= 8 && raw.bits <= depth_bits, where, ": bits ", raw.bits, " does not fit ", depth_bits,
                     "-bit frames");
+  for (const char* key : {"exposure_us", "gain"})
+    SHERD_CHECK_INPUT(!m.contains(key) || (m[key].is_number() && m[key].get<double>() > 0), where, ": '", key,
+                      "' must be a positive number");
+  raw.exposure_us = m.value("exposure_us", 0.0);
+  raw.gain = m.value("gain", 1.0);
   return raw;
 }
 
@@ -104,9 +118,41 @@ void ProcessView(const ProjectedSequence& seq, const std::vector<cv::Mat>& frame
   tri.Triangulate(out->decoded, o.triangulate, &out->map);
 }
 
+namespace {
+
+// A colour camera's chroma on each point: the white frame less the black, per channel, scaled
+// so that its luminance (the weights the grey frames were made with) is the point's albedo.
+void ApplyChroma(const RawView& raw, PointMap* map) {
+  if (raw.white_colour.empty() || map->cloud.colors.empty()) return;
+  cv::Mat light;
+  raw.white_colour.convertTo(light, CV_32FC3);
+  if (!raw.black_colour.empty() && raw.black_colour.size() == light.size()) {
+    cv::Mat black;
+    raw.black_colour.convertTo(black, CV_32FC3);
+    light -= black;
+  }
+  for (int y = 0; y < light.rows; ++y)
+    for (int x = 0; x < light.cols; ++x) {
+      const int i = map->index.at<int>(y, x);
+      if (i < 0) continue;
+      const cv::Vec3f bgr = light.at<cv::Vec3f>(y, x);
+      const double lum = 0.114 * bgr[0] + 0.587 * bgr[1] + 0.299 * bgr[2];
+      if (!(lum > 1)) continue;  // too dark to tell a hue: the grey stays
+      Rgb& c = map->cloud.colors[std::size_t(i)];
+      const double grey = c[0];
+      for (int k = 0; k < 3; ++k)  // Rgb is red, green, blue; the image blue, green, red
+        c[std::size_t(k)] = std::uint8_t(std::lround(std::clamp(grey * bgr[2 - k] / lum, 0.0, 255.0)));
+    }
+}
+
+}  // namespace
+
 ViewResult ProcessRawView(const RawView& raw, const Triangulator& tri, const ViewOptions& options) {
   ViewResult r;
-  ProcessView(raw.sequence, raw.frames, raw.bits, tri, options, &r);
+  ViewOptions o = options;
+  if (raw.exposure_us > 0) o.triangulate.exposure_ratio = ExposureRatio(tri.radiometry(), raw.exposure_us, raw.gain);
+  ProcessView(raw.sequence, raw.frames, raw.bits, tri, o, &r);
+  ApplyChroma(raw, &r.map);
   return r;
 }
 

@@ -41,6 +41,12 @@ struct RawView {
   ProjectedSequence sequence;  // every frame described; `own` for "sherd-patterns/1"
   int bits = 8;
   std::vector<cv::Mat> frames;
+  // The camera's exposure and gain, when the manifest gives them (0: as calibrated): the
+  // colours scale by them against the calibration's radiometry.
+  double exposure_us = 0, gain = 1;
+  // A colour camera's white and black frames as they were (BGR, the files' depth), empty for
+  // grey files: the points' chroma, on top of the albedo the grey frames give.
+  cv::Mat white_colour, black_colour;
 };
 // `manifest` defaults to dir/patterns.json; frame files are relative to `dir`. Refuses a
 // sequence that cannot be decoded before reading its frames. Throws InputError naming the

@@ -124,11 +124,12 @@ WorldConfig WorldConfig::FromJson(const json& j) {
   }
   if (j.contains("projector")) {
     const json& p = j["projector"];
-    OnlyKeys(p, "projector", {"gain", "gamma", "black_level", "defocus_px", "distortion"});
+    OnlyKeys(p, "projector", {"gain", "gamma", "black_level", "defocus_px", "falloff_mm", "distortion"});
     Take(p, "gain", "projector", &c.rig.projector.gain);
     Take(p, "gamma", "projector", &c.rig.projector.gamma);
     Take(p, "black_level", "projector", &c.rig.projector.black_level);
     Take(p, "defocus_px", "projector", &c.rig.projector.defocus_px);
+    Take(p, "falloff_mm", "projector", &c.rig.projector.falloff_mm);
     Take(p, "distortion", "projector", &c.rig.projector.intrinsics.distortion);
   }
   if (j.contains("light")) TakeLight(j["light"], &c.rig.light);
@@ -285,7 +286,7 @@ void World::SetRoomLight(double ambient) {
   room_light_ = ambient;
 }
 
-// The empty platter and the board: a print on a white card (albedo 0.85, ink 0.04).
+// The empty platter and the board: a print on a white card (the board's white_albedo, ink 0.04).
 Scene World::BoardSceneLocked() const {
   Scene scene;
   AddPlatter(config_.scene, &scene);
@@ -295,7 +296,7 @@ Scene World::BoardSceneLocked() const {
   Rigid3d board_from_rect = Rigid3d::Identity();
   board_from_rect.translation() = Eigen::Vector3d(b.width_mm() / 2, b.height_mm() / 2, 0);
   Material card;
-  card.albedo = 0.85;
+  card.albedo = b.white_albedo;
   card.checker_albedo = 0.04;
   card.print = board_->print;
   card.label = SurfaceLabel::kBoard;

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "common/sim/object_scene.h"
@@ -42,6 +43,7 @@ struct Figures {
   double rms_mm = 0, rms_u = 0, coverage = 0;
   long flying = 0;
   double noise = 0;
+  double colour_error = 0;  // median, grey levels, against the true albedo
 };
 
 // Object pixels the projector lights; a point over 1 mm off its ray's true point is flying.
@@ -50,6 +52,7 @@ Figures Measure(const View& v, const DecodedView& d) {
   Figures f;
   double sum_mm = 0, sum_u = 0;
   long lit = 0, n = 0;
+  std::vector<double> colour;
   for (int y = 0; y < d.height; ++y)
     for (int x = 0; x < d.width; ++x) {
       if (v.trace.labels.at<std::uint8_t>(y, x) != std::uint8_t(SurfaceLabel::kObject)) continue;
@@ -65,7 +68,13 @@ Figures Measure(const View& v, const DecodedView& d) {
       }
       const double eu = d.u.at<float>(y, x) - v.trace.proj_uv.at<cv::Vec2d>(y, x)[0];
       sum_mm += e * e, sum_u += eu * eu, ++n;
+      const double albedo = v.trace.albedo[std::size_t(y) * std::size_t(d.width) + std::size_t(x)];
+      colour.push_back(pm.cloud.colors[std::size_t(i)][0] - 255 * albedo);
     }
+  if (!colour.empty()) {
+    std::nth_element(colour.begin(), colour.begin() + std::ptrdiff_t(colour.size() / 2), colour.end());
+    f.colour_error = colour[colour.size() / 2];
+  }
   f.rms_mm = std::sqrt(sum_mm / std::max(n, 1L));
   f.rms_u = std::sqrt(sum_u / std::max(n, 1L));
   f.coverage = double(n) / std::max(lit, 1L);
@@ -74,8 +83,8 @@ Figures Measure(const View& v, const DecodedView& d) {
 }
 
 void Print(const char* scene, const char* kind, std::size_t frames, const Figures& f) {
-  std::printf("%-8s %-34s %3zu frames  RMS %.4f mm  %.4f px  coverage %5.1f%%  flying %ld  noise %.2f\n", scene,
-              kind, frames, f.rms_mm, f.rms_u, 100 * f.coverage, f.flying, f.noise);
+  std::printf("%-8s %-34s %3zu frames  RMS %.4f mm  %.4f px  coverage %5.1f%%  flying %ld  noise %.2f  colour %+.2f\n",
+              scene, kind, frames, f.rms_mm, f.rms_u, 100 * f.coverage, f.flying, f.noise, f.colour_error);
 }
 
 Figures Default(const View& v, const char* scene) {
@@ -110,6 +119,9 @@ void EveryKindOn(const char* scene, const View& v) {
     // The beats' coarsest level amplifies noise 80x: the darkest pixels cannot be unwrapped.
     EXPECT_GE(f->coverage, (f == &beats ? 0.9 : 0.95) * ref.coverage);
     EXPECT_EQ(f->flying, 0);
+    // Colour from white - black, or with no white and black frames from the coarsest
+    // sinusoid's amplitude: the albedo either way.
+    EXPECT_LE(std::abs(f->colour_error), 2) << scene;
   }
 }
 

@@ -164,6 +164,51 @@ TEST(StructuredLight, AmphoraGammaAndAmbient) {
   EXPECT_GE(f.coverage, 0.95);
 }
 
+// Each point's colour is the surface's albedo: the decoded white - black undone of the
+// projector's shading (incidence, and distance where the projector's light falls off) by the
+// calibration's radiometry, with ambient light and a gamma-2.2 projector in the way, and a
+// capture exposed longer than the calibration was.
+struct ColourFigures {
+  double median_error = 0, p10 = 0, p90 = 0;
+};
+
+ColourFigures MeasureColours(const Capture& c, const PointMap& pm) {
+  std::vector<double> errors;
+  for (int y = 1; y + 1 < c.trace.height; ++y)
+    for (int x = 1; x + 1 < c.trace.width; ++x) {
+      const int i = pm.index.at<int>(y, x);
+      if (i < 0 || c.trace.labels.at<std::uint8_t>(y, x) != std::uint8_t(SurfaceLabel::kObject)) continue;
+      const double truth = 255 * c.trace.albedo[std::size_t(y) * std::size_t(c.trace.width) + std::size_t(x)];
+      errors.push_back(pm.cloud.colors[std::size_t(i)][0] - truth);
+    }
+  std::sort(errors.begin(), errors.end());
+  const std::size_t n = errors.size();
+  return {errors[n / 2], errors[n / 10], errors[n * 9 / 10]};
+}
+
+TEST(StructuredLight, ColoursAreTheAlbedo) {
+  for (const double falloff_mm : {0.0, 400.0}) {
+    VirtualRigModel rig = VirtualRigModel::Default();
+    rig.projector.gamma = 2.2;
+    rig.projector.falloff_mm = falloff_mm;
+    rig.ambient = 0.2;
+    const Calibration calibration = rig.TrueCalibration();
+    rig.sensor.exposure *= 0.8;  // the capture: 0.8 x the calibration's exposure
+    const Capture c = Render(Amphora(), rig, PatternOptions{}, 0.3);
+    const DecodedView d = Decode(c.set, c.frames, c.rig.sensor.bits);
+    TriangulateOptions o;
+    o.exposure_ratio = 0.8;
+    const ColourFigures f = MeasureColours(c, Triangulator(calibration).Triangulate(d, o));
+    std::printf("colours, projector falloff %s: median error %+.2f grey levels, 80 %% within [%+.1f, %+.1f]\n",
+                falloff_mm > 0 ? "1/d^2" : "none", f.median_error, f.p10, f.p90);
+    // One view's point by point spread is the camera's noise through the shading's (the
+    // fused model averages it down); the median is what must be true.
+    EXPECT_LE(std::abs(f.median_error), 1.5);
+    EXPECT_GE(f.p10, -10);
+    EXPECT_LE(f.p90, 10);
+  }
+}
+
 TEST(StructuredLight, ShadowsAndOutsideGiveNoPoints) {
   const Capture c = Render(Amphora(), VirtualRigModel::Default(), PatternOptions{}, 0.3);
   const DecodedView d = Decode(c.set, c.frames, c.rig.sensor.bits);
