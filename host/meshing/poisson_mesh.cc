@@ -73,15 +73,39 @@ void WriteStl(const fs::path& path, const TriangleMesh& m) {
 TriangleMesh PoissonMesh(const PointCloud& cloud, const PoissonOptions& o, ScreenedPoissonReport* report) {
   o.Check();
   SHERD_CHECK_INPUT(cloud.HasNormals(), "Poisson: the cloud needs normals");
-  if (o.method == PoissonMethod::kCgal) return CgalPoisson(cloud, o);
+  if (o.method == PoissonMethod::kCgal) {
+    TriangleMesh mesh = CgalPoisson(cloud, o);
+    if (cloud.HasColors()) ColourVertices(&mesh, cloud, KnnIndex(cloud.positions));
+    return mesh;
+  }
   TriangleMesh mesh = MarchingTetrahedra(ScreenedPoissonField(cloud, o.screened, report));
   if (mesh.triangles.empty()) throw Error(Cat("screened Poisson of ", cloud.size(), " points gave no surface"));
-  if (o.project_spacings > 0) {
+  if (o.project_spacings > 0 || cloud.HasColors()) {
     const KnnIndex index(cloud.positions);
-    ProjectToPoints(&mesh, cloud, index, o.project_spacings * MedianSpacing(cloud, index));
+    if (o.project_spacings > 0) ProjectToPoints(&mesh, cloud, index, o.project_spacings * MedianSpacing(cloud, index));
+    if (cloud.HasColors()) ColourVertices(&mesh, cloud, index);
   }
   mesh.ComputeVertexNormals();
   return mesh;
+}
+
+void ColourVertices(TriangleMesh* mesh, const PointCloud& cloud, const KnnIndex& index) {
+  SHERD_CHECK_INPUT(cloud.HasColors() && index.size() == cloud.size(), "mesh colours: the cloud has no colours");
+  mesh->colors.resize(mesh->vertices.size());
+  tbb::parallel_for(std::size_t(0), mesh->vertices.size(), [&](std::size_t v) {
+    std::vector<std::uint32_t> ids;
+    std::vector<float> d2;
+    index.Knn(mesh->vertices[v], 6, &ids, &d2);
+    // Inverse-distance weights over the nearest few: a vertex between two points takes
+    // both, one on a point takes it.
+    double w_sum = 0, c[3] = {0, 0, 0};
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      const double w = 1.0 / (std::sqrt(double(d2[k])) + 1e-3);
+      for (int i = 0; i < 3; ++i) c[i] += w * cloud.colors[ids[k]][std::size_t(i)];
+      w_sum += w;
+    }
+    for (int i = 0; i < 3; ++i) mesh->colors[v][std::size_t(i)] = std::uint8_t(std::lround(c[i] / w_sum));
+  });
 }
 
 double MedianSpacing(const PointCloud& cloud, const KnnIndex& index) {

@@ -54,6 +54,10 @@ TriangleMesh PoissonMesh(const PointCloud& cloud, const PoissonOptions& options 
 // positions.
 long ProjectToPoints(TriangleMesh* mesh, const PointCloud& cloud, const KnnIndex& index, double radius_mm);
 
+// Each vertex's colour from the cloud's nearest points (the cloud must have colours).
+// PoissonMesh calls it for a coloured cloud: a model's colours stay on its mesh.
+void ColourVertices(TriangleMesh* mesh, const PointCloud& cloud, const KnnIndex& index);
+
 // The median distance from a point to its nearest neighbour (over at most 10 000 of them);
 // `index` is over the cloud's positions.
 double MedianSpacing(const PointCloud& cloud, const KnnIndex& index);

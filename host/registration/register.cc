@@ -230,10 +230,15 @@ json RegistrationReport::ToJson() const {
   r["sessions"] = json::array();
   for (const auto& s : sessions) r["sessions"].push_back(SessionReport(s));
   if (join) r["join"] = JoinReport(*join);
+  r["exposure"] = ExposureJson(exposure);
   r["fusion"] = {{"cell_mm", fusion_cell_mm}, {"input_points", fusion.input_points}, {"points", fusion.output_points}};
   if (mesh) r["mesh"] = MeshJson(*mesh);
   r["seconds"] = seconds;
   return r;
+}
+
+json ExposureJson(const ExposureResult& e) {
+  return {{"view_gains", e.gain}, {"view_pairs", e.view_pairs}, {"residual_log", e.residual}};
 }
 
 RegistrationReport RegisterSession(const fs::path& dir, const fs::path& out_model, const RegisterOptions& o) {
@@ -269,6 +274,7 @@ RegistrationReport RegisterSessions(const std::vector<fs::path>& dirs, const fs:
   }
   for (auto& s : r.sessions) s.views.clear();
   bar.Update(long(dirs.size()) * 2 - 1, steps, "fusing");
+  r.exposure = NormaliseExposure(&all, o.exposure);
   r.fusion_cell_mm = o.fusion.cell_mm;
   const PointCloud model = FuseViews(all, o.fusion, &r.fusion);
   WritePly(out_model, model);

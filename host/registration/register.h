@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "host/meshing/poisson_mesh.h"
+#include "host/registration/exposure.h"
 #include "host/registration/fusion.h"
 #include "host/registration/global_registration.h"
 #include "host/registration/multiview.h"
@@ -19,6 +20,7 @@ namespace sherd {
 
 struct RegisterOptions {
   MultiviewOptions multiview;
+  ExposureOptions exposure;
   FusionOptions fusion;
   GlobalOptions global;  // joining two sessions
   int join_attempts = 3;              // RANSAC runs (own seeds) at most
@@ -85,12 +87,16 @@ struct RegistrationReport {
   std::filesystem::path model;
   std::vector<RegisteredSession> sessions;  // their views' clouds dropped once fused
   std::optional<JoinResult> join;           // two sessions: B joined into A's object frame
+  ExposureResult exposure;
   double fusion_cell_mm = 0;
   FusionReport fusion;
   std::optional<MeshReport> mesh;
   double seconds = 0;
   nlohmann::json ToJson() const;
 };
+
+// How the views' exposures were normalised, as MODEL.json reports it.
+nlohmann::json ExposureJson(const ExposureResult& exposure);
 
 // One session, or two of the same object (upright, then flipped: the second is joined to
 // the first and the model is in the first one's object frame). Writes the model and,

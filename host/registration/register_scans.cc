@@ -164,6 +164,9 @@ PointCloud FusePlaced(Inputs* in, ScanRegistrationReport* r, const RegisterOptio
   }
   for (auto& s : r->sessions) s.views.clear();
   r->fusion_cell_mm = o.fusion.cell_mm > 0 ? o.fusion.cell_mm : 2 * r->multiway.scale.spacing_mm;
+  ExposureOptions exposure = o.exposure;
+  exposure.max_distance_mm = r->fusion_cell_mm;
+  r->exposure = NormaliseExposure(&all, exposure);
   return FuseViews(all, {.cell_mm = r->fusion_cell_mm}, &r->fusion);
 }
 
@@ -218,6 +221,7 @@ json ScanRegistrationReport::ToJson() const {
   r["multiway"] = MultiwayJson(multiway);
   r["sessions"] = json::array();
   for (const auto& s : sessions) r["sessions"].push_back(SessionReport(s));
+  r["exposure"] = ExposureJson(exposure);
   r["fusion"] = {{"cell_mm", fusion_cell_mm}, {"input_points", fusion.input_points}, {"points", fusion.output_points}};
   if (mesh) r["mesh"] = MeshJson(*mesh);
   r["seconds"] = seconds;

@@ -51,6 +51,7 @@ struct ScanRegistrationReport {
   std::vector<ScanInput> inputs;
   std::vector<RegisteredSession> sessions;  // the inputs that are sessions, their views dropped once fused
   MultiwayResult multiway;
+  ExposureResult exposure;
   double fusion_cell_mm = 0;
   FusionReport fusion;
   std::optional<MeshReport> mesh;

@@ -7,9 +7,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <numeric>
 #include <random>
 
 #include "common/base/file_util.h"
@@ -23,6 +25,7 @@
 #include "device/scan.h"
 #include "tests/cli_util.h"
 #include "tests/device/default_session.h"
+#include "tests/common/sim/paint_checks.h"
 #include "tests/host/meshing/mesh_checks.h"
 #include "tests/host/registration/perturbation.h"
 
@@ -91,28 +94,6 @@ PointCloud VisibleSurface(const PointCloud& samples, const TriangleMesh& mesh, c
   return out;
 }
 
-// A binary STL back as an indexed mesh (vertices merged by exact position).
-TriangleMesh ReadStl(const fs::path& file) {
-  const auto bytes = ReadFileBytes(file);
-  std::uint32_t n = 0;
-  std::memcpy(&n, bytes.data() + 80, 4);
-  EXPECT_EQ(bytes.size(), 84 + 50 * std::size_t(n));
-  TriangleMesh m;
-  std::map<std::array<float, 3>, int> id;
-  for (std::uint32_t t = 0; t < n && bytes.size() == 84 + 50 * std::size_t(n); ++t) {
-    Eigen::Vector3i tri;
-    for (int k = 0; k < 3; ++k) {
-      std::array<float, 3> p;
-      std::memcpy(p.data(), bytes.data() + 84 + 50 * std::size_t(t) + 12 * std::size_t(k + 1), 12);
-      auto [it, fresh] = id.emplace(p, int(m.vertices.size()));
-      if (fresh) m.vertices.emplace_back(p[0], p[1], p[2]);
-      tri[k] = it->second;
-    }
-    m.triangles.push_back(tri);
-  }
-  return m;
-}
-
 struct ModelFigures {
   double rms_mm = 0, max_mm = 0, coverage = 0;
   long points = 0;
@@ -138,7 +119,7 @@ TEST(Register, TwentyFourViewsOfTheAmphoraMakeOneAccurateModel) {
   const std::string exe = SHERD_SHERD_EXE;
   const auto run = sherd::testing::RunCommand(exe + " register " + session.string() + " --out " +
                                               (dir / "model" / "amphora.ply").string() + " --mesh " +
-                                              (dir / "model" / "amphora.stl").string());
+                                              (dir / "model" / "amphora_mesh.ply").string());
   ASSERT_EQ(run.status, 0) << run.output;
   const auto bytes = ReadFileBytes(dir / "model" / "amphora.json");
   const json report = json::parse(bytes.begin(), bytes.end());
@@ -171,11 +152,13 @@ TEST(Register, TwentyFourViewsOfTheAmphoraMakeOneAccurateModel) {
               100 * fig.coverage, visible.size());
   EXPECT_LE(fig.rms_mm, 0.08);
   EXPECT_GE(fig.coverage, 0.98);
+  ASSERT_TRUE(model.HasColors());
+  sherd::testing::ExpectTrueColours(sherd::testing::MeasureColours(model.positions, model.colors, mesh), "model", 0.8);
 
   // The mesh: closed and manifold, and where the rig saw the surface, on it (0.011 mm RMS
   // with the screened mesher, 0.085 mm with CGAL's). (Where it did not, inside
   // the neck and under the foot, Poisson closes the surface as it can.)
-  const TriangleMesh surface = ReadStl(dir / "model" / "amphora.stl");
+  const TriangleMesh surface = ReadMesh(dir / "model" / "amphora_mesh.ply");
   EXPECT_TRUE(sherd::testing::Watertight(surface));
   const KnnIndex model_index(model.positions);
   std::vector<Eigen::Vector3f> seen;
@@ -189,6 +172,14 @@ TEST(Register, TwentyFourViewsOfTheAmphoraMakeOneAccurateModel) {
               "true surface\n", surface.triangles.size(), seen.size(), surface.vertices.size(), mesh_st.rms_mm,
               mesh_st.max_mm);
   EXPECT_GT(double(seen.size()), 0.8 * double(surface.vertices.size()));
+  ASSERT_EQ(surface.colors.size(), surface.vertices.size()) << "the mesh keeps the model's colours";
+  std::vector<Rgb> seen_colours;
+  for (const auto& v : surface.vertices) {
+    float d2 = 0;
+    model_index.Nearest(v, &d2);
+    if (d2 <= 1.0f) seen_colours.push_back(surface.colors[std::size_t(&v - surface.vertices.data())]);
+  }
+  sherd::testing::ExpectTrueColours(sherd::testing::MeasureColours(seen, seen_colours, mesh), "mesh", 0.8);
   EXPECT_LE(mesh_st.rms_mm, 0.03);
   EXPECT_EQ(report["mesh"]["method"], "screened");
   ASSERT_GE(report["mesh"]["grids"].size(), 3u);
@@ -223,6 +214,27 @@ TEST(Register, TwentyFourViewsOfTheAmphoraMakeOneAccurateModel) {
   EXPECT_LE(after.max_rotation_deg, 0.05);
   EXPECT_LE(pfig.rms_mm, 0.08);
   EXPECT_GE(pfig.coverage, 0.98);
+
+  // Exposure: each view's colours off by its own factor, up to 20 % (their logs summing
+  // to 0), as an auto-exposing camera leaves them; normalising finds the factors again and
+  // the fused colours are true once more.
+  std::uniform_real_distribution<double> log_gain(-0.18, 0.18);
+  std::vector<double> applied(views.size());
+  for (auto& g : applied) g = log_gain(rng);
+  const double mean_log = std::accumulate(applied.begin(), applied.end(), 0.0) / double(applied.size());
+  for (std::size_t k = 0; k < views.size(); ++k) {
+    applied[k] = std::exp(applied[k] - mean_log);
+    for (auto& c : views[k].colors)
+      for (auto& ch : c) ch = std::uint8_t(std::lround(std::min(255.0, ch * applied[k])));
+  }
+  const ExposureResult exposure = NormaliseExposure(&views);
+  double worst = 0;
+  for (std::size_t k = 0; k < views.size(); ++k) worst = std::max(worst, std::abs(std::log(exposure.gain[k] * applied[k])));
+  std::printf("exposure: %d view pairs, residual %.4f; gains recovered to %.2f %%\n", exposure.view_pairs,
+              exposure.residual, 100 * worst);
+  EXPECT_LE(worst, 0.01);
+  const PointCloud normalised = FuseViews(views);
+  sherd::testing::ExpectTrueColours(sherd::testing::MeasureColours(normalised.positions, normalised.colors, mesh), "normalised", 0.8);
   fs::remove_all(dir);
 }
 
