@@ -134,8 +134,10 @@ json CaptureHeld(const CalibrateOptions& o, Rig& rig, Session& s, const fs::path
       const DecodedView d = s.Sequence();
       WriteImage(dir / name / "u.tiff", d.u);
       WriteImage(dir / name / "v.tiff", d.v);
+      WriteImage(dir / name / "contrast.tiff", d.contrast);
       entry["u"] = name + "/u.tiff";
       entry["v"] = name + "/v.tiff";
+      entry["contrast"] = name + "/contrast.tiff";
     }
     held.push_back(entry);
     if (o.progress) o.progress("held poses", i + 1, o.held_poses);
@@ -175,7 +177,8 @@ json Manifest(const CalibrateOptions& o, const Rig& rig) {
           {"date", IsoDate()},
           {"rig", o.rig.name},
           {"board", o.board.ToJson()},
-          {"camera", {{"name", rig.camera->Id()}, {"width", cam.width}, {"height", cam.height}, {"bits", rig.bits}}},
+          {"camera", {{"name", rig.camera->Id()}, {"width", cam.width}, {"height", cam.height}, {"bits", rig.bits},
+                      {"exposure_us", o.rig.camera.exposure_us * o.exposure_scale}, {"gain", o.rig.camera.gain}}},
           {"projector", {{"width", rig.calibration.projector.width}, {"height", rig.calibration.projector.height}}},
           {"design", json::parse(SerializeCalibration(rig.calibration))},
           {"configured_steps_per_turn", o.rig.turntable.StepsPerTurn()}};

@@ -136,6 +136,9 @@ int Run(int argc, char** argv) {
       ->capture_default_str();
   calibrate->add_option("--board-thickness-mm", cal.board.thickness_mm, "the card's thickness under its print, mm")
       ->capture_default_str();
+  calibrate->add_option("--board-white", cal.board.white_albedo,
+                        "the board paper's reflectance (0..1), which the colours' white level is measured against")
+      ->capture_default_str();
   calibrate->add_option("--skip", skip,
                         "steps to leave out, comma-separated: camera (and with it the projector: they stay as the "
                         "rig's calibration has them), projector, turntable");

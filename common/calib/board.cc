@@ -148,6 +148,7 @@ void BoardSpec::Check() const {
                     "board: 3 to 100 squares each way, not ", squares_x, "x", squares_y);
   SHERD_CHECK_INPUT(square_mm > 0 && std::isfinite(square_mm), "board: square_mm must be positive");
   SHERD_CHECK_INPUT(thickness_mm >= 0 && std::isfinite(thickness_mm), "board: thickness_mm must be >= 0");
+  SHERD_CHECK_INPUT(white_albedo > 0 && white_albedo <= 1, "board: white_albedo must be in (0, 1]");
   if (kind == BoardKind::kCheckerboard)
     SHERD_CHECK_INPUT((squares_x + squares_y) % 2 == 1, "board: a checkerboard needs an odd number of squares one way ",
                       "(", squares_x, "x", squares_y, " looks the same turned half round)");
@@ -197,6 +198,7 @@ BoardSpec BoardSpec::FromJson(const nlohmann::json& j, const std::string& where)
   b.marker_mm = j.value("marker_mm", b.marker_mm);
   b.dictionary = j.value("dictionary", b.dictionary);
   b.thickness_mm = j.value("thickness_mm", b.thickness_mm);
+  b.white_albedo = j.value("white_albedo", b.white_albedo);
   try {
     b.Check();
   } catch (const InputError& e) {
@@ -208,7 +210,7 @@ BoardSpec BoardSpec::FromJson(const nlohmann::json& j, const std::string& where)
 nlohmann::json BoardSpec::ToJson() const {
   nlohmann::json j = {{"kind", kind == BoardKind::kCharuco ? "charuco" : "checkerboard"},
                       {"squares_x", squares_x}, {"squares_y", squares_y}, {"square_mm", square_mm},
-                      {"thickness_mm", thickness_mm}};
+                      {"thickness_mm", thickness_mm}, {"white_albedo", white_albedo}};
   if (kind == BoardKind::kCharuco) {
     j["marker_mm"] = marker_mm;
     j["dictionary"] = dictionary;

@@ -24,6 +24,9 @@ struct BoardSpec {
   double marker_mm = 12;               // ChArUco only
   std::string dictionary = "5X5_100";  // ChArUco only: OpenCV's DICT_<name>
   double thickness_mm = 3;             // printed face above what the board lies on
+  // The paper's diffuse reflectance, which the colours' white level is measured against: a
+  // matte white print is 0.8-0.9; a measured value (or a grey card's) makes colours absolute.
+  double white_albedo = 0.85;
 
   void Check() const;  // throws InputError
   double width_mm() const { return squares_x * square_mm; }

@@ -2,12 +2,14 @@
 #include "common/calib/rig_calibration.h"
 
 #include <cmath>
+#include <map>
 #include <numbers>
 
 #include "common/base/error.h"
 #include "common/base/file_util.h"
 #include "common/base/json_util.h"
 #include "common/calib/projector.h"
+#include "common/calib/radiometry.h"
 #include "common/calib/turntable.h"
 #include "common/io/image_io.h"
 
@@ -61,7 +63,8 @@ json IntrinsicsReport(const IntrinsicsResult& r) {
           {"refused", Refusals(r.refused)}, {"warnings", r.warnings}};
 }
 
-void Camera(const Captures& c, const RigCalibrationOptions& o, std::vector<BoardView>* views, RigCalibration* out) {
+void Camera(const Captures& c, const RigCalibrationOptions& o, std::vector<BoardView>* views,
+            std::map<std::string, Rigid3d>* camera_from_board, RigCalibration* out) {
   const json& held = JsonGet<json>(c.manifest, "held", c.where);
   if (held.empty()) return;  // the camera and the projector stay as the design has them
   for (const auto& h : held) {
@@ -73,6 +76,7 @@ void Camera(const Captures& c, const RigCalibrationOptions& o, std::vector<Board
   CameraCalibration& dst = out->calibration.cameras.at(0);
   dst.intrinsics = r.camera;
   dst.reprojection_rms_px = r.rms_px;
+  for (std::size_t k = 0; k < r.used.size(); ++k) (*camera_from_board)[r.used[k]] = r.camera_from_board[k];
   out->report["camera"] = IntrinsicsReport(r);
   for (const auto& w : r.warnings) out->warnings.push_back("camera: " + w);
 }
@@ -102,6 +106,30 @@ void Projector(const Captures& c, const RigCalibrationOptions& o, const std::vec
   rep["stereo_views"] = r.views;
   out->report["projector"] = rep;
   for (const auto& w : r.intrinsics.warnings) out->warnings.push_back("projector: " + w);
+}
+
+// The colours' white level and falloff from the contrast at the held poses the camera was
+// solved from; captures made before contrast images were kept leave the radiometry unknown.
+void SolveRadiometry(const Captures& c, const std::map<std::string, Rigid3d>& camera_from_board, RigCalibration* out) {
+  std::vector<RadiometryView> views;
+  for (const auto& h : JsonGet<json>(c.manifest, "held", c.where)) {
+    const std::string name = JsonGet<std::string>(h, "name", c.where + ": held");
+    const auto pose = camera_from_board.find(name);
+    if (!h.contains("contrast") || pose == camera_from_board.end()) continue;
+    views.push_back({name, pose->second, ReadImage(c.dir / JsonGet<std::string>(h, "contrast", c.where))});
+  }
+  const json camera = c.manifest.value("camera", json::object());
+  if (views.empty() || !camera.contains("exposure_us")) return;
+  const CameraCalibration& cam = out->calibration.cameras[0];
+  const RadiometryResult r = CalibrateRadiometry(c.board, views, cam.intrinsics, cam.camera_from_projector,
+                                                 JsonGet<double>(camera, "exposure_us", c.where + ": camera"),
+                                                 camera.value("gain", 1.0));
+  out->calibration.cameras[0].radiometry = r.radiometry;
+  out->report["radiometry"] = {{"white_level", r.radiometry.white_level}, {"falloff", r.radiometry.falloff},
+                               {"reference_mm", r.radiometry.reference_mm}, {"rms_log", r.rms_log},
+                               {"samples", r.samples}, {"views", r.views}, {"distance_ratio", r.distance_ratio},
+                               {"board_white_albedo", c.board.white_albedo}};
+  for (const auto& w : r.warnings) out->warnings.push_back(w);
 }
 
 // A motor that does not turn as configured is refused with what to change: both faults at
@@ -160,8 +188,10 @@ RigCalibration SolveRigCalibration(const fs::path& dir, const RigCalibrationOpti
   RigCalibration out;
   out.calibration = c.design;
   std::vector<BoardView> camera_views;
-  Camera(c, o, &camera_views, &out);
+  std::map<std::string, Rigid3d> camera_from_board;
+  Camera(c, o, &camera_views, &camera_from_board, &out);
   Projector(c, o, camera_views, &out);
+  SolveRadiometry(c, camera_from_board, &out);
   Turntable(c, o, &out);
   out.report["warnings"] = out.warnings;
   out.calibration.record = {{"date", c.manifest.value("date", std::string())},

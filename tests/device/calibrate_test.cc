@@ -15,7 +15,9 @@
 #include "common/io/session_file.h"
 #include "common/sim/mesh_distance.h"
 #include "common/sl/calibration.h"
+#include "common/sl/triangulate.h"
 #include "device/scan.h"
+#include "tests/common/sim/paint_checks.h"
 
 namespace sherd {
 namespace {
@@ -84,6 +86,22 @@ TEST(Calibrate, ProjectorAndItsPoseWithinTheirBounds) {
   EXPECT_LT(shift, 0.1);
 }
 
+// The white level and falloff from the board's paper (0.85) under the projector: the true
+// one is the virtual rig's at the scan's exposure, the captures were exposed at half of it.
+TEST(Calibrate, RadiometryFromTheBoardsPaper) {
+  const Radiometry& e = Calibrated().result.calibration.cameras.at(0).radiometry;
+  const Radiometry& t = Calibrated().truth.cameras.at(0).radiometry;
+  ASSERT_TRUE(e.Known() && t.Known());
+  const double level = e.white_level * ExposureRatio(e, t.exposure_us, t.gain);
+  Report("white level at the scan's exposure, error", 100 * (level / t.white_level - 1), "%");
+  Report("falloff (truth 0)", e.falloff, "");
+  const auto& report = Calibrated().result.report["radiometry"];
+  Report("fit residual", report["rms_log"].get<double>(), "(log)");
+  EXPECT_LT(std::abs(level / t.white_level - 1), 0.02);
+  EXPECT_LT(std::abs(e.falloff - t.falloff), 0.15);
+  EXPECT_GT(report["distance_ratio"].get<double>(), 1.1);
+}
+
 TEST(Calibrate, TurntableAxisWithinItsBounds) {
   const Rigid3d& e = Calibrated().result.calibration.cameras.at(0).camera_from_turntable;
   const Rigid3d& t = Calibrated().truth.cameras.at(0).camera_from_turntable;
@@ -106,7 +124,12 @@ TEST(Calibrate, TurntableAxisWithinItsBounds) {
 // calibration's own turntable and angles, then moved rigidly onto the true mesh (the
 // turntable frame's angle zero is the calibration's choice): what is left is what the
 // calibration got wrong.
-SurfaceErrorStats ScanWith(const fs::path& calibration, const std::string& name) {
+struct ScanFigures {
+  SurfaceErrorStats surface;
+  sherd::testing::ColourFigures colour;
+};
+
+ScanFigures ScanWith(const fs::path& calibration, const std::string& name) {
   ScanOptions o;
   o.rig.sim["as_built_seed"] = 3;
   o.rig.views = 12;
@@ -117,12 +140,15 @@ SurfaceErrorStats ScanWith(const fs::path& calibration, const std::string& name)
   const Calibration cal = ReadCalibration(o.out / "calibration.json");
   const Rigid3d& camera_from_turntable = cal.cameras.at(0).camera_from_turntable;
   std::vector<Eigen::Vector3f> all;
+  std::vector<Rgb> colours;
   for (const auto& v : s.views) {
     const Rigid3d object_from_camera = (camera_from_turntable * RotZ(v.angle_deg / kDeg)).inverse();
-    for (const auto& p : ReadPly(o.out / v.file).cloud.positions)
-      all.push_back((object_from_camera * p.cast<double>()).cast<float>());
+    const PointCloud view = ReadPly(o.out / v.file).cloud;
+    for (const auto& p : view.positions) all.push_back((object_from_camera * p.cast<double>()).cast<float>());
+    colours.insert(colours.end(), view.colors.begin(), view.colors.end());
   }
-  const MeshDistance truth(ReadMesh(o.out / "truth" / "object.ply"));
+  const TriangleMesh mesh = ReadMesh(o.out / "truth" / "object.ply");
+  const MeshDistance truth(mesh);
   // Point-to-mesh ICP (closest points, Umeyama), pairs within 2 mm.
   for (int it = 0; it < 15; ++it) {
     std::vector<Eigen::Vector3f> from, to;
@@ -136,18 +162,21 @@ SurfaceErrorStats ScanWith(const fs::path& calibration, const std::string& name)
     const Rigid3d step = FitRigid(from, to);
     for (auto& p : all) p = (step * p.cast<double>()).cast<float>();
   }
-  return SummariseErrors(truth.Distances(all), 0.5);
+  return {SummariseErrors(truth.Distances(all), 0.5), sherd::testing::MeasureColours(all, colours, mesh)};
 }
 
 TEST(Calibrate, TheEstimatedCalibrationScansTheTrueSurface) {
   (void)Calibrated();
-  const SurfaceErrorStats estimated = ScanWith(Scratch("seed3") / "calibration.json", "scan_estimated");
+  const ScanFigures estimated = ScanWith(Scratch("seed3") / "calibration.json", "scan_estimated");
   // No calibration file: the rig's nominal design, what it scans with before it is calibrated.
-  const SurfaceErrorStats nominal = ScanWith("", "scan_nominal");
-  Report("12 views, estimated calibration: RMS", estimated.rms_mm, "mm");
-  Report("12 views, nominal calibration: RMS", nominal.rms_mm, "mm");
-  EXPECT_LE(estimated.rms_mm, 0.08);
-  EXPECT_GT(nominal.rms_mm, 0.3);  // so the calibration is what makes the difference
+  const ScanFigures nominal = ScanWith("", "scan_nominal");
+  Report("12 views, estimated calibration: RMS", estimated.surface.rms_mm, "mm");
+  Report("12 views, nominal calibration: RMS", nominal.surface.rms_mm, "mm");
+  EXPECT_LE(estimated.surface.rms_mm, 0.08);
+  EXPECT_GT(nominal.surface.rms_mm, 0.3);  // so the calibration is what makes the difference
+  // The colours with the measured white level: each view's own, unfused (a view's points
+  // scatter by the camera's noise through the shading; the median is what must be true).
+  sherd::testing::ExpectTrueColours(estimated.colour, "estimated calibration, views", 0.3);
 }
 
 }  // namespace
