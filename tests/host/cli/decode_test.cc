@@ -5,11 +5,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
 #include "common/base/file_util.h"
+#include "common/io/ply.h"
 #include "tests/cli_util.h"
 
 namespace sherd {
@@ -45,6 +50,42 @@ TEST_F(Decode, HostGivesTheDevicesCloud) {
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(Bytes(out), Bytes(dir_ / "s/views/000.ply"));
   EXPECT_GT(Bytes(out).size(), 100000u);
+}
+
+// A colour camera's white frame: the points take its hue, their albedo staying the grey
+// one. The capture's white frame (its brightest) is tinted red 1.2, green 1, blue 0.6.
+TEST_F(Decode, AColourWhiteFrameGivesThePointsTheirHue) {
+  const fs::path raw = dir_ / "colour";
+  fs::remove_all(raw);
+  fs::copy(dir_ / "s/raw/000", raw);
+  fs::path white;
+  double brightest = -1;
+  for (const auto& e : fs::directory_iterator(raw))
+    if (e.path().extension() == ".png") {
+      const double m = cv::mean(cv::imread(e.path().string(), cv::IMREAD_UNCHANGED))[0];
+      if (m > brightest) brightest = m, white = e.path();
+    }
+  const cv::Mat grey = cv::imread(white.string(), cv::IMREAD_UNCHANGED);
+  std::vector<cv::Mat> bgr = {grey * 0.6, grey * 1.0, grey * 1.2};
+  cv::Mat tinted;
+  cv::merge(bgr, tinted);
+  ASSERT_TRUE(cv::imwrite(white.string(), tinted));
+  const fs::path out = dir_ / "colour.ply";
+  const auto r = RunCommand(std::string(SHERD_SHERD_EXE) + " decode " + raw.string() + " --calibration " +
+                            (dir_ / "s/calibration.json").string() + " --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const PointCloud cloud = ReadPly(out).cloud;
+  ASSERT_TRUE(cloud.HasColors());
+  std::vector<double> red, blue;
+  for (const auto& c : cloud.colors)
+    if (c[1] > 40 && c[0] < 250) red.push_back(double(c[0]) / c[1]), blue.push_back(double(c[2]) / c[1]);
+  ASSERT_GT(red.size(), 10000u);
+  std::nth_element(red.begin(), red.begin() + std::ptrdiff_t(red.size() / 2), red.end());
+  std::nth_element(blue.begin(), blue.begin() + std::ptrdiff_t(blue.size() / 2), blue.end());
+  std::printf("colour white frame: red/green %.3f (1.2), blue/green %.3f (0.6) over %zu points\n",
+              red[red.size() / 2], blue[blue.size() / 2], red.size());
+  EXPECT_NEAR(red[red.size() / 2], 1.2, 0.03);
+  EXPECT_NEAR(blue[blue.size() / 2], 0.6, 0.03);
 }
 
 TEST_F(Decode, DamagedCapturesAreNamed) {
