@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "host/cli/command.h"
+#include "host/drawing/completion.h"
 #include "host/splicing/splice.h"
 
 namespace sherd::cli {
@@ -15,6 +16,7 @@ Runner AddSplice(CLI::App& sub) {
     std::vector<std::string> fragments;
     std::string out, kind = "auto", descriptor = "ppf";
     std::vector<std::string> reject;
+    bool completion = true;
     SpliceOptions options;
   };
   auto a = std::make_shared<Args>();
@@ -64,6 +66,8 @@ Runner AddSplice(CLI::App& sub) {
   sub.add_flag("!--no-group-join", sp.assembly.join_groups,
                    "do not match the assembled groups against each other as wholes");
   sub.add_flag("!--no-report", sp.report, "do not write report.html");
+  sub.add_flag("!--no-completion", a->completion,
+               "report.html without the completion from symmetry (the ghost of the missing part of a vessel)");
   return [a](const Context& ctx) {
     SpliceOptions o = a->options;
     // --kind ppf | fpfh | curvature: the descriptor's old flag, which meant the surface path.
@@ -74,6 +78,7 @@ Runner AddSplice(CLI::App& sub) {
       const auto c = pair.find(':');
       o.reject.emplace_back(pair.substr(0, c), pair.substr(c + 1));
     }
+    if (a->completion) o.report_sections.push_back(CompletionReportSection);
     const auto r = Splice(ExpandFragmentPaths(a->fragments), o);
     const auto doc = WriteSplice(r, a->out, o);
     if (!ctx.quiet) {

@@ -214,9 +214,13 @@ VesselProfile MeasureProfile(const PointCloud& pts, const std::vector<std::uint8
   const Ends e = Extent(c, all);
   const bool top_ok = IntactEnd(c, pts, p.fit.axis, intact, e.top, window, 1);
   const bool bottom_ok = IntactEnd(c, pts, p.fit.axis, intact, e.bottom, window, -1);
-  // Both ends the vessel's own (a whole vessel, an assembly): the rim is the open one.
+  // Both ends the vessel's own (a whole vessel, an assembly): the rim is the open one. One
+  // end alone: the rim, unless it is closed -- a base, whose floor covers the axis (pieces
+  // that lack the neck) -- and then the axis points away from it.
   const bool top_open = OpenEnd(c, e.top, window, 1), bottom_open = OpenEnd(c, e.bottom, window, -1);
-  const bool flip = top_ok != bottom_ok                   ? bottom_ok
+  const bool one_base = top_ok != bottom_ok && !(top_ok ? top_open : bottom_open);
+  const bool flip = one_base                              ? top_ok
+                    : top_ok != bottom_ok                 ? bottom_ok
                     : top_ok && top_open != bottom_open ? bottom_open
                                                         : p.fit.axis.direction.dot(up) < 0;
   if (flip) p.fit.axis.direction = -p.fit.axis.direction, c = ToCylindrical(pts, p.fit.axis);

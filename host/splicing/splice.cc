@@ -450,7 +450,7 @@ json WriteSplice(const SpliceResult& r, const fs::path& out, const SpliceOptions
     WritePly(out / "assembled.ply", mesh);
   else
     WritePly(out / "assembled.ply", cloud);
-  if (o.report) WriteSpliceReport(r, gluing, out);
+  if (o.report) WriteSpliceReport(r, gluing, out, o.report_sections);
   return doc;
 }
 

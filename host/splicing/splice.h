@@ -14,6 +14,7 @@
 #include "host/splicing/contour_match.h"
 #include "host/splicing/fragment_analysis.h"
 #include "host/splicing/splice_match.h"
+#include "host/splicing/splice_report.h"
 #include "host/splicing/thin_shell.h"
 
 namespace sherd {
@@ -75,6 +76,7 @@ struct SpliceOptions {
   MatchOptions match;
   AssemblyOptions assembly;
   bool report = true;            // write report.html (with its pictures)
+  std::vector<ReportSection> report_sections;  // added by the layers above (splice_report.h)
   void Check() const;
 };
 

@@ -71,8 +71,6 @@ cv::Mat RenderSplats(const std::vector<const PointCloud*>& clouds, const std::ve
   return image;
 }
 
-namespace {
-
 std::string Escape(const std::string& s) {
   std::string o;
   for (char c : s)
@@ -84,6 +82,8 @@ std::string Escape(const std::string& s) {
                      : std::string(1, c);
   return o;
 }
+
+namespace {
 
 std::string Hex(const Rgb& c) {
   char b[8];
@@ -217,7 +217,8 @@ void Guide(const SpliceResult& r, const std::vector<GluingPlan>& plans, const fs
   }
 }
 
-void WriteSpliceReport(const SpliceResult& r, const std::vector<GluingPlan>& gluing, const fs::path& out) {
+void WriteSpliceReport(const SpliceResult& r, const std::vector<GluingPlan>& gluing, const fs::path& out,
+                       const std::vector<ReportSection>& sections) {
   const fs::path pictures = out / "report";
   fs::create_directories(pictures);
   const Assembly& as = r.assembly;
@@ -266,6 +267,7 @@ void WriteSpliceReport(const SpliceResult& r, const std::vector<GluingPlan>& glu
   }
 
   Guide(r, gluing, pictures, h);
+  for (const ReportSection& section : sections) h << section(r, out);
 
   h << "<h2>Match graph</h2>\n<p>Green: spanning-tree edges; blue dashed: loops that agree; grey dashed: credible "
        "matches rejected (collision or disagreement); amber dotted: a piece placed against a group's open breaks, "

@@ -6,7 +6,9 @@
 // as SVG.
 
 #include <filesystem>
+#include <functional>
 #include <opencv2/core.hpp>
+#include <string>
 #include <vector>
 
 #include "common/geometry/geometry.h"
@@ -25,9 +27,16 @@ Rgb FragmentColour(int k);
 cv::Mat RenderSplats(const std::vector<const PointCloud*>& clouds, const std::vector<Rigid3d>& world_from_cloud,
                      const std::vector<Rgb>& colours, const Rigid3d& view_from_world, int width, int height);
 
+// Text made safe inside HTML (names of files, reasons).
+std::string Escape(const std::string& s);
+
+// A section a layer above splicing adds to the report (the completion from symmetry,
+// host/drawing): it writes its pictures under out/report/ and returns its HTML.
+using ReportSection = std::function<std::string(const SpliceResult& result, const std::filesystem::path& out)>;
+
 // Writes out/report.html and its pictures under out/report/; `gluing` is the result's
-// PlanGluing (host/splicing/gluing.h), the reassembly guide.
+// PlanGluing (host/splicing/gluing.h), the reassembly guide; `sections` follow the guide.
 void WriteSpliceReport(const SpliceResult& result, const std::vector<GluingPlan>& gluing,
-                       const std::filesystem::path& out);
+                       const std::filesystem::path& out, const std::vector<ReportSection>& sections = {});
 
 }  // namespace sherd

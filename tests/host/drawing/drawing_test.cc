@@ -6,16 +6,21 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <numeric>
 #include <random>
 
 #include "common/base/error.h"
 #include "common/base/json_util.h"
 #include "common/io/ply.h"
 #include "common/sim/builtin_objects.h"
+#include "common/sim/mesh_distance.h"
+#include "host/drawing/completion.h"
+#include "host/splicing/splice.h"
 #include "host/synthetic/fracture.h"
 #include "tests/cli_util.h"
 
@@ -211,18 +216,29 @@ TEST(Profile, TheWholeAmphorasRimAndAxis) {
 // Every piece under a random pose: its own axis, and the rim's diameter of those that hold a
 // good share of the lip; or (a piece that is mostly a handle, whose tube is the likelier
 // body of revolution) an honest refusal, never a wrong axis.
+// The amphora in seven pieces, in the original's frame, for the profile and completion cases.
+const std::vector<Fragment>& SevenPieces() {
+  static const std::vector<Fragment> pieces = [] {
+    FractureOptions fo;
+    fo.pieces = 7;
+    fo.voxel_mm = 0.8;
+    fo.seed = 4;
+    return FractureMesh(MakeAmphora(Amphora()), fo);
+  }();
+  return pieces;
+}
+
+int LipVertices(const TriangleMesh& m) {
+  return int(std::count_if(m.vertices.begin(), m.vertices.end(), [](const auto& v) { return v.z() > 149.5f; }));
+}
+
 TEST(Profile, ThePiecesAxesAndRimsUnderRandomPoses) {
-  FractureOptions fo;
-  fo.pieces = 7;
-  fo.voxel_mm = 0.8;
-  fo.seed = 4;
-  const auto pieces = FractureMesh(MakeAmphora(Amphora()), fo);
+  const auto& pieces = SevenPieces();
   std::mt19937 rng(5);
   int axes = 0, rims = 0;
   for (std::size_t k = 0; k < pieces.size(); ++k) {
     TriangleMesh m = pieces[k].mesh;
-    int lip = 0;
-    for (const auto& v : m.vertices) lip += v.z() > 149.5f;
+    const int lip = LipVertices(m);
     const Rigid3d original_from_piece = RandomPose(&m, 100, rng);
     const fs::path file = Scratch() / ("piece_" + std::to_string(k) + ".ply");
     WritePly(file, m);
@@ -250,6 +266,77 @@ TEST(Profile, ThePiecesAxesAndRimsUnderRandomPoses) {
   ASSERT_TRUE(p.profile.fit.ok) << p.profile.fit.why;
   ExpectAxis(p.profile, original_from_assembly.linear(), "assembled");
   ExpectRim(p.profile, original_from_assembly.linear(), "assembled");
+}
+
+// Completion from symmetry: the seven pieces less the two largest that hold no lip (so the
+// rim still tops the profile), as a splice leaves them, in the report's section. The ghost
+// must lie on the true vessel and cover the missing pieces' surface (but for the handles,
+// which are no part of a body of revolution).
+TEST(Completion, TheGhostHoldsWhatTwoMissingPiecesLeave) {
+  const auto& pieces = SevenPieces();
+  std::vector<std::size_t> order(pieces.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](auto a, auto b) { return pieces[a].volume_mm3 > pieces[b].volume_mm3; });
+  std::vector<std::size_t> missing;
+  for (std::size_t k : order)
+    if (missing.size() < 2 && LipVertices(pieces[k].mesh) < 200) missing.push_back(k);
+  SpliceResult r;
+  r.units = "mm";
+  r.assembly.components = 1;
+  float z0 = 1e9f, z1 = -1e9f;
+  for (std::size_t k = 0; k < pieces.size(); ++k) {
+    if (std::count(missing.begin(), missing.end(), k)) continue;
+    const fs::path file = Scratch() / ("kept_" + std::to_string(k) + ".ply");
+    WritePly(file, pieces[k].mesh);
+    r.fragments.push_back(LoadModel(file, Sampling(true)));
+    r.assembly.component.push_back(0);
+    r.assembly.assembly_from_fragment.push_back(Rigid3d::Identity());
+    for (const auto& v : pieces[k].mesh.vertices) z0 = std::min(z0, v.z()), z1 = std::max(z1, v.z());
+  }
+  const fs::path out = Scratch() / "completion";
+  fs::create_directories(out / "report");
+  const std::string html = CompletionReportSection(r, out);
+  EXPECT_NE(html.find("Missing: "), std::string::npos) << html;
+  EXPECT_NE(html.find("report/completion0_view0.png"), std::string::npos) << html;
+  EXPECT_TRUE(fs::exists(out / "report" / "completion0_view1.png"));
+  const PointCloud ghost = ReadPly(out / "completion_0.ply").cloud;
+  ASSERT_GT(ghost.size(), 1000u);
+  const TriangleMesh original = MakeAmphora(Amphora());
+  const MeshDistance truth(original);
+  std::vector<double> d;
+  for (const auto& p : ghost.positions) d.push_back(truth.Distance(p.cast<double>(), 10));
+  std::sort(d.begin(), d.end());
+  const double on = double(std::upper_bound(d.begin(), d.end(), 1.0) - d.begin()) / double(d.size());
+  std::vector<Eigen::Vector3d> lost;  // the missing pieces' own surface, where the pieces kept reach
+  for (std::size_t k : missing)
+    for (const auto& v : pieces[k].mesh.vertices)
+      if (v.z() > z0 + 3 && v.z() < z1 - 3 && std::abs(std::sin(std::atan2(v.y(), v.x()))) > 0.25 &&
+          truth.Distance(v.cast<double>(), 1) < 0.05)
+        lost.push_back(v.cast<double>());
+  const double covered = Covered(lost, ghost.positions, 2.0);
+  std::printf("  ghost: %zu points, median %.3f mm from the true vessel, %.1f %% within 1 mm; covers %.1f %% of "
+              "the %zu surface points the two missing pieces held\n",
+              ghost.size(), d[d.size() / 2], 100 * on, 100 * covered, lost.size());
+  EXPECT_LE(d[d.size() / 2], 0.3);
+  EXPECT_GE(on, 0.9);
+  EXPECT_GE(covered, 0.85);
+  // Without the pieces that hold the lip, no rim is claimed: the one intact end left is the
+  // base, closed by its floor, and the axis points away from it.
+  PointCloud no_lip;
+  std::vector<std::uint8_t> intact;
+  for (std::size_t k = 0, f = 0; k < pieces.size(); ++k) {
+    if (std::count(missing.begin(), missing.end(), k)) continue;
+    const AnalysedFragment& m = r.fragments[f++];
+    if (LipVertices(pieces[k].mesh) >= 200) continue;
+    no_lip.Append(m.sample);
+    for (const auto x : m.fracture) intact.push_back(!x);
+  }
+  const Completion c = CompleteBySymmetry(no_lip, intact, r.fragments[0].spacing_mm);
+  ASSERT_TRUE(c.ok) << c.why;
+  EXPECT_FALSE(c.profile.rim.has_value()) << "a rim of " << c.profile.rim->diameter_mm << " mm claimed";
+  if (c.profile.bottom.intact) {
+    EXPECT_GT(c.profile.fit.axis.direction.z(), 0) << "the axis points away from the base, up the vessel";
+  }
 }
 
 // Real data: Breaking Bad's DrinkBottle broken in two (unit-normalised, no normals). Each
