@@ -122,10 +122,16 @@ SessionFile CaptureView(const CaptureOptions& o) {
   std::vector<cv::Mat> frames;
   std::vector<std::string> files;
   json frame_log = json::array();
+  cv::Mat white_colour, black_colour;  // a colour camera's, for the points' hue
   for (std::size_t k = 0; k < captured.size(); ++k) {
     CameraFrame& f = captured[k];
     const std::string file = Cat(k < 10 ? "0" : "", k, ".png");
-    if (save_raw) WriteImage(o.out / "raw" / "000" / file, f.image);
+    const FrameKind kind = ours ? seq.sequence.frames.at(k).kind : FrameKind::kPhase;
+    if (!f.colour.empty() && (kind == FrameKind::kWhite || kind == FrameKind::kBlack))
+      (kind == FrameKind::kWhite ? white_colour : black_colour) = f.colour;
+    // The white and black frames in colour when the camera gives it: `sherd decode` reads the hue from them.
+    if (save_raw) WriteImage(o.out / "raw" / "000" / file, ours && !f.colour.empty() && (kind == FrameKind::kWhite ||
+                                                             kind == FrameKind::kBlack) ? f.colour : f.image);
     files.push_back(file);
     frame_log.push_back({{"file", file}, {"pattern", k}, {"timestamp_ns", f.timestamp_ns}, {"sequence", f.sequence}});
     frames.push_back(std::move(f.image));
@@ -150,6 +156,7 @@ SessionFile CaptureView(const CaptureOptions& o) {
   if (ours) {
     ViewResult r;
     ProcessView(seq, frames, bits, Triangulator(cal), ProcessingFor(o.processing, *rig), &r);
+    ApplyChroma(white_colour, black_colour, &r.map);
     WriteViewCloud(o.out / "views" / "000.ply", r.map.cloud);
     view.file = "views/000.ply";
     view.points = long(r.map.cloud.size());

@@ -34,6 +34,7 @@ backend = "sim"        # sim | v4l2 | libcamera (CSI cameras behind an ISP)
 fps = 60
 exposure_us = 16000    # per pattern; at most 1e6 / fps
 gain = 1.0
+# colour = false       # a colour camera: keep the white and black frames' colour, the points' hue
 
 [projector]
 backend = "sim"        # sim | kms (an HDMI projector on the board's display output) | dlpc350
@@ -329,6 +330,7 @@ RigConfig RigConfigFromJson(const json& j) {
   cam.Get("fps", &c.camera.fps);
   cam.Get("exposure_us", &c.camera.exposure_us);
   cam.Get("gain", &c.camera.gain);
+  cam.Get("colour", &c.camera.colour);
   cam.Get("width", &c.camera.width);
   cam.Get("height", &c.camera.height);
   GetBackendKeys(cam, CameraSchemas(), &c.camera_keys);

@@ -55,6 +55,7 @@ struct CapturedView {
   int index = 0;
   double angle_deg = 0;
   std::vector<cv::Mat> frames;
+  cv::Mat white_colour, black_colour;                // a colour camera's, for the points' hue
   Rigid3d camera_from_object = Rigid3d::Identity();  // virtual rig truth
   double capture_s = 0;
 };
@@ -222,6 +223,12 @@ class SessionWriter {
 // one arena of the rig's thread budget; capture and writing wait on devices and take no
 // core of it, except on the virtual rig, whose rendering stands in for a camera and so
 // runs in the same arena rather than beside it.
+// Where frame k's colour is kept: the white and black frames' only.
+cv::Mat* ColourOf(const ProjectedSequence& s, std::size_t k, CapturedView* v) {
+  const FrameKind kind = s.sequence.frames.at(k).kind;
+  return kind == FrameKind::kWhite ? &v->white_colour : kind == FrameKind::kBlack ? &v->black_colour : nullptr;
+}
+
 class ScanRun {
  public:
   ScanRun(const ScanOptions& o, Rig& rig, const SessionFile& session, std::map<int, json> done)
@@ -306,6 +313,7 @@ class ScanRun {
   ProcessedView Process(const CapturedView& v) {
     const auto t_start = std::chrono::steady_clock::now();
     ProcessView(set_, v.frames, rig_.bits, tri_, processing_, &result_);  // buffers kept from the last view
+    ApplyChroma(v.white_colour, v.black_colour, &result_.map);
     const PointCloud& decoded = result_.map.cloud;  // stays, its buffers reused by the next view
     PointCloud cloud = config_.crop_above_platter_mm >= 0 ? Select(decoded, AbovePlatter(decoded)) : decoded;
     if (!config_.denoise.empty()) cloud = Select(cloud, DenoiseKeep(cloud, config_.denoise));
@@ -396,8 +404,10 @@ class ScanRun {
       try {
         rig_.turntable->MoveTo(angle * std::numbers::pi / 180);
         v.frames.clear();
-        for (CameraFrame& f : CapturePatterns(*rig_.camera, *rig_.projector, int(set_.size()), pattern_capture))
+        for (CameraFrame& f : CapturePatterns(*rig_.camera, *rig_.projector, int(set_.size()), pattern_capture)) {
+          if (cv::Mat* keep = ColourOf(set_, v.frames.size(), &v)) *keep = std::move(f.colour);
           v.frames.push_back(std::move(f.image));
+        }
         break;
       } catch (const DeviceFault& e) {
         rig_.projector->Stop();

@@ -54,11 +54,15 @@ struct CameraConfig {
   double exposure_us = 16000;
   double gain = 1.0;
   double fps = 60;
+  // Keep each frame's colour too, where the camera's format carries it (YUYV, UYVY, RGB3,
+  // BGR3, MJPG): the points' hue. Costs a conversion per frame.
+  bool colour = false;
   void Check() const;
 };
 
 struct CameraFrame {
   cv::Mat image;                 // CV_8U, or CV_16U for deeper sensors
+  cv::Mat colour;                // BGR, when CameraConfig::colour asked and the format has it; else empty
   std::int64_t timestamp_ns = 0; // start of exposure, on the device's clock
   double exposure_us = 0;
   std::uint64_t sequence = 0;    // the driver's frame counter: gaps are dropped frames

@@ -142,6 +142,7 @@ ViewTrace TraceView(const Scene& scene, const VirtualRigModel& rig, const Rigid3
   tr.points = cv::Mat(H, W, CV_64FC3, cv::Scalar::all(nan));
   tr.normals = cv::Mat(H, W, CV_32FC3, cv::Scalar::all(0));
   tr.labels = cv::Mat(H, W, CV_8U, cv::Scalar(0));
+  tr.chroma = cv::Mat(H, W, CV_32FC3, cv::Scalar::all(1));
   tr.lit_mask = cv::Mat(H, W, CV_8U, cv::Scalar(0));
   tr.proj_uv = cv::Mat(H, W, CV_64FC2, cv::Scalar::all(nan));
 
@@ -222,6 +223,9 @@ ViewTrace TraceView(const Scene& scene, const VirtualRigModel& rig, const Rigid3
       tr.points.at<cv::Vec3d>(y, x) = cv::Vec3d(p.x(), p.y(), p.z());
       tr.normals.at<cv::Vec3f>(y, x) = cv::Vec3f(float(nrm.x()), float(nrm.y()), float(nrm.z()));
       tr.labels.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(c.h.label);
+      const Eigen::Vector3f& rgb = c.h.rgb;
+      const float lum = 0.2126f * rgb.x() + 0.7152f * rgb.y() + 0.0722f * rgb.z();
+      if (rgb.x() >= 0 && lum > 1e-4f) tr.chroma.at<cv::Vec3f>(y, x) = cv::Vec3f(rgb.z(), rgb.y(), rgb.x()) / lum;
       if (c.lit) {
         tr.lit_mask.at<std::uint8_t>(y, x) = 255;
         tr.proj_uv.at<cv::Vec2d>(y, x) = cv::Vec2d(c.u, c.v);

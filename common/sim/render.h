@@ -109,6 +109,7 @@ struct ViewTrace {
   cv::Mat points;    // CV_64FC3, camera frame, NaN where nothing was hit
   cv::Mat normals;   // CV_32FC3, camera frame, facing the camera
   cv::Mat labels;    // CV_8U, SurfaceLabel
+  cv::Mat chroma;    // CV_32FC3 (B, G, R): the surface's colour over its Rec. 709 luminance, 1 where grey
   cv::Mat lit_mask;  // CV_8U, 255 where the projector lights the surface
   cv::Mat proj_uv;   // CV_64FC2, projector coordinates of the true point (NaN if none)
   // With rig.light: per sample, the specular reflectance toward the camera, the projector's

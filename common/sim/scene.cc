@@ -16,6 +16,7 @@ struct MeshSurface {
   std::vector<Eigen::Vector3d> vertices;  // object frame, double
   std::vector<Eigen::Vector3i> triangles;
   std::vector<float> vertex_albedo;       // or empty
+  std::vector<Eigen::Vector3f> vertex_rgb;  // with vertex_albedo: the colours, 0..1
   Material material;
   unsigned geom_id = 0;
 };
@@ -121,8 +122,10 @@ int Scene::AddMesh(const TriangleMesh& mesh, const Rigid3d& object_from_mesh, co
   m.triangles = mesh.triangles;
   if (material.use_vertex_colors && !mesh.colors.empty()) {
     m.vertex_albedo.reserve(mesh.colors.size());
-    for (const auto& c : mesh.colors)  // Rec. 709 luminance: a monochrome camera's view
+    for (const auto& c : mesh.colors) {  // Rec. 709 luminance: a monochrome camera's view
       m.vertex_albedo.push_back((0.2126f * c[0] + 0.7152f * c[1] + 0.0722f * c[2]) / 255.0f);
+      m.vertex_rgb.push_back(Eigen::Vector3f(c[0], c[1], c[2]) / 255.0f);
+    }
   }
   impl_->meshes.push_back(std::move(m));
   impl_->surface_of_mesh.push_back(impl_->next_surface);
@@ -256,6 +259,7 @@ bool Scene::Intersect(const Ray& ray, Hit* hit) const {
       hit->t = t;
       hit->point = ray.origin + t * ray.direction;
       hit->normal = n.normalized();
+      hit->rgb = Eigen::Vector3f::Constant(-1);
       hit->surface = impl_->surface_of_mesh[impl_->mesh_of_geom[rh.hit.geomID]];
       hit->label = m.material.label;
       hit->albedo = m.material.albedo;
@@ -269,6 +273,7 @@ bool Scene::Intersect(const Ray& ray, Hit* hit) const {
         u = std::clamp(u, 0.0, 1.0);
         v = std::clamp(v, 0.0, 1.0 - u);
         hit->albedo = (1 - u - v) * m.vertex_albedo[tri[0]] + u * m.vertex_albedo[tri[1]] + v * m.vertex_albedo[tri[2]];
+        hit->rgb = float(1 - u - v) * m.vertex_rgb[tri[0]] + float(u) * m.vertex_rgb[tri[1]] + float(v) * m.vertex_rgb[tri[2]];
       }
     }
   }
@@ -282,6 +287,7 @@ bool Scene::Intersect(const Ray& ray, Hit* hit) const {
       hit->point = ray.origin + t * ray.direction;
       hit->normal = n;
       hit->albedo = albedo;
+      hit->rgb = Eigen::Vector3f::Constant(-1);
       hit->surface = impl_->surface_of_analytic[i];
       hit->label = impl_->analytic[i].material.label;
     }

@@ -51,6 +51,7 @@ struct Hit {
   Eigen::Vector3d point;
   Eigen::Vector3d normal;  // geometric, unit, as oriented by the surface (not by the ray)
   double albedo = 0;
+  Eigen::Vector3f rgb = Eigen::Vector3f::Constant(-1);  // a coloured mesh's colour (0..1), else < 0: grey
   int surface = -1;        // index of the surface hit
   SurfaceLabel label = SurfaceLabel::kNone;
 };

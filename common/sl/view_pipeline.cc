@@ -118,26 +118,28 @@ void ProcessView(const ProjectedSequence& seq, const std::vector<cv::Mat>& frame
   tri.Triangulate(out->decoded, o.triangulate, &out->map);
 }
 
-namespace {
-
-// A colour camera's chroma on each point: the white frame less the black, per channel, scaled
-// so that its luminance (the weights the grey frames were made with) is the point's albedo.
-void ApplyChroma(const RawView& raw, PointMap* map) {
-  if (raw.white_colour.empty() || map->cloud.colors.empty()) return;
-  cv::Mat light;
-  raw.white_colour.convertTo(light, CV_32FC3);
-  if (!raw.black_colour.empty() && raw.black_colour.size() == light.size()) {
+void ApplyChroma(const cv::Mat& white_bgr, const cv::Mat& black_bgr, PointMap* map) {
+  if (white_bgr.empty() || map->cloud.colors.empty()) return;
+  SHERD_CHECK_INPUT(white_bgr.type() == CV_8UC3 || white_bgr.type() == CV_16UC3, "colour: the white frame must be BGR");
+  SHERD_CHECK_INPUT(white_bgr.size() == map->index.size(), "colour: the white frame is not the camera's size");
+  cv::Mat light, unclipped;
+  white_bgr.convertTo(light, CV_32FC3);
+  // A channel clipped at full scale has lost its share: such a pixel keeps its grey.
+  const double full = white_bgr.depth() == CV_16U ? 65535 : 255;
+  cv::inRange(white_bgr, cv::Scalar::all(0), cv::Scalar::all(full - 1), unclipped);
+  if (!black_bgr.empty() && black_bgr.size() == light.size() && black_bgr.type() == white_bgr.type()) {
     cv::Mat black;
-    raw.black_colour.convertTo(black, CV_32FC3);
+    black_bgr.convertTo(black, CV_32FC3);
     light -= black;
   }
+  const float floor = white_bgr.depth() == CV_16U ? 256.f : 1.f;  // too dark to tell a hue: the grey stays
   for (int y = 0; y < light.rows; ++y)
     for (int x = 0; x < light.cols; ++x) {
       const int i = map->index.at<int>(y, x);
-      if (i < 0) continue;
+      if (i < 0 || !unclipped.at<std::uint8_t>(y, x)) continue;
       const cv::Vec3f bgr = light.at<cv::Vec3f>(y, x);
       const double lum = 0.114 * bgr[0] + 0.587 * bgr[1] + 0.299 * bgr[2];
-      if (!(lum > 1)) continue;  // too dark to tell a hue: the grey stays
+      if (!(lum > floor)) continue;
       Rgb& c = map->cloud.colors[std::size_t(i)];
       const double grey = c[0];
       for (int k = 0; k < 3; ++k)  // Rgb is red, green, blue; the image blue, green, red
@@ -145,14 +147,12 @@ void ApplyChroma(const RawView& raw, PointMap* map) {
     }
 }
 
-}  // namespace
-
 ViewResult ProcessRawView(const RawView& raw, const Triangulator& tri, const ViewOptions& options) {
   ViewResult r;
   ViewOptions o = options;
   if (raw.exposure_us > 0) o.triangulate.exposure_ratio = ExposureRatio(tri.radiometry(), raw.exposure_us, raw.gain);
   ProcessView(raw.sequence, raw.frames, raw.bits, tri, o, &r);
-  ApplyChroma(raw, &r.map);
+  ApplyChroma(raw.white_colour, raw.black_colour, &r.map);
   return r;
 }
 

@@ -58,6 +58,11 @@ ViewResult ProcessRawView(const RawView& raw, const Triangulator& tri, const Vie
 nlohmann::json RawManifest(const PatternSet& set, int bits, const std::vector<std::string>& files);
 nlohmann::json RawManifest(const ProjectedSequence& sequence, int bits, const std::vector<std::string>& files);
 
+// A colour camera's hue on each point of `map`: the white frame less the black (BGR, either
+// depth; the black may be empty), per channel, scaled so its BT.601 luma is the point's
+// albedo. Nothing happens without a white frame's colour or without point colours.
+void ApplyChroma(const cv::Mat& white_bgr, const cv::Mat& black_bgr, PointMap* map);
+
 // Writes a view's cloud (camera frame, normals, quality = phase SNR) atomically.
 void WriteViewCloud(const std::filesystem::path& path, const PointCloud& cloud);
 // The same file's bytes, for a caller that writes them itself.

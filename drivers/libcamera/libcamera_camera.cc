@@ -138,6 +138,7 @@ class LibcameraCamera final : public Camera {
     c.Check();
     if (streaming_) throw DeviceFault(Id(), FaultKind::kNotConfigured, "Configure while streaming");
     warnings_.clear();
+    colour_ = c.colour;
     config_ = camera_->generateConfiguration({lc::StreamRole::Viewfinder});
     if (!config_ || config_->empty()) throw DeviceFault(Id(), FaultKind::kNotConfigured, "no stream configuration");
     lc::StreamConfiguration& sc = config_->at(0);
@@ -243,6 +244,7 @@ class LibcameraCamera final : public Camera {
                         raw.fourcc != Fourcc('R', 'G', 'B', '3') && raw.fourcc != Fourcc('B', 'G', 'R', '3');
     try {
       f.image = v4l2::ToGrey(raw);
+      if (colour_) f.colour = v4l2::ToColour(raw);
     } catch (const Error& e) {
       throw DeviceFault(Id(), FaultKind::kCorruptFrame, Cat("frame ", meta.sequence, ": ", e.what()));
     }
@@ -340,6 +342,7 @@ class LibcameraCamera final : public Camera {
   }
 
   LibcameraParams p_;
+  bool colour_ = false;
   std::shared_ptr<lc::CameraManager> manager_;
   std::shared_ptr<lc::Camera> camera_;
   std::unique_ptr<lc::CameraConfiguration> config_;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <opencv2/imgproc.hpp>
 #include <set>
 
 namespace sherd::sim {
@@ -328,7 +329,25 @@ const ViewTrace& World::Trace() {
   return TraceLocked();
 }
 
-CameraFrame World::RenderNext(double fps, double exposure_us, double exposure_scale) {
+namespace {
+
+// A colour camera's view of the grey frame: per channel the signal times the surface's chroma
+// (one bounce of a white projector's light reflects each channel by its own albedo), clipped
+// at full scale; the noise, drawn once, is shared by the channels.
+cv::Mat Colourise(const cv::Mat& grey, const cv::Mat& chroma) {
+  cv::Mat g, out;
+  grey.convertTo(g, CV_32F);
+  std::vector<cv::Mat> channels(3);
+  cv::split(chroma, channels);
+  for (auto& c : channels) c = c.mul(g);
+  cv::merge(channels, out);
+  out.convertTo(out, grey.depth() == CV_16U ? CV_16UC3 : CV_8UC3);  // saturating
+  return out;
+}
+
+}  // namespace
+
+CameraFrame World::RenderNext(double fps, double exposure_us, double exposure_scale, bool colour) {
   std::lock_guard lock(mutex_);
   const long index = frames_++;
   const auto& f = config_.faults;
@@ -358,6 +377,10 @@ CameraFrame World::RenderNext(double fps, double exposure_us, double exposure_sc
     model = &scaled;
   }
   frame.image = RenderFrame(trace, pattern >= 0 ? emitted_[pattern] : black_, *model, view_key, frame_key);
+  if (colour) {
+    frame.colour = Colourise(frame.image, trace.chroma);
+    cv::cvtColor(frame.colour, frame.image, cv::COLOR_BGR2GRAY);
+  }
   frame.sequence = static_cast<std::uint64_t>(index);
   frame.timestamp_ns = clock_ns_;
   frame.exposure_us = exposure_us;
@@ -394,7 +417,7 @@ class SimCamera : public Camera {
   CameraFrame Capture(std::chrono::milliseconds) override {
     if (!started_) throw DeviceFault("camera sim0", FaultKind::kNotConfigured, "Capture() before Start()");
     CameraFrame f = world_->RenderNext(config_.fps, config_.exposure_us,
-                                       config_.exposure_us / World::kReferenceExposureUs * config_.gain);
+                                       config_.exposure_us / World::kReferenceExposureUs * config_.gain, config_.colour);
     const auto& c = world_->rig().camera;
     if (f.image.rows != c.height || f.image.cols != c.width)
       throw DeviceFault("camera sim0", FaultKind::kCorruptFrame,

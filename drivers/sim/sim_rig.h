@@ -96,7 +96,10 @@ class World {
   // Camera side: renders what the camera sees now and advances the simulated clock.
   // `exposure_scale` multiplies the signal: the camera's exposure time and gain against
   // the reference (kReferenceExposureUs at gain 1) the sensor model was set up for.
-  CameraFrame RenderNext(double fps, double exposure_us = kReferenceExposureUs, double exposure_scale = 1);
+  // `colour`: a colour camera's frame too (frame.colour), each channel the grey signal times
+  // the surface's chroma, and frame.image its BT.601 luma, as a colour camera's driver gives.
+  CameraFrame RenderNext(double fps, double exposure_us = kReferenceExposureUs, double exposure_scale = 1,
+                         bool colour = false);
   static constexpr double kReferenceExposureUs = 16000;
   // The geometry of the current view (traced once per angle) with its truth.
   const ViewTrace& Trace();

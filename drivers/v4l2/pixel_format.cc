@@ -99,4 +99,19 @@ cv::Mat ToGrey(const RawFrame& r) {
   }
 }
 
+cv::Mat ToColour(const RawFrame& r) {
+  auto* p = const_cast<std::uint8_t*>(r.data);
+  cv::Mat bgr;
+  switch (r.fourcc) {
+    case kYuyv: case kUyvy:
+      cv::cvtColor(cv::Mat(r.height, r.width, CV_8UC2, p, r.stride), bgr,
+                   r.fourcc == kYuyv ? cv::COLOR_YUV2BGR_YUYV : cv::COLOR_YUV2BGR_UYVY);
+      return bgr;
+    case kRgb24: cv::cvtColor(cv::Mat(r.height, r.width, CV_8UC3, p, r.stride), bgr, cv::COLOR_RGB2BGR); return bgr;
+    case kBgr24: return cv::Mat(r.height, r.width, CV_8UC3, p, r.stride).clone();
+    case kMjpeg: return cv::imdecode(cv::Mat(1, int(r.bytes), CV_8U, p), cv::IMREAD_COLOR);
+    default: return {};
+  }
+}
+
 }  // namespace sherd::v4l2

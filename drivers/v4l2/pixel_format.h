@@ -36,5 +36,8 @@ std::size_t FrameBytes(std::uint32_t fourcc, int height, int stride);
 // The frame's brightness as CV_8U (CV_16U for deep formats), a copy owning its pixels.
 // Throws Error naming what is wrong with a short or undecodable frame.
 cv::Mat ToGrey(const RawFrame& frame);
+// The frame's colour as CV_8UC3 (BGR) for the formats that carry it (YUYV, UYVY, RGB3, BGR3,
+// MJPG), empty for grey ones. Call after ToGrey, which checks the frame.
+cv::Mat ToColour(const RawFrame& frame);
 
 }  // namespace sherd::v4l2

@@ -136,6 +136,7 @@ class V4l2Camera final : public Camera {
     c.Check();
     if (streaming_) throw DeviceFault(Id(), FaultKind::kNotConfigured, "Configure while streaming");
     warnings_.clear();
+    colour_ = c.colour;
     SetFormat(c);
     SetFrameRate(c.fps);
     SetExposure(c.exposure_us);
@@ -203,6 +204,7 @@ class V4l2Camera final : public Camera {
     RawFrame raw{maps_.at(b.index).data, b.bytesused, fourcc_, width_, height_, stride_, limited_range_};
     try {
       f.image = ToGrey(raw);
+      if (colour_) f.colour = ToColour(raw);
     } catch (const Error& e) {
       throw DeviceFault(Id(), FaultKind::kCorruptFrame, Cat("frame ", b.sequence, ": ", e.what()));
     }
@@ -210,6 +212,7 @@ class V4l2Camera final : public Camera {
   }
 
  private:
+  bool colour_ = false;
   struct Map {
     std::uint8_t* data;
     std::size_t length;

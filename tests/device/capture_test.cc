@@ -9,9 +9,11 @@
 #include "common/base/error.h"
 #include "common/base/file_util.h"
 #include "common/io/image_io.h"
+#include "common/io/obj.h"
 #include "common/io/ply.h"
 #include "common/sl/calibration.h"
 #include "tests/cli_util.h"
+#include "tests/common/sim/paint_checks.h"
 
 namespace sherd {
 namespace {
@@ -95,6 +97,32 @@ TEST_F(Capture, WritesASessionWithGroundTruth) {
   // No temporary files are left behind.
   for (const auto& e : fs::recursive_directory_iterator(o.out))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+}
+
+// A colour camera ([camera] colour = true): the white and black frames keep their colour and
+// each point its hue, red, green and blue each near the amphora's paint; the raw white frame
+// is a colour file, so `sherd decode` finds the hue again.
+TEST_F(Capture, AColourCameraGivesThePaintsColours) {
+  CaptureOptions o;
+  o.rig.camera.colour = true;
+  o.rig.camera.exposure_us = 10000;  // the clay's red would clip at the default exposure
+  o.object = "builtin:amphora";
+  o.out = dir_ / "s";
+  o.save_raw = true;
+  const json s = CaptureView(o).ToJson();
+  const json& gt = s["ground_truth"]["views"][0];
+  const Rigid3d object_from_camera = TransformFromJson(gt["camera_from_object"], "truth").inverse();
+  const PointCloud view = ReadPly(o.out / s["views"][0]["file"].get<std::string>()).cloud;
+  std::vector<Eigen::Vector3f> in_object;
+  for (const auto& p : view.positions) in_object.push_back((object_from_camera * p.cast<double>()).cast<float>());
+  const TriangleMesh truth = ReadMesh(o.out / "truth" / "object.ply");
+  const char* names[3] = {"red", "green", "blue"};
+  for (int c = 0; c < 3; ++c)
+    sherd::testing::ExpectTrueColours(sherd::testing::MeasureColours(in_object, view.colors, truth, c), names[c], 0.25);
+  const json manifest = ReadJson(o.out / "raw/000/patterns.json");
+  int colour_files = 0;
+  for (const auto& f : manifest["frames"]) colour_files += ReadImage(o.out / "raw/000" / f.get<std::string>()).channels() == 3;
+  EXPECT_EQ(colour_files, 2) << "the white and the black frame";
 }
 
 TEST_F(Capture, RefusesToOverwriteASession) {

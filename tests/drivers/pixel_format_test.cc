@@ -67,6 +67,25 @@ TEST(PixelFormat, RgbBecomesItsLuma) {
   EXPECT_NEAR(g.at<std::uint8_t>(0, 1), 150, 1);  // 0.587 * 255
 }
 
+// A colour camera's frames keep their colour for the points' hue (BGR); grey formats have none.
+TEST(PixelFormat, ColourFormatsGiveTheirColour) {
+  std::vector<std::uint8_t> rgb = {255, 0, 0, 0, 255, 0};  // red, green
+  const cv::Mat c = ToColour({rgb.data(), rgb.size(), FourccFromName("RGB3"), 2, 1, 6});
+  ASSERT_EQ(c.type(), CV_8UC3);
+  EXPECT_EQ(c.at<cv::Vec3b>(0, 0), cv::Vec3b(0, 0, 255));
+  EXPECT_EQ(c.at<cv::Vec3b>(0, 1), cv::Vec3b(0, 255, 0));
+  const cv::Mat b = ToColour({rgb.data(), rgb.size(), FourccFromName("BGR3"), 2, 1, 6});
+  EXPECT_EQ(b.at<cv::Vec3b>(0, 0), cv::Vec3b(255, 0, 0));
+  // YUYV: a reddish pair (V high) and a bluish one (U high), by their hue alone.
+  std::vector<std::uint8_t> yuyv = {120, 90, 120, 200, 120, 200, 120, 90};
+  const cv::Mat y = ToColour({yuyv.data(), yuyv.size(), FourccFromName("YUYV"), 4, 1, 8});
+  ASSERT_EQ(y.size(), cv::Size(4, 1));
+  EXPECT_GT(y.at<cv::Vec3b>(0, 0)[2], y.at<cv::Vec3b>(0, 0)[0]);  // red over blue
+  EXPECT_GT(y.at<cv::Vec3b>(0, 2)[0], y.at<cv::Vec3b>(0, 2)[2]);  // blue over red
+  std::vector<std::uint8_t> grey(4, 100);
+  EXPECT_TRUE(ToColour({grey.data(), grey.size(), FourccFromName("GREY"), 2, 2, 2}).empty());
+}
+
 TEST(PixelFormat, MjpegDecodesAndChecksItsSize) {
   cv::Mat img(16, 24, CV_8U);
   for (int y = 0; y < img.rows; ++y)

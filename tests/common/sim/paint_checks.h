@@ -27,8 +27,10 @@ struct ColourFigures {
   std::vector<Field> fields;
 };
 
+// `channel`: -1 scores grey (each point's red against the truth's luminance), 0..2 that
+// channel of a colour camera's points against the truth's.
 inline ColourFigures MeasureColours(const std::vector<Eigen::Vector3f>& positions, const std::vector<Rgb>& colours,
-                                    const TriangleMesh& truth) {
+                                    const TriangleMesh& truth, int channel = -1) {
   const KnnIndex index(truth.vertices);
   std::map<int, std::vector<double>> errors;  // by true grey x 100
   std::vector<std::uint32_t> ids;
@@ -41,7 +43,8 @@ inline ColourFigures MeasureColours(const std::vector<Eigen::Vector3f>& position
     if (!same) continue;
     const Rgb& c = truth.colors[ids[0]];
     const double grey = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
-    errors[int(std::lround(grey * 100))].push_back(double(colours[i][0]) - grey);
+    const double want = channel < 0 ? grey : c[std::size_t(channel)];
+    errors[int(std::lround(want * 100))].push_back(double(colours[i][std::size_t(std::max(channel, 0))]) - want);
   }
   ColourFigures f;
   for (auto& [grey, e] : errors) {
