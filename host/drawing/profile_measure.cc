@@ -150,11 +150,23 @@ bool OpenEnd(const Cylindrical& c, double z_end, double window, int sign) {
   return central * 100 < near;
 }
 
+// A base's diameter is its resting edge's: the outer wall where it meets the ground, within
+// a window of the end (the 90th percentile of the radii there, for noise). A foot ring
+// bulges above it, so the rim's extrapolation would miss it by millimetres.
+double BaseRadius(const Cylindrical& c, const std::vector<std::uint8_t>& keep, double z_end, double window) {
+  std::vector<double> r;
+  for (std::size_t i = 0; i < c.z.size(); ++i)
+    if (keep[i] && c.side[i] == kOuter && c.z[i] - z_end <= window) r.push_back(c.r[i]);
+  if (r.size() < 12) return EndRadius(c, keep, z_end, window, -1);
+  std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(r.size() * 9 / 10), r.end());
+  return r[r.size() * 9 / 10];
+}
+
 void MeasureEnds(const Cylindrical& c, const std::vector<std::uint8_t>& keep, double window, VesselProfile* p) {
   const Ends e = Extent(c, keep);
   p->top.z = e.top, p->bottom.z = e.bottom;
   p->top.diameter_mm = 2 * EndRadius(c, keep, e.top, window, 1);
-  p->bottom.diameter_mm = 2 * EndRadius(c, keep, e.bottom, window, -1);
+  p->bottom.diameter_mm = 2 * BaseRadius(c, keep, e.bottom, window);
 }
 
 double StdDev(const std::vector<double>& v) {

@@ -208,6 +208,11 @@ TEST(Profile, TheWholeAmphorasRimAndAxis) {
       EXPECT_NEAR(p.profile.thickness[i], 5, 0.2) << p.profile.outer[i].z;
     }
   EXPECT_NEAR(p.profile.max_diameter_mm, 100, 2.5);
+  // The base: the foot's resting edge, 48 mm across (the generator's profile at z = 0).
+  ASSERT_TRUE(p.profile.bottom.intact);
+  std::printf("  whole: base %.3f mm, error %.3f %%\n", p.profile.bottom.diameter_mm,
+              100 * (p.profile.bottom.diameter_mm / 48 - 1));
+  EXPECT_LT(std::abs(p.profile.bottom.diameter_mm / 48 - 1), 0.01);
   const nlohmann::json j = p.ToJson();
   EXPECT_EQ(j["format"], "sherd-profile/1");
   EXPECT_NEAR(j["rim"]["diameter_mm"].get<double>(), p.profile.rim->diameter_mm, 1e-9);
