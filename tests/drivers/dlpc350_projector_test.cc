@@ -36,6 +36,27 @@ const std::string kReportDescriptor = std::string("\x06\x00\xff\x09\x01\xa1\x01\
                                                   "\x09\x01\x81\x02\x09\x01\x91\x02\xc0",
                                                   25);
 
+// Whether the host side has enumerated a 0451:6401 device (sysfs, as libusb finds it).
+bool HostSeesTheUnit() {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/sys/bus/usb/devices", ec)) {
+    std::ifstream v(e.path() / "idVendor"), p(e.path() / "idProduct");
+    std::string vendor, product;
+    if (v >> vendor && p >> product && vendor == "0451" && product == "6401") return true;
+  }
+  return false;
+}
+
+// Polls `done` every 50 ms for up to `seconds`: a loaded machine enumerates slowly.
+template <typename F>
+bool WaitFor(F done, double seconds) {
+  for (int i = 0; i < int(seconds * 20); ++i) {
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return done();
+}
+
 class Gadget {
  public:
   Gadget() {
@@ -57,14 +78,17 @@ class Gadget {
     fs::create_directories(dir_ / "configs/c.1");
     fs::create_symlink(dir_ / "functions/hid.usb0", dir_ / "configs/c.1/hid.usb0");
     Put(dir_ / "UDC", udc);
-    for (int i = 0; i < 100 && !fs::exists("/dev/hidg0"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the host side enumerates it
-    ok_ = fs::exists("/dev/hidg0");
+    // The gadget's node, then the host side's enumeration (its configuration and the HID
+    // interface a moment later), however long a loaded machine takes.
+    ok_ = WaitFor([] { return fs::exists("/dev/hidg0"); }, 10);
+    enumerated_ = ok_ && WaitFor(HostSeesTheUnit, 10);
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
   }
   ~Gadget() {
     if (dir_.empty()) return;
     std::error_code ec;
     Put(dir_ / "UDC", "\n");
+    WaitFor([] { return !HostSeesTheUnit(); }, 5);  // gone before the next case binds another
     fs::remove(dir_ / "configs/c.1/hid.usb0", ec);
     fs::remove(dir_ / "configs/c.1", ec);
     fs::remove(dir_ / "functions/hid.usb0", ec);
@@ -72,10 +96,11 @@ class Gadget {
     fs::remove(dir_, ec);
   }
   bool ok() const { return ok_; }
+  bool enumerated() const { return enumerated_; }
 
  private:
   fs::path dir_;
-  bool ok_ = false;
+  bool ok_ = false, enumerated_ = false;
 };
 
 // The controller's side: ACKs writes it accepts, NACKs the command it is told to refuse,
@@ -137,9 +162,10 @@ class Responder {
   std::thread thread_;
 };
 
-#define REQUIRE_GADGET(g) \
-  Gadget g;               \
-  if (!g.ok()) GTEST_SKIP() << "no USB gadget (dummy_hcd, libcomposite, usb_f_hid); runs in tests/kernel/run.sh"
+#define REQUIRE_GADGET(g)                                                                                    \
+  Gadget g;                                                                                                  \
+  if (!g.ok()) GTEST_SKIP() << "no USB gadget (dummy_hcd, libcomposite, usb_f_hid); runs in tests/kernel/run.sh"; \
+  ASSERT_TRUE(g.enumerated()) << "the host side did not enumerate the gadget 0451:6401 within 10 s"
 
 std::vector<cv::Mat> Patterns(int n) { return std::vector<cv::Mat>(std::size_t(n), cv::Mat(1140, 912, CV_8U, cv::Scalar(0))); }
 
