@@ -122,6 +122,14 @@ void Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions&
   const PinholeCamera& c = cal_.cameras[camera_].intrinsics;
   SHERD_CHECK_INPUT(dec.width == c.width && dec.height == c.height, "decoded view is ", dec.width, "x", dec.height,
                     " but camera ", cal_.cameras[camera_].name, " is ", c.width, "x", c.height);
+  Depths(dec, o, out);
+  const std::vector<int> row_start = Keep(o, out);
+  Cloud(dec, o, row_start, out);
+}
+
+// Each pixel's depth along its ray, NaN where nothing was decoded or the row check fails.
+void Triangulator::Depths(const DecodedView& dec, const TriangulateOptions& o, PointMap* out) const {
+  const PinholeCamera& c = cal_.cameras[camera_].intrinsics;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   PointMap& pm = *out;
   pm.depth.create(c.height, c.width, CV_32F);
@@ -148,10 +156,17 @@ void Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions&
       z[x] = float(t);
     }
   });
-  // Cut depth discontinuities. A pixel with a jump to a neighbour stays only if the
-  // neighbour on its other side continues its surface: the last pixels of a front and a
-  // back surface stay, a mixed pixel between them (a jump on both sides) goes, and so
-  // does a pixel with no smooth neighbour at all. Each row counts what it keeps.
+}
+
+// Cut depth discontinuities. A pixel with a jump to a neighbour stays only if the
+// neighbour on its other side continues its surface: the last pixels of a front and a
+// back surface stay, a mixed pixel between them (a jump on both sides) goes, and so
+// does a pixel with no smooth neighbour at all. Returns where each row's points start.
+std::vector<int> Triangulator::Keep(const TriangulateOptions& o, PointMap* out) const {
+  const PinholeCamera& c = cal_.cameras[camera_].intrinsics;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  PointMap& pm = *out;
+  const cv::Mat& depth = pm.depth;
   pm.keep.create(c.height, c.width, CV_8U);
   cv::Mat& keep = pm.keep;
   std::vector<int> row_start(c.height + 1, 0);
@@ -179,9 +194,18 @@ void Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions&
     row_start[y + 1] = kept;
   });
   for (int y = 0; y < c.height; ++y) row_start[y + 1] += row_start[y];
-  // The cloud in row-major order, built in parallel from the row counts, with each point's
-  // normal from its kept neighbours in the same pass; `index` is the organised map (no
-  // image of the points besides: it was a sixth of a view's memory traffic).
+  return row_start;
+}
+
+// The cloud in row-major order, built in parallel from the row counts, with each point's
+// normal from its kept neighbours and its colour in the same pass; `index` is the organised
+// map (no image of the points besides: it was a sixth of a view's memory traffic).
+void Triangulator::Cloud(const DecodedView& dec, const TriangulateOptions& o, const std::vector<int>& row_start,
+                         PointMap* out) const {
+  const PinholeCamera& c = cal_.cameras[camera_].intrinsics;
+  PointMap& pm = *out;
+  const cv::Mat& depth = pm.depth;
+  const cv::Mat& keep = pm.keep;
   pm.index.create(c.height, c.width, CV_32S);
   const std::size_t count = std::size_t(row_start[c.height]);
   pm.cloud.positions.resize(count);

@@ -9,6 +9,7 @@
 // no "flying pixels" bridge a gap between surfaces.
 
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "common/geometry/geometry.h"
 #include "common/sl/calibration.h"
@@ -61,6 +62,10 @@ class Triangulator {
   const Radiometry& radiometry() const { return cal_.cameras[std::size_t(camera_)].radiometry; }
 
  private:
+  void Depths(const DecodedView& decoded, const TriangulateOptions& options, PointMap* out) const;
+  std::vector<int> Keep(const TriangulateOptions& options, PointMap* out) const;
+  void Cloud(const DecodedView& decoded, const TriangulateOptions& options, const std::vector<int>& row_start,
+             PointMap* out) const;
   Calibration cal_;
   int camera_;
   cv::Mat rays_;            // CV_32FC3 unit rays
