@@ -224,6 +224,7 @@ sherd_test(board_steady_test device/board_steady_test.cc LIBS sherd_device LABEL
 sherd_test(calibrate_cli_test device/calibrate_cli_test.cc LIBS sherd_device LABELS "integration;virtual-rig;faults"
   SLOW CalibrateCli.ACheckerboardCalibratesTheCamera)
 sherd_test_needs(calibrate_cli_test sherd-scan)
+sherd_test(point_rows_test common/sl/point_rows_test.cc LIBS sherd_sl LABELS unit)
 sherd_test(structured_light_test common/sl/structured_light_test.cc LIBS sherd_sim LABELS "integration;virtual-rig")
 sherd_test(light_transport_test common/sim/light_transport_test.cc LIBS sherd_sim LABELS "integration;virtual-rig")
 sherd_test(unkind_light_test common/sl/unkind_light_test.cc LIBS sherd_sim LABELS "integration;virtual-rig" WHOLE)

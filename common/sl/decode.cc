@@ -10,6 +10,7 @@
 #include <numbers>
 
 #include "common/base/error.h"
+#include "common/base/vector_clones.h"
 
 namespace sherd {
 
@@ -22,14 +23,6 @@ void DecodeOptions::Check() const {
 long DecodedView::Valid() const { return static_cast<long>(cv::countNonZero(flags == 0)); }
 
 namespace {
-
-// The per-pixel loops are compiled twice on x86-64: for AVX2 (eight floats a step) and for
-// the baseline, chosen when the program loads. The rig's arm64 has NEON in its baseline.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define SHERD_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define SHERD_VECTOR_CLONES
-#endif
 
 constexpr int kHarmonics = 3;  // fitted per pixel; the rest of the signal is noise
 
@@ -177,53 +170,65 @@ SHERD_VECTOR_CLONES void PhaseRow16(const AxisFrames& af, int N, const std::vect
   PhaseRowT<std::uint16_t>(af, N, frames, y, r);
 }
 
-// The camera's noise, from a sample of rows: the residual of each pixel's phase samples
-// after fitting `harmonics` harmonics (the projector's response bends the sinusoid), pooled
-// as the median over well-lit pixels and corrected for the median of a chi-square.
-SHERD_VECTOR_CLONES double EstimateNoise(const AxisFrames& af, int N, const std::vector<cv::Mat>& frames,
-                                         const cv::Mat& white, const cv::Mat& black, float floor, float max_level) {
-  const int W = frames[0].cols, step = 8;
+// One sampled row's residual variances (EstimateNoise), appended to `v`.
+SHERD_VECTOR_CLONES void NoiseRow(const AxisFrames& af, int N, const std::vector<cv::Mat>& frames, const cv::Mat& white,
+                                  const cv::Mat& black, float floor, float max_level, int y, Scratch& r,
+                                  std::vector<float>* v) {
+  const int W = frames[0].cols;
   const int dof = N - 2 * af.harmonics - 1;
-  std::vector<float> v;
-  Scratch r(W);
-  std::vector<float> wv(W), kv(W);
-  for (int y = step / 2; y < frames[0].rows; y += step) {
-    std::fill(r.sum.begin(), r.sum.end(), 0.f);
-    std::fill(r.sum2.begin(), r.sum2.end(), 0.f);
-    std::fill(r.maxv.begin(), r.maxv.end(), 0.f);
-    for (int k = 0; k < af.harmonics; ++k) {
-      std::fill(r.ck[k].begin(), r.ck[k].end(), 0.f);
-      std::fill(r.sk[k].begin(), r.sk[k].end(), 0.f);
-    }
-    for (int n = 0; n < N; ++n) {
-      LoadFrameRow(frames[af.phase[n]], y, r.a.data());
-      for (int x = 0; x < W; ++x) {
-        r.sum[x] += r.a[x];
-        r.sum2[x] += r.a[x] * r.a[x];
-        r.maxv[x] = std::max(r.maxv[x], r.a[x]);
-      }
-      for (int k = 0; k < af.harmonics; ++k) {
-        const float cn = af.cos_kn[k * N + n], sn = af.sin_kn[k * N + n];
-        for (int x = 0; x < W; ++x) {
-          r.ck[k][x] += r.a[x] * cn;
-          r.sk[k][x] += r.a[x] * sn;
-        }
-      }
-    }
-    LoadFrameRow(white, y, wv.data());
-    LoadFrameRow(black, y, kv.data());
+  std::fill(r.sum.begin(), r.sum.end(), 0.f);
+  std::fill(r.sum2.begin(), r.sum2.end(), 0.f);
+  std::fill(r.maxv.begin(), r.maxv.end(), 0.f);
+  for (int k = 0; k < af.harmonics; ++k) {
+    std::fill(r.ck[k].begin(), r.ck[k].end(), 0.f);
+    std::fill(r.sk[k].begin(), r.sk[k].end(), 0.f);
+  }
+  for (int n = 0; n < N; ++n) {
+    LoadFrameRow(frames[af.phase[n]], y, r.a.data());
     for (int x = 0; x < W; ++x) {
-      if (wv[x] - kv[x] < floor || r.maxv[x] >= max_level) continue;
-      // The fit is orthogonal: sum I^2 = N A^2 + (2/N) sum_k |F_k|^2 + residual.
-      double fitted = double(r.sum[x]) * r.sum[x] / N;
-      for (int k = 0; k < af.harmonics; ++k)
-        fitted += 2.0 / N * (double(r.ck[k][x]) * r.ck[k][x] + double(r.sk[k][x]) * r.sk[k][x]);
-      v.push_back(float(std::max(0.0, (r.sum2[x] - fitted) / dof)));
+      r.sum[x] += r.a[x];
+      r.sum2[x] += r.a[x] * r.a[x];
+      r.maxv[x] = std::max(r.maxv[x], r.a[x]);
+    }
+    for (int k = 0; k < af.harmonics; ++k) {
+      const float cn = af.cos_kn[k * N + n], sn = af.sin_kn[k * N + n];
+      for (int x = 0; x < W; ++x) {
+        r.ck[k][x] += r.a[x] * cn;
+        r.sk[k][x] += r.a[x] * sn;
+      }
     }
   }
+  LoadFrameRow(white, y, r.d1.data());
+  LoadFrameRow(black, y, r.d2.data());
+  for (int x = 0; x < W; ++x) {
+    if (r.d1[x] - r.d2[x] < floor || r.maxv[x] >= max_level) continue;
+    // The fit is orthogonal: sum I^2 = N A^2 + (2/N) sum_k |F_k|^2 + residual.
+    double fitted = double(r.sum[x]) * r.sum[x] / N;
+    for (int k = 0; k < af.harmonics; ++k)
+      fitted += 2.0 / N * (double(r.ck[k][x]) * r.ck[k][x] + double(r.sk[k][x]) * r.sk[k][x]);
+    v->push_back(float(std::max(0.0, (r.sum2[x] - fitted) / dof)));
+  }
+}
+
+// The camera's noise, from a sample of rows: the residual of each pixel's phase samples
+// after fitting `harmonics` harmonics (the projector's response bends the sinusoid), pooled
+// as the median over well-lit pixels and corrected for the median of a chi-square. The rows
+// are read in parallel: serial, this pass was a tenth of the decoder's time.
+double EstimateNoise(const AxisFrames& af, int N, const std::vector<cv::Mat>& frames, const cv::Mat& white,
+                     const cv::Mat& black, float floor, float max_level) {
+  const int step = 8, n_rows = (frames[0].rows - step / 2 + step - 1) / step;
+  std::vector<std::vector<float>> per_row(std::size_t(std::max(n_rows, 0)));
+  tbb::parallel_for(tbb::blocked_range<int>(0, n_rows, 4), [&](const tbb::blocked_range<int>& range) {
+    Scratch r(frames[0].cols);
+    for (int i = range.begin(); i < range.end(); ++i)
+      NoiseRow(af, N, frames, white, black, floor, max_level, step / 2 + i * step, r, &per_row[std::size_t(i)]);
+  });
+  std::vector<float> v;
+  for (const auto& row : per_row) v.insert(v.end(), row.begin(), row.end());
   if (v.size() < 100) return 0;
+  // The median's value does not depend on the order the rows were gathered in.
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  const double nu = dof, median_ratio = std::pow(1 - 2 / (9 * nu), 3);
+  const double nu = N - 2 * af.harmonics - 1, median_ratio = std::pow(1 - 2 / (9 * nu), 3);
   return std::sqrt(v[v.size() / 2] / median_ratio);
 }
 

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "common/sl/triangulate.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -8,6 +9,7 @@
 #include <limits>
 
 #include "common/base/error.h"
+#include "common/sl/point_rows.h"
 
 namespace sherd {
 
@@ -22,25 +24,27 @@ Triangulator::Triangulator(const Calibration& cal, int camera) : cal_(cal), came
   cal.Check();
   SHERD_CHECK_INPUT(camera >= 0 && camera < int(cal.cameras.size()), "no camera ", camera, " in the calibration");
   const PinholeCamera& c = cal.cameras[camera].intrinsics;
-  rays_ = cv::Mat(c.height, c.width, CV_32FC3, cv::Scalar::all(std::numeric_limits<float>::quiet_NaN()));
+  cv::Mat rays(c.height, c.width, CV_32FC3, cv::Scalar::all(std::numeric_limits<float>::quiet_NaN()));
   tbb::parallel_for(0, c.height, [&](int y) {
     for (int x = 0; x < c.width; ++x) {
       Eigen::Vector3d d;
       if (c.Unproject(Eigen::Vector2d(x, y), &d))
-        rays_.at<cv::Vec3f>(y, x) = cv::Vec3f(float(d.x()), float(d.y()), float(d.z()));
+        rays.at<cv::Vec3f>(y, x) = cv::Vec3f(float(d.x()), float(d.y()), float(d.z()));
     }
   });
+  cv::split(rays, rays_);
   // Each ray turned into the projector's axes, so a column's plane meets it in two
   // multiplications and a division, and the row check needs no other image.
   const Eigen::Matrix3d to_projector = cal.cameras[camera].camera_from_projector.inverse().linear();
-  projector_rays_ = cv::Mat(c.height, c.width, CV_32FC3);
+  cv::Mat projector_rays(c.height, c.width, CV_32FC3);
   tbb::parallel_for(0, c.height, [&](int y) {
     for (int x = 0; x < c.width; ++x) {
-      const cv::Vec3f r = rays_.at<cv::Vec3f>(y, x);
+      const cv::Vec3f r = rays.at<cv::Vec3f>(y, x);
       const Eigen::Vector3d e = to_projector * Eigen::Vector3d(r[0], r[1], r[2]);
-      projector_rays_.at<cv::Vec3f>(y, x) = cv::Vec3f(float(e.x()), float(e.y()), float(e.z()));
+      projector_rays.at<cv::Vec3f>(y, x) = cv::Vec3f(float(e.x()), float(e.y()), float(e.z()));
     }
   });
+  cv::split(projector_rays, projector_rays_);
   centre_in_projector_ = to_projector * cal.cameras[camera].camera_from_projector.translation();
   projector_centre_ = cal.cameras[camera].camera_from_projector.translation().cast<float>();
 }
@@ -56,7 +60,8 @@ double AlbedoFromContrast(const Radiometry& r, double exposure_ratio, double con
 }
 
 bool Triangulator::DepthForColumn(int x, int y, double u, double* t_out) const {
-  const cv::Vec3f e = projector_rays_.at<cv::Vec3f>(y, x);
+  const cv::Vec3f e(projector_rays_[0].at<float>(y, x), projector_rays_[1].at<float>(y, x),
+                    projector_rays_[2].at<float>(y, x));
   if (std::isnan(e[0])) return false;
   const PinholeCamera& p = cal_.projector;
   // Closed form for the undistorted projector: the point t d of the ray, in the projector's
@@ -100,22 +105,26 @@ PointMap Triangulator::Triangulate(const DecodedView& dec, const TriangulateOpti
 
 namespace {
 
-Rgb Grey(double albedo) {
-  const auto g = std::uint8_t(std::lround(std::clamp(albedo * 255, 0.0, 255.0)));
-  return {g, g, g};
-}
-
-// Lambert's law undone: the light reaching p from the projector's centre at the angle the
-// normal makes with it (the normal faces the camera, and the lit side faces the projector).
-double PointAlbedo(const Radiometry& r, const TriangulateOptions& o, float contrast, const Eigen::Vector3f& p,
-                   const Eigen::Vector3f& n, const Eigen::Vector3f& projector) {
-  const Eigen::Vector3f to_light = projector - p;
-  const float d = to_light.norm();
-  const double cos_incidence = std::max(double(n.dot(to_light)) / d, o.min_incidence_cos);
-  return AlbedoFromContrast(r, o.exposure_ratio, contrast, d, cos_incidence);
+ShadingModel Shading(const Radiometry& r, const TriangulateOptions& o, const Eigen::Vector3f& projector_centre) {
+  ShadingModel m;
+  m.scale = float(1 / ((r.Known() ? r.white_level : 255.0) * o.exposure_ratio));
+  m.inv_ref2 = float(1 / (r.reference_mm * r.reference_mm));
+  m.half_falloff = float(r.falloff / 2);
+  m.min_cos = float(o.min_incidence_cos);
+  for (int i = 0; i < 3; ++i) m.light[i] = projector_centre[i];
+  return m;
 }
 
 }  // namespace
+
+// One thread's rows: the point rows above, at and below the one being built, its normals
+// and greys.
+struct CloudScratch {
+  PointRow up, mid, down;
+  std::vector<float> nx, ny, nz, zeros;
+  std::vector<std::uint8_t> grey;
+  explicit CloudScratch(int w) : up(w), mid(w), down(w), nx(w), ny(w), nz(w), zeros(w, 0.f), grey(w) {}
+};
 
 void Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions& o, PointMap* out) const {
   o.Check();
@@ -127,13 +136,27 @@ void Triangulator::Triangulate(const DecodedView& dec, const TriangulateOptions&
   Cloud(dec, o, row_start, out);
 }
 
-// Each pixel's depth along its ray, NaN where nothing was decoded or the row check fails.
+// Each pixel's depth along its ray, NaN where nothing was decoded or the row check fails:
+// for an undistorted projector in closed form over whole rows, else pixel by pixel.
 void Triangulator::Depths(const DecodedView& dec, const TriangulateOptions& o, PointMap* out) const {
   const PinholeCamera& c = cal_.cameras[camera_].intrinsics;
-  const float nan = std::numeric_limits<float>::quiet_NaN();
   PointMap& pm = *out;
   pm.depth.create(c.height, c.width, CV_32F);
-  cv::Mat& depth = pm.depth;
+  if (cal_.projector.HasDistortion()) return DistortedDepths(dec, o, out);
+  const PinholeCamera& p = cal_.projector;
+  ColumnPlanes planes{p.cx, p.fx, p.cy, p.fy, {}, dec.rows, o.epipolar_tolerance_px};
+  for (int i = 0; i < 3; ++i) planes.w[i] = centre_in_projector_[i];
+  tbb::parallel_for(tbb::blocked_range<int>(0, c.height, 8), [&](const tbb::blocked_range<int>& range) {
+    for (int y = range.begin(); y < range.end(); ++y)
+      RowDepths(c.width, planes, projector_rays_[0].ptr<float>(y), projector_rays_[1].ptr<float>(y),
+                projector_rays_[2].ptr<float>(y), dec.u.ptr<float>(y), dec.v.ptr<float>(y), pm.depth.ptr<float>(y));
+  });
+}
+
+void Triangulator::DistortedDepths(const DecodedView& dec, const TriangulateOptions& o, PointMap* out) const {
+  const PinholeCamera& c = cal_.cameras[camera_].intrinsics;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  cv::Mat& depth = out->depth;
   const bool rows = dec.rows;
   tbb::parallel_for(0, c.height, [&](int y) {
     const float* u = dec.u.ptr<float>(y);
@@ -147,9 +170,10 @@ void Triangulator::Depths(const DecodedView& dec, const TriangulateOptions& o, P
       if (rows) {
         // The point in the projector's frame is t e - w (DepthForColumn).
         if (std::isnan(v[x])) continue;
-        const cv::Vec3f e = projector_rays_.ptr<cv::Vec3f>(y)[x];
+        const Eigen::Vector3d e(projector_rays_[0].ptr<float>(y)[x], projector_rays_[1].ptr<float>(y)[x],
+                                projector_rays_[2].ptr<float>(y)[x]);
         Eigen::Vector2d px;
-        if (!cal_.projector.Project(t * Eigen::Vector3d(e[0], e[1], e[2]) - centre_in_projector_, &px) ||
+        if (!cal_.projector.Project(t * e - centre_in_projector_, &px) ||
             std::abs(px.y() - v[x]) > o.epipolar_tolerance_px)
           continue;
       }
@@ -164,98 +188,82 @@ void Triangulator::Depths(const DecodedView& dec, const TriangulateOptions& o, P
 // does a pixel with no smooth neighbour at all. Returns where each row's points start.
 std::vector<int> Triangulator::Keep(const TriangulateOptions& o, PointMap* out) const {
   const PinholeCamera& c = cal_.cameras[camera_].intrinsics;
-  const float nan = std::numeric_limits<float>::quiet_NaN();
   PointMap& pm = *out;
   const cv::Mat& depth = pm.depth;
   pm.keep.create(c.height, c.width, CV_8U);
-  cv::Mat& keep = pm.keep;
   std::vector<int> row_start(c.height + 1, 0);
-  const double footprint = 1.0 / c.fx;  // mm per mm of depth per pixel
-  tbb::parallel_for(0, c.height, [&](int y) {
-    const float* t_row = depth.ptr<float>(y);
-    const float* up = y > 0 ? depth.ptr<float>(y - 1) : nullptr;
-    const float* down = y + 1 < c.height ? depth.ptr<float>(y + 1) : nullptr;
-    std::uint8_t* k = keep.ptr<std::uint8_t>(y);
-    int kept = 0;
-    for (int x = 0; x < c.width; ++x) {
-      const float t = t_row[x];
-      k[x] = 0;
-      if (std::isnan(t)) continue;
-      const double tau = std::max(o.jump_floor_mm, o.jump_slope * t * footprint);
-      auto smooth = [&](float tn) { return !std::isnan(tn) && std::abs(tn - t) <= tau; };
-      auto jump = [&](float tn) { return !std::isnan(tn) && std::abs(tn - t) > tau; };
-      const float l = x > 0 ? t_row[x - 1] : nan, r = x + 1 < c.width ? t_row[x + 1] : nan;
-      const float u = up ? up[x] : nan, d = down ? down[x] : nan;
-      const bool ok = (smooth(l) || smooth(r) || smooth(u) || smooth(d)) && !(jump(l) && !smooth(r)) &&
-                      !(jump(r) && !smooth(l)) && !(jump(u) && !smooth(d)) && !(jump(d) && !smooth(u));
-      k[x] = ok;
-      kept += ok;
+  const std::vector<float> none(std::size_t(c.width), std::numeric_limits<float>::quiet_NaN());
+  const float slope = float(o.jump_slope / c.fx);  // the footprint: mm per mm of depth per pixel
+  tbb::parallel_for(tbb::blocked_range<int>(0, c.height, 8), [&](const tbb::blocked_range<int>& range) {
+    for (int y = range.begin(); y < range.end(); ++y) {
+      const float* up = y > 0 ? depth.ptr<float>(y - 1) : none.data();
+      const float* down = y + 1 < c.height ? depth.ptr<float>(y + 1) : none.data();
+      row_start[y + 1] = RowKeep(c.width, up, depth.ptr<float>(y), down, float(o.jump_floor_mm), slope,
+                                 pm.keep.ptr<std::uint8_t>(y));
     }
-    row_start[y + 1] = kept;
   });
   for (int y = 0; y < c.height; ++y) row_start[y + 1] += row_start[y];
   return row_start;
 }
 
-// The cloud in row-major order, built in parallel from the row counts, with each point's
-// normal from its kept neighbours and its colour in the same pass; `index` is the organised
-// map (no image of the points besides: it was a sixth of a view's memory traffic).
+// The cloud in row-major order, built in parallel from the row counts: each row's points,
+// normals and colours over the whole row (vectorised), then the kept ones compacted into
+// the cloud; `index` is the organised map (no image of the points besides: it was a sixth
+// of a view's memory traffic).
 void Triangulator::Cloud(const DecodedView& dec, const TriangulateOptions& o, const std::vector<int>& row_start,
                          PointMap* out) const {
   const PinholeCamera& c = cal_.cameras[camera_].intrinsics;
   PointMap& pm = *out;
-  const cv::Mat& depth = pm.depth;
-  const cv::Mat& keep = pm.keep;
   pm.index.create(c.height, c.width, CV_32S);
   const std::size_t count = std::size_t(row_start[c.height]);
   pm.cloud.positions.resize(count);
   pm.cloud.quality.resize(count);
   pm.cloud.normals.resize(o.normals ? count : 0);
-  const bool colours = o.normals && o.colours;
-  pm.cloud.colors.resize(colours ? count : 0);
-  const Radiometry& rad = radiometry();
-  tbb::parallel_for(0, c.height, [&](int y) {
-    int i = row_start[y];
-    const std::uint8_t* k = keep.ptr<std::uint8_t>(y);
-    const std::uint8_t* k_up = y > 0 ? keep.ptr<std::uint8_t>(y - 1) : nullptr;
-    const std::uint8_t* k_down = y + 1 < c.height ? keep.ptr<std::uint8_t>(y + 1) : nullptr;
-    const float* t = depth.ptr<float>(y);
-    const cv::Vec3f* r = rays_.ptr<cv::Vec3f>(y);
-    const float* mod = dec.modulation.ptr<float>(y);
-    const float* con = dec.contrast.empty() ? nullptr : dec.contrast.ptr<float>(y);
-    int* idx = pm.index.ptr<int>(y);
-    auto point = [&](int x, int yy) {
-      const cv::Vec3f q = rays_.ptr<cv::Vec3f>(yy)[x] * depth.ptr<float>(yy)[x];
-      return Eigen::Vector3f(q[0], q[1], q[2]);
-    };
-    for (int x = 0; x < c.width; ++x) {
-      if (!k[x]) {
-        idx[x] = -1;
-        continue;
-      }
-      const cv::Vec3f q = r[x] * t[x];
-      const Eigen::Vector3f p(q[0], q[1], q[2]);
-      idx[x] = i;
-      pm.cloud.positions[i] = p;
-      pm.cloud.quality[i] = mod[x];
-      if (o.normals) {
-        const bool hl = x > 0 && k[x - 1], hr = x + 1 < c.width && k[x + 1];
-        const bool hu = k_up && k_up[x], hd = k_down && k_down[x];
-        if (!(hl || hr) || !(hu || hd)) {
-          pm.cloud.normals[i] = -p.normalized();  // no neighbours: face the camera
-        } else {
-          const Eigen::Vector3f dx = (hr ? point(x + 1, y) : p) - (hl ? point(x - 1, y) : p);
-          const Eigen::Vector3f dy = (hd ? point(x, y + 1) : p) - (hu ? point(x, y - 1) : p);
-          Eigen::Vector3f n = dy.cross(dx);
-          if (n.dot(p) > 0) n = -n;
-          const float len = n.norm();
-          pm.cloud.normals[i] = len > 0 ? Eigen::Vector3f(n / len) : Eigen::Vector3f(-p.normalized());
-        }
-        if (colours) pm.cloud.colors[i] = Grey(PointAlbedo(rad, o, con ? con[x] : 0.f, p, pm.cloud.normals[i], projector_centre_));
-      }
-      ++i;
-    }
+  pm.cloud.colors.resize(o.normals && o.colours ? count : 0);
+  const ShadingModel shading = Shading(radiometry(), o, projector_centre_);
+  tbb::parallel_for(tbb::blocked_range<int>(0, c.height, 8), [&](const tbb::blocked_range<int>& range) {
+    CloudScratch s(c.width);
+    for (int y = range.begin(); y < range.end(); ++y) CloudRow(dec, o, shading, row_start[y], y, &s, out);
   });
+}
+
+void Triangulator::FillRow(const PointMap& pm, int y, PointRow* row) const {
+  if (y < 0 || y >= pm.depth.rows) return row->Clear();
+  FillPointRow(pm.depth.cols, rays_[0].ptr<float>(y), rays_[1].ptr<float>(y), rays_[2].ptr<float>(y),
+               pm.depth.ptr<float>(y), pm.keep.ptr<std::uint8_t>(y), row);
+}
+
+void Triangulator::CloudRow(const DecodedView& dec, const TriangulateOptions& o, const ShadingModel& shading, int first,
+                            int y, CloudScratch* s, PointMap* out) const {
+  PointMap& pm = *out;
+  const int W = pm.depth.cols;
+  FillRow(pm, y, &s->mid);
+  const bool colours = o.normals && o.colours;
+  if (o.normals) {
+    FillRow(pm, y - 1, &s->up);
+    FillRow(pm, y + 1, &s->down);
+    RowNormals(W, s->up, s->mid, s->down, s->nx.data(), s->ny.data(), s->nz.data());
+  }
+  if (colours) {
+    const float* con = dec.contrast.empty() ? s->zeros.data() : dec.contrast.ptr<float>(y);
+    RowGrey(W, shading, s->mid, s->nx.data(), s->ny.data(), s->nz.data(), con, s->grey.data());
+  }
+  const std::uint8_t* k = pm.keep.ptr<std::uint8_t>(y);
+  const float* mod = dec.modulation.ptr<float>(y);
+  int* idx = pm.index.ptr<int>(y);
+  int i = first;
+  for (int x = 0; x < W; ++x) {
+    if (!k[x]) {
+      idx[x] = -1;
+      continue;
+    }
+    idx[x] = i;
+    pm.cloud.positions[i] = {s->mid.x[x + 1], s->mid.y[x + 1], s->mid.z[x + 1]};
+    pm.cloud.quality[i] = mod[x];
+    if (o.normals) pm.cloud.normals[i] = {s->nx[x], s->ny[x], s->nz[x]};
+    if (colours) pm.cloud.colors[i] = {s->grey[x], s->grey[x], s->grey[x]};
+    ++i;
+  }
 }
 
 }  // namespace sherd

@@ -44,6 +44,10 @@ double ExposureRatio(const Radiometry& radiometry, double exposure_us, double ga
 double AlbedoFromContrast(const Radiometry& radiometry, double exposure_ratio, double contrast, double distance_mm,
                           double cos_incidence);
 
+struct PointRow;
+struct ShadingModel;
+struct CloudScratch;
+
 struct PointMap {
   PointCloud cloud;  // the valid points (camera frame), row-major order, with normals, quality, colours
   cv::Mat index;     // CV_32S, each pixel's point in cloud, or -1
@@ -63,13 +67,17 @@ class Triangulator {
 
  private:
   void Depths(const DecodedView& decoded, const TriangulateOptions& options, PointMap* out) const;
+  void DistortedDepths(const DecodedView& decoded, const TriangulateOptions& options, PointMap* out) const;
   std::vector<int> Keep(const TriangulateOptions& options, PointMap* out) const;
   void Cloud(const DecodedView& decoded, const TriangulateOptions& options, const std::vector<int>& row_start,
              PointMap* out) const;
+  void FillRow(const PointMap& map, int y, PointRow* row) const;
+  void CloudRow(const DecodedView& decoded, const TriangulateOptions& options, const ShadingModel& shading, int first,
+                int y, CloudScratch* scratch, PointMap* out) const;
   Calibration cal_;
   int camera_;
-  cv::Mat rays_;            // CV_32FC3 unit rays
-  cv::Mat projector_rays_;  // CV_32FC3: each ray in the projector's axes (R^T d)
+  cv::Mat rays_[3];         // CV_32F: the unit rays' x, y and z (planes, so rows vectorise)
+  cv::Mat projector_rays_[3];  // CV_32F planes: each ray in the projector's axes (R^T d)
   Eigen::Vector3d centre_in_projector_;  // R^T o: the camera-to-projector offset in the projector's axes
   Eigen::Vector3f projector_centre_;     // in the camera frame, for the light's shading
 };
