@@ -3,11 +3,11 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <utility>
 
 #include "common/base/error.h"
 
@@ -17,6 +17,35 @@ std::uint64_t CellGrid::Pack(long x, long y, long z) {
   return (std::uint64_t(x) << 42) | (std::uint64_t(y) << 21) | std::uint64_t(z);
 }
 
+namespace {
+
+// Least significant digit first, 11 bits a pass: stable, so equal keys keep the indices'
+// order and the result is the same on every run. A view's 200 k points take three passes
+// (~1 ms), where sorting (key, index) pairs took 8-12 ms, a third of the device's denoising.
+void RadixSort(std::uint64_t largest, std::vector<std::uint64_t>* keys, std::vector<std::uint32_t>* index) {
+  constexpr int kDigit = 11;
+  constexpr std::size_t kBuckets = std::size_t(1) << kDigit;
+  const std::size_t n = keys->size();
+  std::vector<std::uint64_t> keys_out(n);
+  std::vector<std::uint32_t> index_out(n);
+  std::vector<std::size_t> count(kBuckets);
+  for (int shift = 0; shift < 64 && (largest >> shift) != 0; shift += kDigit) {
+    std::fill(count.begin(), count.end(), 0);
+    for (std::uint64_t k : *keys) ++count[(k >> shift) & (kBuckets - 1)];
+    std::size_t sum = 0;
+    for (std::size_t& c : count) sum += std::exchange(c, sum);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t to = count[((*keys)[i] >> shift) & (kBuckets - 1)]++;
+      keys_out[to] = (*keys)[i];
+      index_out[to] = (*index)[i];
+    }
+    keys->swap(keys_out);
+    index->swap(index_out);
+  }
+}
+
+}  // namespace
+
 CellGrid::CellGrid(const std::vector<Eigen::Vector3f>& p, double side) : side_(side) {
   SHERD_CHECK_INPUT(side > 0 && std::isfinite(side), "cell grid: cell side must be positive");
   const std::size_t n = p.size();
@@ -24,26 +53,26 @@ CellGrid::CellGrid(const std::vector<Eigen::Vector3f>& p, double side) : side_(s
   BoundingBox box;
   for (const auto& q : p) box.Extend(q.cast<double>());
   origin_ = n ? box.min : Eigen::Vector3d::Zero();
-  if (n) {
-    const Eigen::Vector3d extent = (box.max - box.min) / side;
-    SHERD_CHECK_INPUT(extent.maxCoeff() < double(1 << 21) - 1, "cell grid: cells of ", side, " mm are too small for a cloud ",
-                      (box.max - box.min).maxCoeff(), " mm across");
-  }
-  // Sorting (key, index) pairs rather than indices by their keys keeps the sort's reads
-  // contiguous; the index breaks ties, so the order is the same on every run.
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);
+  const Eigen::Vector3d extent = n ? Eigen::Vector3d((box.max - box.min) / side) : Eigen::Vector3d::Zero();
+  SHERD_CHECK_INPUT(extent.maxCoeff() < double(1 << 21) - 1, "cell grid: cells of ", side,
+                    " mm are too small for a cloud ", (box.max - box.min).maxCoeff(), " mm across");
+  // Each point's cell as a dense key (x ny + y) nz + z, which orders cells as Pack does.
+  const std::uint64_t ny = std::uint64_t(extent.y()) + 1, nz = std::uint64_t(extent.z()) + 1;
+  const std::uint64_t largest = (std::uint64_t(extent.x()) * ny + ny - 1) * nz + nz - 1;
+  std::vector<std::uint64_t> dense(n);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
       const Eigen::Vector3d q = (p[i].cast<double>() - origin_) / side_;
-      keyed[i] = {Pack(long(q.x()), long(q.y()), long(q.z())), std::uint32_t(i)};
+      dense[i] = (std::uint64_t(q.x()) * ny + std::uint64_t(q.y())) * nz + std::uint64_t(q.z());
     }
   });
-  tbb::parallel_sort(keyed.begin(), keyed.end());
   order_.resize(n);
+  std::iota(order_.begin(), order_.end(), 0u);
+  RadixSort(largest, &dense, &order_);
   for (std::size_t i = 0; i < n; ++i) {
-    order_[i] = keyed[i].second;
-    if (i == 0 || keyed[i].first != keyed[i - 1].first) {
-      keys_.push_back(keyed[i].first);
+    if (i == 0 || dense[i] != dense[i - 1]) {
+      const std::uint64_t d = dense[i];
+      keys_.push_back(Pack(long(d / nz / ny), long(d / nz % ny), long(d % nz)));
       start_.push_back(std::uint32_t(i));
     }
   }

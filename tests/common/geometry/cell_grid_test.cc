@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 #include <set>
 
@@ -48,6 +49,33 @@ TEST(CellGrid, EveryPointIsInItsCellOnce) {
   EXPECT_GT(empty, 100);
   EXPECT_EQ(g.Find(-1, 0, 0), -1);
   EXPECT_EQ(g.Find(100000, 0, 0), -1);
+}
+
+// Cells in (x, y, z) order and each cell's points in their own order, whatever the grid's
+// span: a few cells, or a million along each axis (every digit of the sort in use).
+TEST(CellGrid, CellsInOrderAndPointsInTheirs) {
+  for (const double span : {3.0, 400.0, 1e6}) {
+    std::mt19937 rng(static_cast<unsigned>(span));
+    std::uniform_real_distribution<float> u(0, float(span));
+    std::vector<Eigen::Vector3f> p;
+    for (int i = 0; i < 20000; ++i) p.emplace_back(u(rng), u(rng), u(rng));
+    for (int i = 0; i < 2000; ++i) p.push_back(p[std::size_t(rng() % p.size())]);  // shared cells
+    const CellGrid g(p, 1.0);
+    std::vector<int> seen(p.size(), 0);
+    for (std::size_t c = 0; c < g.cells(); ++c) {
+      if (c > 0) {
+        EXPECT_LT(g.Coords(c - 1), g.Coords(c)) << "span " << span;
+      }
+      for (std::uint32_t i = g.begin(c); i < g.end(c); ++i) {
+        ++seen[g.order()[i]];
+        if (i > g.begin(c)) {
+          EXPECT_LT(g.order()[i - 1], g.order()[i]) << "span " << span;
+        }
+      }
+    }
+    EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), long(p.size()));
+    EXPECT_LT(g.cells(), p.size());
+  }
 }
 
 TEST(CellGrid, RejectsCellsTooSmallForTheCloud) {
