@@ -89,6 +89,9 @@ std::uint32_t Find(std::vector<std::atomic<std::uint32_t>>& parent, std::uint32_
     std::uint32_t p = parent[i].load(std::memory_order_relaxed);
     if (p == i) return i;
     const std::uint32_t g = parent[p].load(std::memory_order_relaxed);
+    // A child of the root needs no halving, and a compare-exchange takes the cache line
+    // even when it changes nothing: both threads would fight over the root's neighbours.
+    if (g == p) return p;
     parent[i].compare_exchange_weak(p, g, std::memory_order_relaxed);
     i = g;
   }
@@ -122,8 +125,8 @@ std::vector<std::uint8_t> ComponentKeep(const PointCloud& c, const ComponentOpti
   const auto& order = grid.order();
   const std::size_t cells = grid.cells();
   // Neighbour offsets (half of them: each pair of cells is tried once) whose closest
-  // approach is within r.
-  std::vector<std::array<int, 3>> offsets;
+  // approach is within r: the cells that touch, and those a cell apart.
+  std::vector<std::array<int, 3>> touching, apart;
   const double reach = o.radius_mm / side;
   for (int dx = -2; dx <= 2; ++dx)
     for (int dy = -2; dy <= 2; ++dy)
@@ -131,28 +134,36 @@ std::vector<std::uint8_t> ComponentKeep(const PointCloud& c, const ComponentOpti
         if (std::make_tuple(dx, dy, dz) <= std::make_tuple(0, 0, 0)) continue;
         const double gx = std::max(0, std::abs(dx) - 1), gy = std::max(0, std::abs(dy) - 1),
                      gz = std::max(0, std::abs(dz) - 1);
-        if (gx * gx + gy * gy + gz * gz <= reach * reach) offsets.push_back({dx, dy, dz});
+        const double gap2 = gx * gx + gy * gy + gz * gz;
+        if (gap2 <= reach * reach) (gap2 == 0 ? touching : apart).push_back({dx, dy, dz});
       }
   std::vector<std::atomic<std::uint32_t>> parent(cells);
   for (std::size_t i = 0; i < cells; ++i) parent[i].store(std::uint32_t(i));
   const float r2 = float(o.radius_mm * o.radius_mm);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cells, 1024), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t a = range.begin(); a < range.end(); ++a) {
-      const auto xyz = grid.Coords(a);
-      for (const auto& off : offsets) {
-        const long b = grid.Find(xyz[0] + off[0], xyz[1] + off[1], xyz[2] + off[2]);
-        if (b < 0 || Find(parent, std::uint32_t(a)) == Find(parent, std::uint32_t(b))) continue;
-        bool joined = false;
-        for (std::uint32_t i = grid.begin(a); i < grid.end(a) && !joined; ++i)
-          for (std::uint32_t j = grid.begin(b); j < grid.end(b); ++j)
-            if ((c.positions[order[i]] - c.positions[order[j]]).squaredNorm() <= r2) {
-              joined = true;
-              break;
-            }
-        if (joined) Unite(parent, std::uint32_t(a), std::uint32_t(b));
+  auto join = [&](const std::vector<std::array<int, 3>>& offsets) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cells, 1024), [&](const tbb::blocked_range<std::size_t>& range) {
+      for (std::size_t a = range.begin(); a < range.end(); ++a) {
+        const auto xyz = grid.Coords(a);
+        for (const auto& off : offsets) {
+          const long b = grid.Find(xyz[0] + off[0], xyz[1] + off[1], xyz[2] + off[2]);
+          if (b < 0 || Find(parent, std::uint32_t(a)) == Find(parent, std::uint32_t(b))) continue;
+          bool joined = false;
+          for (std::uint32_t i = grid.begin(a); i < grid.end(a) && !joined; ++i)
+            for (std::uint32_t j = grid.begin(b); j < grid.end(b); ++j)
+              if ((c.positions[order[i]] - c.positions[order[j]]).squaredNorm() <= r2) {
+                joined = true;
+                break;
+              }
+          if (joined) Unite(parent, std::uint32_t(a), std::uint32_t(b));
+        }
       }
-    }
-  });
+    });
+  };
+  // Touching cells first: on a surface they join nearly everything, so the cells a cell
+  // apart (whose pairs are mostly beyond r, every one of them tried) are then mostly found
+  // joined already. The components do not depend on the order; the time halves.
+  join(touching);
+  join(apart);
   std::vector<std::uint32_t> size(cells, 0);
   for (std::size_t a = 0; a < cells; ++a) size[Find(parent, std::uint32_t(a))] += grid.end(a) - grid.begin(a);
   for (std::size_t a = 0; a < cells; ++a) {
