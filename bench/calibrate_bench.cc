@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <opencv2/core.hpp>
 
+#include "common/base/memory.h"
 #include "bench/bench_util.h"
 #include "common/calib/projector.h"
 #include "common/calib/rig_calibration.h"
@@ -76,6 +77,7 @@ double Median(std::vector<double> v) {
 }  // namespace
 
 int main() {
+  sherd::KeepLargeBlocks();  // the heap as the programs keep it
   const fs::path dir = fs::temp_directory_path() / "sherd_calibrate_bench";
   CalibrateOptions o;
   o.rig.sim["as_built_seed"] = 3;

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <opencv2/structured_light.hpp>
 
+#include "common/base/memory.h"
 #include "bench/bench_util.h"
 #include "common/base/error.h"
 #include "common/io/image_io.h"
@@ -55,6 +56,7 @@ std::vector<cv::Mat> ReadFrames(const fs::path& raw, std::size_t n) {
 }
 
 int main() {
+  sherd::KeepLargeBlocks();  // the heap as the programs keep it
   const fs::path dir = fs::temp_directory_path() / "sherd_decode_bench";
   fs::remove_all(dir);
   fs::create_directories(dir / "cv_patterns");

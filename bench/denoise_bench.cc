@@ -15,6 +15,7 @@
 #include <sstream>
 #include <unistd.h>
 
+#include "common/base/memory.h"
 #include "bench_util.h"
 #include "common/filters/denoise_pipeline.h"
 #include "common/io/obj.h"
@@ -120,6 +121,7 @@ void Row(const char* name, const Result& r, const Result* ours = nullptr) {
 }  // namespace
 
 int main() {
+  sherd::KeepLargeBlocks();  // the heap as the programs keep it
   const fs::path dir = fs::temp_directory_path() / Cat("sherd_denoise_bench_", ::getpid());
   fs::remove_all(dir);
   fs::create_directories(dir);

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "common/base/memory.h"
 #include "bench_util.h"
 #include "common/sim/builtin_objects.h"
 #include "host/drawing/draw.h"
@@ -80,6 +81,7 @@ PointCloud AmphoraSample(std::size_t points, double* spacing) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  sherd::KeepLargeBlocks();  // the heap as the programs keep it
   double spacing = 0;
   const PointCloud small = AmphoraSample(37333, &spacing);
   Row("amphora, 37 k points", small, spacing);

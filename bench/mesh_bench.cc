@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <string>
 
+#include "common/base/memory.h"
 #include "bench_util.h"
 #include "common/base/error.h"
 #include "common/geometry/knn.h"
@@ -59,6 +60,7 @@ Row Measure(const std::string& name, double seconds, const TriangleMesh& m, cons
 }  // namespace
 
 int main() {
+  sherd::KeepLargeBlocks();  // the heap as the programs keep it
   const fs::path dir = fs::temp_directory_path() / Cat("sherd_mesh_bench_", ::getpid());
   fs::remove_all(dir);
   ScanOptions so;

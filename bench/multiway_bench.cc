@@ -12,6 +12,7 @@
 #include <random>
 #include <unistd.h>
 
+#include "common/base/memory.h"
 #include "bench_util.h"
 #include "common/base/error.h"
 #include "common/io/ply.h"
@@ -87,6 +88,7 @@ void Row(const char* name, const Score& s, double seconds, double reference) {
 }  // namespace
 
 int main() {
+  sherd::KeepLargeBlocks();  // the heap as the programs keep it
   const fs::path dir = fs::temp_directory_path() / Cat("sherd_multiway_bench_", ::getpid());
   fs::create_directories(dir);
   const Set set = MakeSet(dir);

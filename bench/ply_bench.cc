@@ -6,11 +6,13 @@
 #include <filesystem>
 #include <random>
 
+#include "common/base/memory.h"
 #include "bench/bench_util.h"
 #include "common/base/file_util.h"
 #include "common/io/ply.h"
 
 int main(int argc, char** argv) {
+  sherd::KeepLargeBlocks();  // the heap as the programs keep it
   using namespace sherd;
   const std::size_t n = argc > 1 ? std::stoul(argv[1]) : 5'000'000;
   const auto path = std::filesystem::temp_directory_path() / "sherd_bench_5m.ply";

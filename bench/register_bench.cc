@@ -13,6 +13,7 @@
 #include <random>
 #include <unistd.h>
 
+#include "common/base/memory.h"
 #include "bench_util.h"
 #include "common/base/error.h"
 #include "common/geometry/cell_grid.h"
@@ -237,6 +238,7 @@ void MillionPair(const fs::path& dir, const Session& a, const std::vector<PointC
 }  // namespace
 
 int main(int argc, char** argv) {
+  sherd::KeepLargeBlocks();  // the heap as the programs keep it
   const bool pairs_only = argc > 1 && std::string(argv[1]) == "--pairs";
   const fs::path dir = fs::temp_directory_path() / Cat("sherd_register_bench_", ::getpid());
   fs::remove_all(dir);

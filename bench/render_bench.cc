@@ -4,12 +4,14 @@
 #include <cstdio>
 #include <opencv2/core.hpp>
 
+#include "common/base/memory.h"
 #include "bench/bench_util.h"
 #include "common/sim/builtin_objects.h"
 #include "common/sim/object_scene.h"
 #include "common/sim/render.h"
 
 int main() {
+  sherd::KeepLargeBlocks();  // the heap as the programs keep it
   using namespace sherd;
   ObjectScene scene;
   const double build = bench::BestSeconds(1, [&] { scene = MakeObjectScene("builtin:amphora"); });

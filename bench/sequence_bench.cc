@@ -9,6 +9,7 @@
 #include <fstream>
 #include <opencv2/structured_light.hpp>
 
+#include "common/base/memory.h"
 #include "bench/bench_util.h"
 #include "common/base/error.h"
 #include "common/sim/object_scene.h"
@@ -260,6 +261,7 @@ void Unkind() {
 }
 
 int main() {
+  sherd::KeepLargeBlocks();  // the heap as the programs keep it
   VirtualRig();
   Unkind();
   Statue(fs::path(SHERD_DATA) / "gsoc2015_statue_graycode");

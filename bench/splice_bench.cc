@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "common/base/memory.h"
 #include "bench_util.h"
 #include "common/base/error.h"
 #include "common/base/json_util.h"
@@ -219,6 +220,7 @@ void Glass(const fs::path& root) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  sherd::KeepLargeBlocks();  // the heap as the programs keep it
   const fs::path root = fs::temp_directory_path() / "sherd_splice_bench";
   fs::remove_all(root);
   if (argc > 1 && std::string(argv[1]) == "--glass") {
