@@ -65,6 +65,10 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 if(SHERD_BUILD_DEVICE)
   find_package(toml11 3 REQUIRED)  # rig configuration files: human-edited, commented, with line numbers in errors
+  # sherd-scan serve. Debian builds cpp-httplib as a library with TLS and compression, and its
+  # header must be read with the same options: pkg-config gives them.
+  pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)
+  add_library(httplib::httplib ALIAS PkgConfig::HTTPLIB)
 endif()
 
 # The Debian architecture of the packages and the programs: a cross build names the target's.

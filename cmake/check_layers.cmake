@@ -20,8 +20,10 @@ set(allowed_host_drawing ${common_all} host/meshing host/registration host/splic
 set(allowed_host_cli ${common_all} host/meshing host/registration host/splicing host/synthetic host/drawing)
 set(allowed_drivers ${common_all})
 set(allowed_device ${common_all} drivers)
+set(allowed_device_serve ${common_all} drivers device)
+set(allowed_device_program ${common_all} drivers device device/serve)
 set(layers common/base common/geometry common/io common/sl common/calib common/filters common/sim
-    host/meshing host/registration host/splicing host/synthetic host/drawing host/cli drivers device)
+    host/meshing host/registration host/splicing host/synthetic host/drawing host/cli drivers device device/serve)
 
 function(layer_of path out)
   set(found "")
@@ -41,6 +43,10 @@ foreach(top common host drivers device)
   file(GLOB_RECURSE sources RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/${top}/*.h ${SOURCE_DIR}/${top}/*.cc)
   foreach(src IN LISTS sources)
     layer_of(${src} own)
+    # sherd-scan's main is the program above its folder's library and the web page's.
+    if(src STREQUAL "device/main.cc")
+      set(own device_program)
+    endif()
     if(own STREQUAL "")
       message(SEND_ERROR "${src}: in no layer (a folder of its own needs a line in cmake/check_layers.cmake)")
       math(EXPR errors "${errors} + 1")

@@ -4,7 +4,8 @@ sherd_library(sherd_device SOURCES board_steady.cc calibrate.cc capture.cc patte
   PUBLIC sherd_drivers sherd_filters
   PRIVATE toml11::toml11)
 sherd_cold_code(sherd_device SOURCES rig_config.cc)
+add_subdirectory(serve)
 add_executable(sherd-scan main.cc)
-target_link_libraries(sherd-scan PRIVATE sherd_device CLI11::CLI11 sherd_warnings)
+target_link_libraries(sherd-scan PRIVATE sherd_device sherd_serve CLI11::CLI11 sherd_warnings)
 target_compile_options(sherd-scan PRIVATE ${SHERD_COLD_OPTIMISATION})
 install(TARGETS sherd-scan RUNTIME DESTINATION bin COMPONENT device)

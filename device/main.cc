@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <iostream>
 #include <optional>
+#include <thread>
 #include <sstream>
 
 #include "common/base/error.h"
@@ -18,6 +19,7 @@
 #include "device/capture.h"
 #include "device/rig_config.h"
 #include "device/scan.h"
+#include "device/serve/server.h"
 #include "drivers/builtin_backends.h"
 #include "drivers/devices.h"
 
@@ -114,6 +116,16 @@ int Run(int argc, char** argv) {
   scan->add_flag("--continue", keep_going,
                  "with --out: if DIR already holds a session, resume it (with the rig and plan it recorded), or "
                  "leave it if complete; the rig service runs this one command until it succeeds");
+
+  auto* serve = app.add_subcommand("serve", "the rig's web page: preview, platter, scans and sessions from a browser");
+  sherd::serve::ServeOptions serve_options;
+  RigChoice serve_rig;
+  std::string sessions_dir;
+  serve_rig.Add(serve, calibration_help);
+  serve->add_option("--sessions", sessions_dir, "directory the scans go to (the access token is kept in it)")->required();
+  serve->add_option("--host", serve_options.host, "address to listen on; 0.0.0.0 serves the lab network")
+      ->capture_default_str();
+  serve->add_option("--port", serve_options.port, "TCP port")->capture_default_str();
 
   auto* calibrate = app.add_subcommand("calibrate", "calibrate the rig from captures of a board: camera, projector, turntable");
   sherd::CalibrateOptions cal;
@@ -230,6 +242,27 @@ int Run(int argc, char** argv) {
     if (bar) bar->Finish();
     for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
     if (!quiet) PrintCalibrationSummary(r, calibrate_out);
+    return 0;
+  }
+  if (*serve) {
+    serve_options.rig = serve_rig.Load();
+    serve_options.sessions = sessions_dir;
+    sherd::serve::Server server(serve_options);
+    const int port = server.Bind();
+    if (server.token_created())
+      std::cout << "access token (shown this once; kept in " << (fs::path(sessions_dir) / ".sherd-serve-token").string()
+                << "): " << server.token() << std::endl;
+    std::cerr << "sherd-scan: serving http://" << serve_options.host << ":" << port << "/ (sessions in " << sessions_dir
+              << "); Ctrl-C stops\n";
+    std::signal(SIGINT, OnSignal);
+    std::signal(SIGTERM, OnSignal);
+    std::thread watcher([&] {
+      while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      server.Stop();
+    });
+    server.Run();
+    g_stop = true;
+    watcher.join();
     return 0;
   }
   if (*scan) {

@@ -2,7 +2,7 @@
 # Debian packages (cpack -G DEB): sherd-scan, the rig's program with its scan service, and
 # sherd, the host tool. Installed under /usr; Depends from dpkg-shlibdeps.
 if(SHERD_BUILD_DEVICE)
-  install(FILES sherd-scan@.service DESTINATION lib/systemd/system COMPONENT device)
+  install(FILES sherd-scan@.service sherd-scan-serve.service DESTINATION lib/systemd/system COMPONENT device)
   install(FILES sherd.sysusers DESTINATION lib/sysusers.d RENAME sherd.conf COMPONENT device)
   install(FILES 60-sherd.rules DESTINATION lib/udev/rules.d COMPONENT device)
 endif()

@@ -11,7 +11,7 @@ root=$(realpath -m "$1")
 PACKAGES=(
   libc6-dev libstdc++-12-dev
   libeigen3-dev libembree-dev libnanoflann-dev libtbb-dev libopencv-dev
-  nlohmann-json3-dev libcli11-dev libtoml11-dev libgtest-dev libgmock-dev
+  nlohmann-json3-dev libcli11-dev libtoml11-dev libcpp-httplib-dev libgtest-dev libgmock-dev
   libgpiod-dev libdrm-dev libusb-1.0-0-dev libcamera-dev
 )
 # Made already, with these packages: nothing to do.

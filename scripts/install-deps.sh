@@ -18,6 +18,8 @@ PACKAGES=(
   libdrm-dev                                   # the KMS projector
   libusb-1.0-0-dev                             # the DLPC350 projector
   libcamera-dev libcamera-ipa                  # the libcamera camera (0.0.3); its vimc IPA for tests/kernel
+  libcpp-httplib-dev                           # sherd-scan serve: the rig's web page
+  chromium python3                             # its test drives the page in headless Chromium
   qemu-system-x86 busybox-static cpio kmod     # the hardware backends' tests in a real kernel (tests/kernel)
   dpkg-dev file systemd                        # the .deb packages (dpkg-shlibdeps; cpack finds programs with file) and their service's check
 )

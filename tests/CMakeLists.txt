@@ -224,6 +224,15 @@ sherd_test(board_steady_test device/board_steady_test.cc LIBS sherd_device LABEL
 sherd_test(calibrate_cli_test device/calibrate_cli_test.cc LIBS sherd_device LABELS "integration;virtual-rig;faults"
   SLOW CalibrateCli.ACheckerboardCalibratesTheCamera)
 sherd_test_needs(calibrate_cli_test sherd-scan)
+sherd_test(serve_access_test device/serve/access_test.cc LIBS sherd_serve opencv_imgproc LABELS unit)
+# One server and one scan shared by every case: the program is one CTest case.
+sherd_test(serve_test device/serve/serve_test.cc LIBS sherd_serve httplib::httplib LABELS "integration;virtual-rig;cli" WHOLE)
+sherd_test_needs(serve_test sherd-scan)
+# The page itself, driven in headless Chromium over the DevTools protocol.
+if(TARGET sherd-scan AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME serve_page COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/device/serve/page_test.py $<TARGET_FILE:sherd-scan>)
+  set_tests_properties(serve_page PROPERTIES LABELS "integration;virtual-rig;browser" SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()
 sherd_test(point_rows_test common/sl/point_rows_test.cc LIBS sherd_sl LABELS unit)
 sherd_test(structured_light_test common/sl/structured_light_test.cc LIBS sherd_sim LABELS "integration;virtual-rig")
 sherd_test(light_transport_test common/sim/light_transport_test.cc LIBS sherd_sim LABELS "integration;virtual-rig")

@@ -21,7 +21,8 @@ if grep -q 'CPACK_COMPONENTS_ALL ".*host' "$build/CPackConfig.cmake"; then
 fi
 
 contents=$(dpkg-deb -c "$scan")
-for f in ./usr/bin/sherd-scan ./usr/lib/systemd/system/sherd-scan@.service ./usr/lib/sysusers.d/sherd.conf \
+for f in ./usr/bin/sherd-scan ./usr/lib/systemd/system/sherd-scan@.service \
+         ./usr/lib/systemd/system/sherd-scan-serve.service ./usr/lib/sysusers.d/sherd.conf \
          ./usr/lib/udev/rules.d/60-sherd.rules; do
   grep -q " $f\$" <<< "$contents" || fail "sherd-scan package lacks $f"
 done
@@ -47,6 +48,7 @@ case "$arch:$machine" in
 esac
 help=$("${emulator[@]}" "$root/usr/bin/sherd-scan" scan --help) || fail "the packaged sherd-scan does not run"
 grep -q -- "--continue" <<< "$help" || fail "the packaged sherd-scan has no --continue"
+"${emulator[@]}" "$root/usr/bin/sherd-scan" serve --help > /dev/null || fail "the packaged sherd-scan has no serve"
 # systemd reads the unit as it would on the rig (an instance of the template), with the
 # program's path pointed at the extracted one.
 units="$out/units"
@@ -55,8 +57,11 @@ sed "s|/usr/bin/sherd-scan|$root/usr/bin/sherd-scan|" "$root/usr/lib/systemd/sys
   > "$units/sherd-scan@.service"
 grep -q -- "--continue" "$units/sherd-scan@.service" || fail "the service does not resume"
 ln -s sherd-scan@.service "$units/sherd-scan@test.service"
+sed "s|/usr/bin/sherd-scan|$root/usr/bin/sherd-scan|" "$root/usr/lib/systemd/system/sherd-scan-serve.service" \
+  > "$units/sherd-scan-serve.service"
 if command -v systemd-analyze > /dev/null; then
-  verify=$(systemd-analyze verify "$units/sherd-scan@test.service" 2>&1) || fail "systemd-analyze verify: $verify"
+  verify=$(systemd-analyze verify "$units/sherd-scan@test.service" "$units/sherd-scan-serve.service" 2>&1) ||
+    fail "systemd-analyze verify: $verify"
   [ -z "$verify" ] || fail "systemd-analyze verify: $verify"
 else
   echo "systemd-analyze not found: the unit was not verified"
