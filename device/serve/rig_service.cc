@@ -7,6 +7,7 @@
 
 #include "common/base/file_util.h"
 #include "common/io/session_file.h"
+#include "device/calibrate.h"
 #include "device/pattern_capture.h"
 #include "device/scan.h"
 #include "device/serve/access.h"
@@ -116,13 +117,13 @@ json RigService::Jog(double degrees) {
   return {{"angle_deg", s.angle_rad * 180 / std::numbers::pi}, {"homed", s.homed}, {"steps", s.steps}};
 }
 
-void RigService::Launch(const std::string& name, std::function<void()> run) {
+void RigService::Launch(const std::string& name, const char* kind, std::function<void()> run) {
   // Called with mu_ held: the devices go to the scan, which opens them itself.
   preview_rig_.reset();
   if (scan_thread_.joinable()) scan_thread_.join();  // the last scan's thread, finished
   stop_ = false;
   scanning_ = true;
-  scan_ = {{"name", name}, {"state", "scanning"}, {"view", 0}, {"views", 0}, {"points", 0}, {"eta_s", 0}};
+  scan_ = {{"name", name}, {"kind", kind}, {"state", "scanning"}, {"view", 0}, {"views", 0}, {"points", 0}, {"eta_s", 0}};
   scan_thread_ = std::thread([this, run = std::move(run)] {
     std::string state = "complete", message;
     try {
@@ -151,7 +152,7 @@ void RigService::StartScan(const ScanRequest& r) {
   o.object = r.object;
   o.out = out;
   o.Check();
-  Launch(r.name, [this, o]() mutable {
+  Launch(r.name, "scan", [this, o]() mutable {
     o.stop = &stop_;
     o.progress = [this](const ScanProgress& p) {
       std::lock_guard progress_lock(mu_);
@@ -166,7 +167,7 @@ void RigService::ResumeScan(const std::string& name) {
   RefuseWhileScanning("resuming");
   const fs::path dir = InsideSessions(sessions_, name);
   if (!fs::exists(dir / "session.json")) throw Refused(404, Cat("no session named ", name));
-  Launch(name, [this, dir] {
+  Launch(name, "scan", [this, dir] {
     ScanOptions o;
     o.stop = &stop_;
     o.progress = [this](const ScanProgress& p) {
@@ -174,6 +175,35 @@ void RigService::ResumeScan(const std::string& name) {
       scan_.update({{"view", p.view}, {"views", p.views}, {"points", p.points}, {"eta_s", p.eta_s}});
     };
     sherd::ResumeScan(dir, o);
+  });
+}
+
+void RigService::StartCalibration(const CalibrationRequest& r) {
+  std::lock_guard lock(mu_);
+  RefuseWhileScanning("a calibration");
+  CalibrateOptions o;
+  o.rig = rig_;
+  o.out = InsideSessions(sessions_, r.name);
+  if (fs::exists(o.out)) throw Refused(409, Cat(r.name, " exists; choose another name"));
+  o.held_poses = r.held_poses;
+  o.platter_views = r.platter_views;
+  o.camera = r.camera;
+  o.projector = r.projector && r.camera;
+  o.turntable = r.turntable;
+  o.Check();
+  Launch(r.name, "calibration", [this, o]() mutable {
+    o.progress = [this](const std::string& step, int done, int total) {
+      std::lock_guard progress_lock(mu_);
+      scan_.update({{"step", step}, {"view", done}, {"views", total}});
+    };
+    o.tell = [this](const std::string& what) {
+      std::lock_guard tell_lock(mu_);
+      scan_["instruction"] = what;
+    };
+    const RigCalibration result = CalibrateRig(o);
+    std::lock_guard done_lock(mu_);
+    scan_["warnings"] = result.warnings;
+    scan_["camera_rms_px"] = result.report.contains("camera") ? result.report["camera"].value("rms_px", 0.0) : 0.0;
   });
 }
 
@@ -190,7 +220,12 @@ json RigService::Sessions() const {
     if (e.is_directory() && !e.is_symlink() && ValidSessionName(e.path().filename().string())) dirs.push_back(e.path());
   std::sort(dirs.begin(), dirs.end());
   for (const fs::path& d : dirs) {
-    json s = {{"name", d.filename().string()}};
+    json s = {{"name", d.filename().string()}, {"kind", "session"}};
+    if (!fs::exists(d / "session.json") && fs::exists(d / "calibration_report.json")) {
+      s.update({{"kind", "calibration"}, {"status", fs::exists(d / "calibration.json") ? "complete" : "failed"}});
+      list.push_back(s);
+      continue;
+    }
     try {
       const SessionFile f = ReadSessionFile(d / "session.json");
       s["status"] = f.status;

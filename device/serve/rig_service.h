@@ -32,6 +32,14 @@ struct ScanRequest {
   std::string object;   // virtual rig: builtin:NAME or a mesh file; empty: the rig's
 };
 
+// A calibration of the rig from the page (`sherd-scan calibrate`'s workflow, its defaults).
+struct CalibrationRequest {
+  std::string name;       // its folder under the sessions directory
+  int held_poses = 15;
+  int platter_views = 8;
+  bool camera = true, projector = true, turntable = true;
+};
+
 class RigService {
  public:
   RigService(RigConfig rig, std::filesystem::path sessions);
@@ -45,6 +53,9 @@ class RigService {
   void StartScan(const ScanRequest& request);  // Refused(409) while one runs or if the session exists
   void ResumeScan(const std::string& name);
   void StopScan();  // after the current view, as Ctrl-C does
+  // The same slot as a scan: one job at a time. On a real rig the status's "instruction" says
+  // what the operator should do (show the board, hold it still).
+  void StartCalibration(const CalibrationRequest& request);
   nlohmann::json Sessions() const;
   nlohmann::json Files(const std::string& name) const;
   const std::filesystem::path& sessions() const { return sessions_; }
@@ -54,7 +65,7 @@ class RigService {
  private:
   Rig& PreviewRig();  // opened on demand, closed when a scan needs the devices
   void RefuseWhileScanning(const char* what) const;
-  void Launch(const std::string& name, std::function<void()> run);
+  void Launch(const std::string& name, const char* kind, std::function<void()> run);
 
   const RigConfig rig_;
   const std::filesystem::path sessions_;

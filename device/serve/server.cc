@@ -113,6 +113,20 @@ void Server::Impl::Routes() {
     rig.StartScan({Field<std::string>(j, "name", ""), Field<int>(j, "views", 0), Field<std::string>(j, "object", "")});
     Reply(res, 202, rig.Status());
   });
+  Api("/api/calibrations", true, [this](const Request& req, Response& res) {
+    const json j = Body(req);
+    CalibrationRequest c;
+    c.name = Field<std::string>(j, "name", "");
+    c.held_poses = Field<int>(j, "held_poses", c.held_poses);
+    c.platter_views = Field<int>(j, "platter_views", c.platter_views);
+    for (const std::string& step : Field<std::vector<std::string>>(j, "skip", {})) {
+      if (step != "camera" && step != "projector" && step != "turntable")
+        throw Refused(400, Cat("skip: camera, projector or turntable, not ", step));
+      (step == "camera" ? c.camera : step == "projector" ? c.projector : c.turntable) = false;
+    }
+    rig.StartCalibration(c);
+    Reply(res, 202, rig.Status());
+  });
   Api("/api/scans/stop", true, [this](const Request&, Response& res) {
     rig.StopScan();
     Reply(res, 202, rig.Status());

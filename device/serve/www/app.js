@@ -82,7 +82,7 @@ async function refreshPreview() {
 
 function rowFor(s) {
   const tr = document.createElement("tr");
-  for (const text of [s.name, s.status, String(s.views ?? "")]) {
+  for (const text of [s.name, s.kind === "calibration" ? "calibration, " + s.status : s.status, String(s.views ?? "")]) {
     const td = document.createElement("td");
     td.textContent = text;
     tr.appendChild(td);
@@ -94,7 +94,7 @@ function rowFor(s) {
   download.setAttribute("aria-label", "Download session " + s.name);
   download.addEventListener("click", () => downloadSession(s.name));
   td.appendChild(download);
-  if (s.status === "stopped" || s.status === "scanning") {
+  if (s.kind !== "calibration" && (s.status === "stopped" || s.status === "scanning")) {
     const resume = document.createElement("button");
     resume.type = "button";
     resume.textContent = "Resume";
@@ -156,7 +156,15 @@ async function poll() {
     if (s.platter_deg !== null && s.platter_deg !== undefined) $("angle").textContent = s.platter_deg.toFixed(1);
     $("start").disabled = s.scanning;
     $("stop").disabled = !s.scanning;
-    if (scan.name) {
+    $("calibrate").disabled = s.scanning;
+    if (scan.name && scan.kind === "calibration") {
+      $("scan-state").textContent = `calibration ${scan.name}: ${scan.state}` +
+          (scan.step ? `, ${scan.step} ${scan.view || 0} of ${scan.views || "?"}` : "") +
+          (scan.state === "complete" ? `, camera RMS ${Number(scan.camera_rms_px || 0).toFixed(3)} px` : "") +
+          (scan.message ? ` — ${scan.message}` : "");
+      $("instruction").textContent = s.scanning ? scan.instruction || "" : (scan.warnings || []).join(" ");
+      if (!s.scanning) await refreshSessions();
+    } else if (scan.name) {
       const eta = Math.round(scan.eta_s || 0);
       $("scan-state").textContent = `${scan.name}: ${scan.state}, ${scan.view || 0} of ${scan.views || "?"} views (${done} %)` +
           (s.scanning ? `, ${scan.points} points in the last view, about ${eta} s left` : "") +
@@ -188,6 +196,16 @@ $("scan-form").addEventListener("submit", async (e) => {
   $("scan-error").textContent = "";
   try {
     await post("/api/scans", { name: $("scan-name").value, views: Number($("scan-views").value) || 0, object: $("scan-object").value });
+    poll();
+  } catch (err) { $("scan-error").textContent = err.message; }
+});
+$("calibration-form").addEventListener("submit", async (e) => {
+  e.preventDefault();
+  $("scan-error").textContent = "";
+  const skip = ["camera", "projector", "turntable"].filter((step) => !$("cal-" + step).checked);
+  try {
+    await post("/api/calibrations", { name: $("cal-name").value, held_poses: Number($("cal-held").value),
+                                      platter_views: Number($("cal-platter").value), skip });
     poll();
   } catch (err) { $("scan-error").textContent = err.message; }
 });

@@ -199,5 +199,32 @@ TEST(Serve, OneScanAtATimeWatchedByManyAndTheSameAsTheCommandLines) {
   EXPECT_TRUE(std::vector<char>(view->body.begin(), view->body.end()) == ReadFileBytes(cli / "views" / "000.ply"));
 }
 
+// `sherd-scan calibrate`'s workflow from the page: here the turntable alone (the virtual
+// rig's camera kept), in the scan's slot, its calibration.json then a file like any other.
+TEST(Serve, CalibrationFromThePage) {
+  auto c = S().Client();
+  EXPECT_EQ(Status(c.Post("/api/calibrations", S().Auth(), json{{"name", "c"}, {"skip", {"lens"}}}.dump(), "application/json")), 400);
+  EXPECT_EQ(Status(c.Post("/api/calibrations", S().Auth(), json{{"name", "c"}, {"held_poses", 3}}.dump(), "application/json")), 400);
+  const auto start = c.Post("/api/calibrations", S().Auth(),
+                            json{{"name", "cal"}, {"platter_views", 4}, {"skip", {"camera"}}}.dump(), "application/json");
+  ASSERT_EQ(Status(start), 202) << start->body;
+  json status;
+  for (int i = 0; i < 600; ++i) {
+    status = json::parse(c.Get("/api/status", S().Auth())->body);
+    if (!status["scanning"].get<bool>()) break;
+    EXPECT_EQ(Status(c.Post("/api/scans", S().Auth(), json{{"name", "during"}}.dump(), "application/json")), 409);
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  ASSERT_EQ(status["scan"]["state"], "complete") << status.dump();
+  EXPECT_EQ(status["scan"]["kind"], "calibration");
+  const json sessions = json::parse(c.Get("/api/sessions", S().Auth())->body);
+  bool listed = false;
+  for (const json& s : sessions) listed |= s["name"] == "cal" && s["kind"] == "calibration" && s["status"] == "complete";
+  EXPECT_TRUE(listed) << sessions.dump();
+  const auto cal = c.Get("/api/sessions/cal/file/calibration.json", S().Auth());
+  ASSERT_EQ(Status(cal), 200);
+  EXPECT_TRUE(json::parse(cal->body).contains("cameras"));
+}
+
 }  // namespace
 }  // namespace sherd::serve
