@@ -191,6 +191,8 @@ class Turntable final : public GpioTurntable {
 
   // The pulses of one move: when each went out, against when it was due.
   struct Pulses {
+    explicit Pulses(std::int64_t start_ns) : schedule(start_ns) {}
+    StepSchedule schedule;
     std::vector<std::int64_t> sent_ns;
     std::vector<double> late_us;
     // How many pulses had gone out at `t`: the step that closed the switch.
@@ -199,14 +201,16 @@ class Turntable final : public GpioTurntable {
     }
   };
 
-  // A late pulse is never squeezed against the one before: the line stays low at least
-  // half as long as it was high, so catching up runs at most a third over the profile's
-  // speed instead of a spike (the way a motor loses steps).
-  void Pulse(std::int64_t due, std::int64_t high_ns, Pulses* p) {
+  // The pulse at profile time `t`. One later than a tenth of its interval shifts the rest of
+  // the move (StepSchedule), and the line stays low at least half as long as it was high
+  // whatever the schedule says.
+  void Pulse(double t, std::int64_t high_ns, Pulses* p) {
+    const std::int64_t due = p->schedule.Due(t);
     SleepUntilNs(std::max(due, last_fall_ns_ + last_high_ns_ / 2));
     // Stamped before the edge: the switch's event, caused by this step, can never precede it.
     const std::int64_t now = MonotonicNs();
     Set(step_, 1, "STEP");
+    p->schedule.Sent(due, now, high_ns / 5);  // high for half the interval
     p->sent_ns.push_back(now);
     p->late_us.push_back(double(now - due) / 1000.0);
     SleepUntilNs(now + high_ns);
@@ -224,6 +228,7 @@ class Turntable final : public GpioTurntable {
     timing_ = {};
     timing_.steps = long(p.late_us.size());
     timing_.realtime = rt;
+    timing_.slipped_us = double(p.schedule.shift_ns()) / 1000.0;
     if (p.late_us.empty()) return;
     double sum = 0, sq = 0;
     for (double l : p.late_us) sum += l, sq += l * l, timing_.max_late_us = std::max(timing_.max_late_us, l);
@@ -242,13 +247,15 @@ class Turntable final : public GpioTurntable {
   long Walk(int sign, double speed, long limit, std::int64_t deadline, bool until_active, bool* found = nullptr) {
     RealtimeScope rt;
     Direction(sign);
-    Pulses pulses;
+    Pulses pulses(MonotonicNs() + 100000);
+    // No allocation between pulses: room for a turn's steps (a longer walk grows once a turn).
+    pulses.sent_ns.reserve(std::size_t(std::min(limit, p_.steps_per_turn)));
+    pulses.late_us.reserve(pulses.sent_ns.capacity());
     const double interval = 1.0 / speed;
-    const std::int64_t t0 = MonotonicNs() + 100000;
     std::optional<std::int64_t> closed;
     long i = 0;
     while (i < limit && MonotonicNs() < deadline) {
-      Pulse(t0 + std::int64_t(double(i) * interval * 1e9), HighNs(interval), &pulses);
+      Pulse(double(i) * interval, HighNs(interval), &pulses);
       ++i;
       closed = Drain();
       if (until_active ? closed.has_value() : !home_active_) break;
@@ -259,9 +266,10 @@ class Turntable final : public GpioTurntable {
       const long over = i - std::max(1L, pulses.CountAt(*closed));
       if (over > 0) {
         Direction(-sign);
-        Pulses back;
-        const std::int64_t t1 = MonotonicNs() + 100000;
-        for (long k = 0; k < over; ++k) Pulse(t1 + std::int64_t(double(k) * interval * 1e9), HighNs(interval), &back);
+        Pulses back(MonotonicNs() + 100000);
+        back.sent_ns.reserve(std::size_t(over));
+        back.late_us.reserve(std::size_t(over));
+        for (long k = 0; k < over; ++k) Pulse(double(k) * interval, HighNs(interval), &back);
         Drain();
       }
     }
@@ -283,15 +291,14 @@ class Turntable final : public GpioTurntable {
     RealtimeScope rt;
     Direction(sign);
     Drain();
-    Pulses pulses;
+    Pulses pulses(MonotonicNs() + 100000);
     pulses.sent_ns.reserve(times.size());
     pulses.late_us.reserve(times.size());
     const long start = position_, tol = Tolerance();
     bool crossed = false, seen = FromHome(position_) <= tol && home_active_;
-    const std::int64_t t0 = MonotonicNs() + 100000;
     for (std::size_t i = 0; i < times.size(); ++i) {
       const double next = i + 1 < times.size() ? times[i + 1] - times[i] : times[i] - (i ? times[i - 1] : 0);
-      Pulse(t0 + std::int64_t(times[i] * 1e9), HighNs(next), &pulses);
+      Pulse(times[i], HighNs(next), &pulses);
       position_ += sign;
       if (const auto closed = Drain()) {
         const long at = start + sign * std::max(1L, pulses.CountAt(*closed));

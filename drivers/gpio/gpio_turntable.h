@@ -47,6 +47,7 @@ struct StepTiming {
   double mean_late_us = 0;  // how late a pulse went out, on average
   double max_late_us = 0;
   double stddev_us = 0;     // jitter of the lateness
+  double slipped_us = 0;    // how far the late pulses shifted the rest of the move
   bool realtime = false;    // the step thread got SCHED_FIFO
 };
 

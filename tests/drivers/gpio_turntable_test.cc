@@ -84,8 +84,14 @@ TEST(GpioTurntable, HomesAndMovesByCountedSteps) {
   EXPECT_NEAR(mid, 0.020, 0.008);
   const StepTiming t = tt->LastMoveTiming();
   EXPECT_EQ(t.steps, 100);
-  std::printf("step timing: %ld pulses, late by %.1f us on average, %.1f us at most, jitter %.1f us (%s)\n", t.steps,
-              t.mean_late_us, t.max_late_us, t.stddev_us, t.realtime ? "SCHED_FIFO" : "not real-time");
+  std::printf("step timing: %ld pulses, late by %.1f us on average, %.1f us at most, jitter %.1f us, the move "
+              "slipped %.1f us (%s)\n", t.steps, t.mean_late_us, t.max_late_us, t.stddev_us, t.slipped_us,
+              t.realtime ? "SCHED_FIFO" : "not real-time");
+  // A pulse later than its slack (a tenth of its interval: 1-5 ms here) shifts the rest.
+  if (t.max_late_us > 5000) {
+    EXPECT_GT(t.slipped_us, 0) << "a late pulse shifts the rest of the move";
+  }
+  EXPECT_LE(t.slipped_us, t.steps * t.mean_late_us + 1e-6);
   RecordProperty("step_late_mean_us", std::to_string(t.mean_late_us));
   RecordProperty("step_late_max_us", std::to_string(t.max_late_us));
   RecordProperty("step_jitter_us", std::to_string(t.stddev_us));

@@ -62,5 +62,33 @@ TEST(StepperProfile, ShortestWayRoundTheCircle) {
   EXPECT_EQ(ShortestSteps(30, 30, 100), 0);
 }
 
+// A pulse sent late shifts the rest of the move: no later interval is shorter than the
+// profile's by more than the slack (catching up is how a stepper loses steps), and a pulse
+// late by less than the slack shifts nothing.
+TEST(StepperProfile, ALatePulseShiftsTheRestInsteadOfCatchingUp) {
+  const auto times = StepTimes(50, 1000, 4000);
+  const std::int64_t slack = 20'000;  // 20 us
+  StepSchedule s(1'000'000);
+  std::vector<std::int64_t> sent;
+  for (std::size_t i = 0; i < times.size(); ++i) {
+    const std::int64_t due = s.Due(times[i]);
+    const std::int64_t late = i == 10 ? 7'000'000 : i == 30 ? 250'000 : 2'000;  // 7 ms, 0.25 ms, 2 us
+    sent.push_back(due + late);
+    s.Sent(due, sent.back(), slack);
+  }
+  for (std::size_t i = 1; i < times.size(); ++i) {
+    const double profile = times[i] - times[i - 1], played = double(sent[i] - sent[i - 1]) * 1e-9;
+    EXPECT_GE(played, profile - 1e-9 * double(slack) - 1e-9) << "pulse " << i << " catches up";
+    EXPECT_LE(played, profile + (i == 10 ? 7.001e-3 : i == 30 ? 0.251e-3 : 3e-6)) << "pulse " << i;
+  }
+  EXPECT_EQ(s.shift_ns(), 7'000'000 - slack + 250'000 - slack);
+  // A pulse on time, or early (as a sleep never is), leaves the schedule as it was.
+  StepSchedule on_time(0);
+  on_time.Sent(on_time.Due(0.5), on_time.Due(0.5) - 10);
+  on_time.Sent(on_time.Due(0.6), on_time.Due(0.6) + 5, 10);
+  EXPECT_EQ(on_time.shift_ns(), 0);
+  EXPECT_EQ(on_time.Due(1.0), 1'000'000'000);
+}
+
 }  // namespace
 }  // namespace sherd::gpio
