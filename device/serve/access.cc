@@ -60,7 +60,6 @@ bool ValidSessionName(const std::string& name) {
 
 fs::path InsideSessions(const fs::path& root, const std::string& name, const std::string& relative) {
   if (!ValidSessionName(name)) throw Refused(404, Cat("no session named \"", name, "\""));
-  fs::path p = root / name;
   std::vector<std::string> parts = {name};
   std::stringstream rest(relative);
   for (std::string part; std::getline(rest, part, '/');) {

@@ -140,6 +140,13 @@ void RigService::Launch(const std::string& name, const char* kind, std::function
   });
 }
 
+std::function<void(const ScanProgress&)> RigService::ScanProgressSink() {
+  return [this](const ScanProgress& p) {
+    std::lock_guard progress_lock(mu_);
+    scan_.update({{"view", p.view}, {"views", p.views}, {"points", p.points}, {"eta_s", p.eta_s}});
+  };
+}
+
 void RigService::StartScan(const ScanRequest& r) {
   std::lock_guard lock(mu_);
   RefuseWhileScanning("another scan");
@@ -154,10 +161,7 @@ void RigService::StartScan(const ScanRequest& r) {
   o.Check();
   Launch(r.name, "scan", [this, o]() mutable {
     o.stop = &stop_;
-    o.progress = [this](const ScanProgress& p) {
-      std::lock_guard progress_lock(mu_);
-      scan_.update({{"view", p.view}, {"views", p.views}, {"points", p.points}, {"eta_s", p.eta_s}});
-    };
+    o.progress = ScanProgressSink();
     Scan(o);
   });
 }
@@ -170,10 +174,7 @@ void RigService::ResumeScan(const std::string& name) {
   Launch(name, "scan", [this, dir] {
     ScanOptions o;
     o.stop = &stop_;
-    o.progress = [this](const ScanProgress& p) {
-      std::lock_guard progress_lock(mu_);
-      scan_.update({{"view", p.view}, {"views", p.views}, {"points", p.points}, {"eta_s", p.eta_s}});
-    };
+    o.progress = ScanProgressSink();
     sherd::ResumeScan(dir, o);
   });
 }

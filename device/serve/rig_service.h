@@ -16,6 +16,7 @@
 
 #include "device/rig.h"
 #include "device/rig_config.h"
+#include "device/scan.h"
 #include "device/serve/preview.h"
 
 namespace sherd::serve {
@@ -66,6 +67,7 @@ class RigService {
   Rig& PreviewRig();  // opened on demand, closed when a scan needs the devices
   void RefuseWhileScanning(const char* what) const;
   void Launch(const std::string& name, const char* kind, std::function<void()> run);
+  std::function<void(const ScanProgress&)> ScanProgressSink();  // a scan's progress into the status
 
   const RigConfig rig_;
   const std::filesystem::path sessions_;
