@@ -53,9 +53,13 @@ double ExposureRatio(const Radiometry& r, double exposure_us, double gain) {
   return exposure_us * gain / (r.exposure_us * r.gain);
 }
 
+double WhiteLevel(const Radiometry& r, double exposure_ratio) {
+  return (r.Known() ? r.white_level : 255.0) * exposure_ratio;
+}
+
 double AlbedoFromContrast(const Radiometry& r, double exposure_ratio, double contrast, double distance_mm,
                           double cos_incidence) {
-  const double white = (r.Known() ? r.white_level : 255.0) * exposure_ratio;
+  const double white = WhiteLevel(r, exposure_ratio);
   return contrast / (white * cos_incidence * std::pow(r.reference_mm / distance_mm, r.falloff));
 }
 
@@ -107,7 +111,7 @@ namespace {
 
 ShadingModel Shading(const Radiometry& r, const TriangulateOptions& o, const Eigen::Vector3f& projector_centre) {
   ShadingModel m;
-  m.scale = float(1 / ((r.Known() ? r.white_level : 255.0) * o.exposure_ratio));
+  m.scale = float(1 / WhiteLevel(r, o.exposure_ratio));
   m.inv_ref2 = float(1 / (r.reference_mm * r.reference_mm));
   m.half_falloff = float(r.falloff / 2);
   m.min_cos = float(o.min_incidence_cos);
@@ -117,8 +121,8 @@ ShadingModel Shading(const Radiometry& r, const TriangulateOptions& o, const Eig
 
 }  // namespace
 
-// One thread's rows: the point rows above, at and below the one being built, its normals
-// and greys.
+// One thread's rows: the point rows above, at and below the one being built (filled by
+// Cloud), its normals and greys.
 struct CloudScratch {
   PointRow up, mid, down;
   std::vector<float> nx, ny, nz, zeros;
@@ -222,8 +226,16 @@ void Triangulator::Cloud(const DecodedView& dec, const TriangulateOptions& o, co
   pm.cloud.colors.resize(o.normals && o.colours ? count : 0);
   const ShadingModel shading = Shading(radiometry(), o, projector_centre_);
   tbb::parallel_for(tbb::blocked_range<int>(0, c.height, 8), [&](const tbb::blocked_range<int>& range) {
+    // Each row's points are made once and move up the window: above, at, below the row built.
     CloudScratch s(c.width);
-    for (int y = range.begin(); y < range.end(); ++y) CloudRow(dec, o, shading, row_start[y], y, &s, out);
+    FillRow(pm, range.begin() - 1, &s.up);
+    FillRow(pm, range.begin(), &s.mid);
+    for (int y = range.begin(); y < range.end(); ++y) {
+      FillRow(pm, y + 1, &s.down);
+      CloudRow(dec, o, shading, row_start[y], y, &s, out);
+      std::swap(s.up, s.mid);
+      std::swap(s.mid, s.down);
+    }
   });
 }
 
@@ -237,11 +249,8 @@ void Triangulator::CloudRow(const DecodedView& dec, const TriangulateOptions& o,
                             int y, CloudScratch* s, PointMap* out) const {
   PointMap& pm = *out;
   const int W = pm.depth.cols;
-  FillRow(pm, y, &s->mid);
   const bool colours = o.normals && o.colours;
   if (o.normals) {
-    FillRow(pm, y - 1, &s->up);
-    FillRow(pm, y + 1, &s->down);
     RowNormals(W, s->up, s->mid, s->down, s->nx.data(), s->ny.data(), s->nz.data());
   }
   if (colours) {

@@ -39,6 +39,10 @@ struct TriangulateOptions {
 // The capture's exposure x gain against the calibration's radiometry.
 double ExposureRatio(const Radiometry& radiometry, double exposure_us, double gain);
 
+// The contrast a white surface gives at the radiometry's reference distance, head-on, for
+// this exposure (255 x the ratio when the radiometry is not known: relative colours).
+double WhiteLevel(const Radiometry& radiometry, double exposure_ratio);
+
 // A point's albedo (0..1) from its contrast (8-bit levels), its distance to the projector
 // and the cosine of the light's incidence: the radiometry's model inverted.
 double AlbedoFromContrast(const Radiometry& radiometry, double exposure_ratio, double contrast, double distance_mm,
