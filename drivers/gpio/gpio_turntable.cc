@@ -204,13 +204,13 @@ class Turntable final : public GpioTurntable {
   // The pulse at profile time `t`. One later than a tenth of its interval shifts the rest of
   // the move (StepSchedule), and the line stays low at least half as long as it was high
   // whatever the schedule says.
-  void Pulse(double t, std::int64_t high_ns, Pulses* p) {
-    const std::int64_t due = p->schedule.Due(t);
+  void Pulse(double t, double interval_s, Pulses* p) {
+    const std::int64_t due = p->schedule.Due(t), high_ns = HighNs(interval_s);
     SleepUntilNs(std::max(due, last_fall_ns_ + last_high_ns_ / 2));
     // Stamped before the edge: the switch's event, caused by this step, can never precede it.
     const std::int64_t now = MonotonicNs();
     Set(step_, 1, "STEP");
-    p->schedule.Sent(due, now, high_ns / 5);  // high for half the interval
+    p->schedule.Sent(due, now, std::int64_t(interval_s * 1e8));  // a tenth of the interval
     p->sent_ns.push_back(now);
     p->late_us.push_back(double(now - due) / 1000.0);
     SleepUntilNs(now + high_ns);
@@ -255,7 +255,7 @@ class Turntable final : public GpioTurntable {
     std::optional<std::int64_t> closed;
     long i = 0;
     while (i < limit && MonotonicNs() < deadline) {
-      Pulse(double(i) * interval, HighNs(interval), &pulses);
+      Pulse(double(i) * interval, interval, &pulses);
       ++i;
       closed = Drain();
       if (until_active ? closed.has_value() : !home_active_) break;
@@ -269,7 +269,7 @@ class Turntable final : public GpioTurntable {
         Pulses back(MonotonicNs() + 100000);
         back.sent_ns.reserve(std::size_t(over));
         back.late_us.reserve(std::size_t(over));
-        for (long k = 0; k < over; ++k) Pulse(double(k) * interval, HighNs(interval), &back);
+        for (long k = 0; k < over; ++k) Pulse(double(k) * interval, interval, &back);
         Drain();
       }
     }
@@ -298,7 +298,7 @@ class Turntable final : public GpioTurntable {
     bool crossed = false, seen = FromHome(position_) <= tol && home_active_;
     for (std::size_t i = 0; i < times.size(); ++i) {
       const double next = i + 1 < times.size() ? times[i + 1] - times[i] : times[i] - (i ? times[i - 1] : 0);
-      Pulse(times[i], HighNs(next), &pulses);
+      Pulse(times[i], next, &pulses);
       position_ += sign;
       if (const auto closed = Drain()) {
         const long at = start + sign * std::max(1L, pulses.CountAt(*closed));
